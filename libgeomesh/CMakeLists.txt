@@ -1,0 +1,38 @@
+add_library(geomesh
+  src/core/error.cpp
+  src/core/model.cpp
+  src/core/links.cpp
+  src/core/assemble.cpp
+  src/core/analysis.cpp
+  src/core/topology_ops.cpp
+  src/core/checks.cpp
+  src/core/spatial_index.cpp
+  src/core/predicates.cpp
+  src/io/text_reader.cpp
+  src/io/io.cpp
+  src/io/inp.cpp
+  src/io/obj.cpp
+  src/io/off_stl_ply.cpp
+  src/io/gocad.cpp
+  src/io/vtu_msh.cpp
+  src/quality/quality.cpp
+  src/quality/self_intersection.cpp
+  src/quality/svg.cpp
+)
+add_library(geomesh::geomesh ALIAS geomesh)
+target_include_directories(geomesh
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(geomesh
+  PUBLIC OpenMeshCore nlohmann_json::nlohmann_json
+  PRIVATE CGAL::CGAL Eigen3::Eigen geomesh_warnings geomesh_sanitize)
+target_compile_definitions(geomesh PUBLIC _USE_MATH_DEFINES)
+if(GEOMESH_EXPENSIVE_CHECKS)
+  target_compile_definitions(geomesh PUBLIC GEOMESH_EXPENSIVE_CHECKS)
+endif()
+target_compile_definitions(geomesh PRIVATE GEOMESH_VERSION="${PROJECT_VERSION}")
+# OpenMesh and CGAL headers are third-party: no warnings from them.
+get_target_property(_om_inc OpenMeshCore INTERFACE_INCLUDE_DIRECTORIES)
+if(_om_inc)
+  target_include_directories(geomesh SYSTEM PUBLIC ${_om_inc})
+endif()

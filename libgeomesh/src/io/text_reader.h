@@ -1,0 +1,48 @@
+#pragma once
+// Line-oriented parsing helpers shared by the text readers. Every failure throws IoError with
+// "<source>:<line>: <message>". Nothing here sizes an allocation from an untrusted count.
+
+#include <cstddef>
+#include <istream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace geomesh::detail {
+
+/// Reads lines (any of \n, \r\n), strips trailing CR and counts them.
+class LineReader {
+public:
+    LineReader(std::istream& in, std::string source) : in_(in), source_(std::move(source)) {}
+
+    /// Next line into `line`; false at end of input. Throws on a read error or a NUL byte in a
+    /// text line (a binary file given to a text reader).
+    bool next(std::string& line);
+    std::size_t line_no() const { return line_; }
+    const std::string& source() const { return source_; }
+    [[noreturn]] void fail(const std::string& message) const;
+
+private:
+    std::istream& in_;
+    std::string source_;
+    std::size_t line_ = 0;
+};
+
+/// Splits on spaces, tabs (and optionally commas) into views of `line`.
+std::vector<std::string_view> split(std::string_view line, bool commas = false);
+std::string_view trim(std::string_view s);
+bool starts_with_ci(std::string_view s, std::string_view prefix);
+std::string to_upper(std::string_view s);
+
+/// Parses a finite double; fails naming `what`.
+double parse_double(std::string_view token, const LineReader& r, const char* what);
+/// Parses an integer in [lo, hi]; fails naming `what`.
+long long parse_int(std::string_view token, const LineReader& r, const char* what,
+                    long long lo = -(1LL << 62), long long hi = (1LL << 62));
+
+/// A count read from a header, capped for reservation: returns min(n, cap).
+inline std::size_t reserve_hint(long long n, std::size_t cap = 1u << 20) {
+    return n <= 0 ? 0 : (static_cast<std::size_t>(n) < cap ? static_cast<std::size_t>(n) : cap);
+}
+
+}  // namespace geomesh::detail

@@ -1,0 +1,236 @@
+// Writers for viewers and meshers: VTK XML .vtu (ParaView; surface id, patch and regions as
+// cell data) and Gmsh .msh 4.1 ASCII (one discrete surface entity per surface and one volume per
+// region, with physical groups carrying the names).
+
+#include <map>
+#include <algorithm>
+#include <set>
+
+#include "geomesh/core/spatial_index.h"
+
+#include "format_util.h"
+#include "geomesh/core/error.h"
+#include "geomesh/io/io.h"
+
+namespace geomesh {
+
+namespace {
+std::string xml_escape(std::string_view s) {
+    std::string out;
+    for (char c : s) {
+        switch (c) {
+            case '&': out += "&amp;"; break;
+            case '<': out += "&lt;"; break;
+            case '>': out += "&gt;"; break;
+            case '"': out += "&quot;"; break;
+            default: out += c;
+        }
+    }
+    return out;
+}
+}  // namespace
+
+void write_vtu(const Model& model, std::ostream& out) {
+    const NodeNumbering nodes = number_nodes(model);
+    const std::size_t n_surf_pts = nodes.points.size();
+    const std::size_t n_pts = n_surf_pts + model.volume.points.size();
+    const std::size_t n_tri = model.face_count();
+    const std::size_t n_cells = n_tri + model.volume.tets.size();
+    std::string b;
+    b += "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" "
+         "byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n";
+    b += "<Piece NumberOfPoints=\"" + std::to_string(n_pts) + "\" NumberOfCells=\"" +
+         std::to_string(n_cells) + "\">\n";
+    b += "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+    auto pt = [&](const Vec3& p) {
+        detail::append_double(b, p[0]);
+        b += ' ';
+        detail::append_double(b, p[1]);
+        b += ' ';
+        detail::append_double(b, p[2]);
+        b += '\n';
+    };
+    for (const Vec3& p : nodes.points) pt(p);
+    for (const Vec3& p : model.volume.points) pt(p);
+    b += "</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" "
+         "format=\"ascii\">\n";
+    for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+        const Surface& s = model.surfaces[si];
+        for (auto f : s.mesh.faces()) {
+            for (auto v : s.mesh.fv_range(f)) {
+                b += std::to_string(nodes.index(model, static_cast<int>(si), v)) + ' ';
+            }
+            b += '\n';
+        }
+    }
+    for (const auto& t : model.volume.tets) {
+        for (int k : t) b += std::to_string(n_surf_pts + static_cast<std::size_t>(k)) + ' ';
+        b += '\n';
+    }
+    b += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
+    std::size_t off = 0;
+    for (std::size_t i = 0; i < n_tri; ++i) b += std::to_string(off += 3) + '\n';
+    for (std::size_t i = 0; i < model.volume.tets.size(); ++i) b += std::to_string(off += 4) + '\n';
+    b += "</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n";
+    for (std::size_t i = 0; i < n_tri; ++i) b += "5\n";
+    for (std::size_t i = 0; i < model.volume.tets.size(); ++i) b += "10\n";
+    b += "</DataArray>\n</Cells>\n<CellData Scalars=\"surface_id\">\n";
+    auto cell_array = [&](const char* name, auto tri_value, auto tet_value) {
+        b += std::string("<DataArray type=\"Int32\" Name=\"") + name + "\" format=\"ascii\">\n";
+        for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+            const Surface& s = model.surfaces[si];
+            for (auto f : s.mesh.faces()) b += std::to_string(tri_value(s, f)) + '\n';
+        }
+        for (std::size_t t = 0; t < model.volume.tets.size(); ++t) b += std::to_string(tet_value(t)) + '\n';
+        b += "</DataArray>\n";
+    };
+    cell_array("surface_id", [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.surface_id, f); },
+               [](std::size_t) { return -1; });
+    cell_array("patch", [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.patch, f); },
+               [](std::size_t) { return -1; });
+    cell_array("region_front", [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.region, f)[0]; },
+               [&](std::size_t t) { return model.volume.tet_region[t]; });
+    cell_array("region_back", [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.region, f)[1]; },
+               [&](std::size_t t) { return model.volume.tet_region[t]; });
+    b += "</CellData>\n</Piece>\n</UnstructuredGrid>\n";
+    // Names, for ParaView users and for lossless round trips through other tools.
+    b += "<!-- geomesh model name=" + xml_escape(model.meta.name) + " -->\n";
+    for (const Surface& s : model.surfaces) {
+        b += "<!-- geomesh surface id=" + std::to_string(s.id) + " kind=" +
+             std::string(to_string(s.kind)) + " name=" + xml_escape(s.name) + " -->\n";
+    }
+    for (const Region& r : model.regions) {
+        b += "<!-- geomesh region id=" + std::to_string(r.id) + " name=" + xml_escape(r.name) + " -->\n";
+    }
+    b += "</VTKFile>\n";
+    out.write(b.data(), static_cast<std::streamsize>(b.size()));
+}
+
+void write_msh(const Model& model, std::ostream& out) {
+    const NodeNumbering nodes = number_nodes(model);
+    std::string b = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n";
+    // Physical groups: surfaces (dim 2, tag id+1), regions with tets (dim 3, tag id+1).
+    std::set<int> tet_regions(model.volume.tet_region.begin(), model.volume.tet_region.end());
+    std::size_t n_phys = 0;
+    std::string phys;
+    for (const Surface& s : model.surfaces) {
+        if (s.mesh.n_faces() == 0) continue;
+        ++n_phys;
+        phys += "2 " + std::to_string(s.id + 1) + " \"" + s.name + "\"\n";
+    }
+    for (int r : tet_regions) {
+        std::string name = "region_" + std::to_string(r);
+        for (const Region& reg : model.regions) {
+            if (reg.id == r) name = reg.name;
+        }
+        ++n_phys;
+        phys += "3 " + std::to_string(r + 1) + " \"" + name + "\"\n";
+    }
+    b += "$PhysicalNames\n" + std::to_string(n_phys) + "\n" + phys + "$EndPhysicalNames\n";
+
+    // Entities with bounding boxes.
+    auto box_text = [](const Box3& bx) {
+        std::string t;
+        for (int k = 0; k < 3; ++k) { detail::append_double(t, bx.lo[k]); t += ' '; }
+        for (int k = 0; k < 3; ++k) { detail::append_double(t, bx.hi[k]); t += ' '; }
+        return t;
+    };
+    std::vector<std::size_t> surf_list;
+    for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+        if (model.surfaces[si].mesh.n_faces()) surf_list.push_back(si);
+    }
+    b += "$Entities\n0 0 " + std::to_string(surf_list.size()) + " " + std::to_string(tet_regions.size()) + "\n";
+    for (std::size_t si : surf_list) {
+        const Surface& s = model.surfaces[si];
+        Box3 bx;
+        for (auto v : s.mesh.vertices()) bx.extend(s.mesh.point(v));
+        b += std::to_string(s.id + 1) + " " + box_text(bx) + "1 " + std::to_string(s.id + 1) + " 0\n";
+    }
+    Box3 vbox;
+    for (const Vec3& p : model.volume.points) vbox.extend(p);
+    for (int r : tet_regions) {
+        b += std::to_string(r + 1) + " " + box_text(vbox) + "1 " + std::to_string(r + 1) + " 0\n";
+    }
+    b += "$EndEntities\n";
+
+    // Nodes: each surface node in the block of the first surface holding it; volume nodes in the
+    // block of the first region using them.
+    std::vector<int> owner(nodes.points.size(), -1);
+    std::map<std::size_t, std::vector<int>> block;  // surface index -> node indices
+    for (std::size_t si : surf_list) {
+        const Surface& s = model.surfaces[si];
+        for (auto v : s.mesh.vertices()) {
+            const int i = nodes.index(model, static_cast<int>(si), v);
+            if (owner[static_cast<std::size_t>(i)] < 0) {
+                owner[static_cast<std::size_t>(i)] = static_cast<int>(si);
+                block[si].push_back(i);
+            }
+        }
+    }
+    std::map<int, std::vector<int>> vblock;
+    std::vector<char> vseen(model.volume.points.size(), 0);
+    for (std::size_t t = 0; t < model.volume.tets.size(); ++t) {
+        for (int k : model.volume.tets[t]) {
+            if (!vseen[static_cast<std::size_t>(k)]) {
+                vseen[static_cast<std::size_t>(k)] = 1;
+                vblock[model.volume.tet_region[t]].push_back(k);
+            }
+        }
+    }
+    const std::size_t n_nodes = nodes.points.size() + model.volume.points.size();
+    std::size_t n_blocks = 0;
+    for (auto& [si, list] : block) { std::sort(list.begin(), list.end()); ++n_blocks; }
+    for (auto& [r, list] : vblock) { std::sort(list.begin(), list.end()); ++n_blocks; }
+    b += "$Nodes\n" + std::to_string(n_blocks) + " " + std::to_string(n_nodes) + " 1 " +
+         std::to_string(n_nodes) + "\n";
+    for (const auto& [si, list] : block) {
+        b += "2 " + std::to_string(model.surfaces[si].id + 1) + " 0 " + std::to_string(list.size()) + "\n";
+        for (int i : list) b += std::to_string(i + 1) + '\n';
+        for (int i : list) {
+            const Vec3& p = nodes.points[static_cast<std::size_t>(i)];
+            detail::append_double(b, p[0]); b += ' ';
+            detail::append_double(b, p[1]); b += ' ';
+            detail::append_double(b, p[2]); b += '\n';
+        }
+    }
+    const std::size_t vbase = nodes.points.size();
+    for (const auto& [r, list] : vblock) {
+        b += "3 " + std::to_string(r + 1) + " 0 " + std::to_string(list.size()) + "\n";
+        for (int i : list) b += std::to_string(vbase + static_cast<std::size_t>(i) + 1) + '\n';
+        for (int i : list) {
+            const Vec3& p = model.volume.points[static_cast<std::size_t>(i)];
+            detail::append_double(b, p[0]); b += ' ';
+            detail::append_double(b, p[1]); b += ' ';
+            detail::append_double(b, p[2]); b += '\n';
+        }
+    }
+    b += "$EndNodes\n";
+
+    const std::size_t n_elem = model.face_count() + model.volume.tets.size();
+    std::map<int, std::vector<std::size_t>> tets_by_region;
+    for (std::size_t t = 0; t < model.volume.tets.size(); ++t) tets_by_region[model.volume.tet_region[t]].push_back(t);
+    b += "$Elements\n" + std::to_string(surf_list.size() + tets_by_region.size()) + " " +
+         std::to_string(n_elem) + " 1 " + std::to_string(n_elem) + "\n";
+    std::size_t eid = 0;
+    for (std::size_t si : surf_list) {
+        const Surface& s = model.surfaces[si];
+        b += "2 " + std::to_string(s.id + 1) + " 2 " + std::to_string(s.mesh.n_faces()) + "\n";
+        for (auto f : s.mesh.faces()) {
+            b += std::to_string(++eid);
+            for (auto v : s.mesh.fv_range(f)) b += ' ' + std::to_string(nodes.index(model, static_cast<int>(si), v) + 1);
+            b += '\n';
+        }
+    }
+    for (const auto& [r, list] : tets_by_region) {
+        b += "3 " + std::to_string(r + 1) + " 4 " + std::to_string(list.size()) + "\n";
+        for (std::size_t t : list) {
+            b += std::to_string(++eid);
+            for (int k : model.volume.tets[t]) b += ' ' + std::to_string(vbase + static_cast<std::size_t>(k) + 1);
+            b += '\n';
+        }
+    }
+    b += "$EndElements\n";
+    out.write(b.data(), static_cast<std::streamsize>(b.size()));
+}
+
+}  // namespace geomesh

@@ -1,0 +1,25 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(geomesh_tests
+  unit/model_test.cpp
+  unit/assemble_test.cpp
+  unit/topology_ops_test.cpp
+  unit/analysis_test.cpp
+  unit/io_test.cpp
+  unit/gocad_test.cpp
+  unit/quality_test.cpp
+)
+target_link_libraries(geomesh_tests PRIVATE geomesh::geomesh GTest::gtest_main geomesh_warnings
+  geomesh_sanitize)
+target_include_directories(geomesh_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+  ${PROJECT_SOURCE_DIR}/libgeomesh/src)
+target_compile_definitions(geomesh_tests PRIVATE GEOMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(geomesh_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Tool tests: exit codes, messages, no partial output, real clients (meshio, gmsh).
+find_program(DEBIAN_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+add_test(NAME cli_tools
+  COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_tools.py
+          --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_tools PROPERTIES LABELS cli TIMEOUT 900)

@@ -1,0 +1,54 @@
+// gm-convert: converts a model between every format geomesh reads and writes, keeping names,
+// surface ids, patches and regions; repairs what real data needs (welding, degenerate and
+// duplicate triangles, orientation) and says so, or refuses with --strict.
+
+#include "../common/cli.h"
+#include "../common/model_io.h"
+
+using namespace geomesh;
+using namespace geomesh::tools;
+
+int main(int argc, char** argv) {
+    CLI::App app{"gm-convert: convert a surface model between formats "
+                 "(inp obj off stl ply ts ml -> inp obj off stl ply ts ml vtu msh)",
+                 "gm-convert"};
+    CommonOptions common;
+    std::string input, output, format, input_format, output_format;
+    bool strict = false, binary = false;
+    app.add_option("input", input, "input file ('-' = stdin)")->required();
+    app.add_option("-o,--output", output, "output file ('-' = stdout)")->required();
+    app.add_option("--format", format, "format of '-' (stdin and/or stdout)");
+    app.add_option("--input-format", input_format, "input format (overrides the extension)");
+    app.add_option("--output-format", output_format, "output format (overrides the extension)");
+    app.add_flag("--strict", strict, "refuse defective input instead of repairing it");
+    app.add_flag("--binary", binary, "binary STL/PLY output");
+    add_common_options(app, common);
+    if (int rc = parse(app, common, argc, argv); rc >= 0) {
+        return rc;
+    }
+    return run_tool("gm-convert", [&]() {
+        const std::string in_fmt = !input_format.empty() ? input_format : (input == "-" ? format : "");
+        const std::string out_fmt = !output_format.empty() ? output_format : (output == "-" ? format : "");
+        if (!out_fmt.empty() && !can_write(parse_format(out_fmt))) {
+            throw UsageError("cannot write format " + out_fmt);
+        }
+        if (output != "-" && out_fmt.empty()) {
+            format_from_path(output);  // fail on an unknown extension before reading
+        }
+        nlohmann::json repairs;
+        Model model = read_input(input, in_fmt, strict, common, &repairs);
+        write_output(model, output, out_fmt, binary);
+        if (!common.report.empty()) {
+            write_json({{"tool", "gm-convert"},
+                        {"version", version()},
+                        {"input", input},
+                        {"output", output},
+                        {"model", model_summary(model)},
+                        {"repairs", repairs}},
+                       common.report);
+        }
+        log(common, "gm-convert: " + std::to_string(model.surfaces.size()) + " surfaces, " +
+                        std::to_string(model.face_count()) + " triangles -> " + output);
+        return kExitOk;
+    });
+}

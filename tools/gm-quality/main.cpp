@@ -1,0 +1,63 @@
+// gm-quality: the paper's quality figures (sec. 6) of a model as a JSON report on stdout, and
+// optionally the histograms as SVG figures.
+
+#include <filesystem>
+
+#include "../common/cli.h"
+#include "../common/model_io.h"
+#include "geomesh/core/error.h"
+#include "geomesh/quality.h"
+
+using namespace geomesh;
+using namespace geomesh::tools;
+
+int main(int argc, char** argv) {
+    CLI::App app{"gm-quality: quality report of a mesh (JSON on stdout)", "gm-quality"};
+    CommonOptions common;
+    std::string input, format, svg_dir;
+    double spacing = 0.0;
+    bool no_self = false, strict = false;
+    app.add_option("input", input, "input file ('-' = stdin)")->required();
+    app.add_option("--format", format, "format of '-'");
+    app.add_option("--spacing", spacing, "requested spacing H: normalise edge lengths by it");
+    app.add_option("--svg", svg_dir, "write histogram SVG figures into this directory");
+    app.add_flag("--no-self-intersections", no_self, "skip the self-intersection search");
+    app.add_flag("--strict", strict, "refuse defective input instead of repairing it");
+    add_common_options(app, common);
+    if (int rc = parse(app, common, argc, argv); rc >= 0) {
+        return rc;
+    }
+    return run_tool("gm-quality", [&]() {
+        QualityParams params;
+        params.spacing = spacing;
+        params.self_intersections = !no_self;
+        try {
+            validate(params);
+        } catch (const InvalidInput& e) {
+            throw UsageError(e.what());
+        }
+        nlohmann::json repairs;
+        Model model = read_input(input, format, strict, common, &repairs);
+        const QualityReport report = measure_quality(model, params);
+        nlohmann::json j = to_json(report);
+        j["input"] = input;
+        j["repairs"] = repairs;
+        if (!svg_dir.empty()) {
+            std::filesystem::create_directories(svg_dir);
+            const auto& o = report.overall;
+            write_text(histogram_svg(o.edge_length, "Normalised edge length",
+                                     report.normalised ? "length / spacing" : "length"),
+                       svg_dir + "/edge_length.svg");
+            write_text(histogram_svg(o.node_ratio, "Ratio of shortest to longest edge at a node",
+                                     "min / max"),
+                       svg_dir + "/node_ratio.svg");
+            write_text(histogram_svg(o.min_angle_deg, "Minimum angle of each triangle", "degrees"),
+                       svg_dir + "/min_angle.svg");
+        }
+        if (!common.report.empty()) {
+            write_json(j, common.report);
+        }
+        write_text(j.dump(2) + "\n", "-");
+        return kExitOk;
+    });
+}
