@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -38,16 +39,25 @@ void expect_same(const Model& a, const Model& b, bool names = true) {
         EXPECT_EQ(a.surfaces[i].mesh.n_faces(), b.surfaces[i].mesh.n_faces());
         EXPECT_EQ(a.surfaces[i].mesh.n_vertices(), b.surfaces[i].mesh.n_vertices());
     }
-    const NodeNumbering na = number_nodes(a), nb = number_nodes(b);
-    ASSERT_EQ(na.points.size(), nb.points.size());
-    for (std::size_t i = 0; i < na.points.size(); ++i) {
-        ASSERT_EQ(na.points[i], nb.points[i]) << "node " << i;
-    }
+    // Same node positions, bit for bit (formats may order them differently).
+    auto sorted_points = [](const Model& m) {
+        std::vector<std::array<double, 3>> p;
+        for (const Vec3& q : number_nodes(m).points) p.push_back({q[0], q[1], q[2]});
+        std::sort(p.begin(), p.end());
+        return p;
+    };
+    EXPECT_EQ(sorted_points(a), sorted_points(b));
     EXPECT_EQ(a.patches.size(), b.patches.size());
     ASSERT_EQ(a.regions.size(), b.regions.size());
     for (std::size_t i = 0; i < a.regions.size(); ++i) {
         EXPECT_EQ(a.regions[i].name, b.regions[i].name);
-        EXPECT_EQ(a.regions[i].sides, b.regions[i].sides);
+        auto sides = [](const Region& r) {
+            std::vector<std::pair<int, bool>> v;
+            for (const RegionSide& side : r.sides) v.emplace_back(side.patch, side.front);
+            std::sort(v.begin(), v.end());
+            return v;
+        };
+        EXPECT_EQ(sides(a.regions[i]), sides(b.regions[i]));
     }
     EXPECT_EQ(model_edge_counts(a).non_manifold, model_edge_counts(b).non_manifold);
 }
@@ -144,4 +154,126 @@ TEST(IoTest, vtu_and_msh_are_written) {
     const std::string msh = write_text(m, Format::msh);
     EXPECT_EQ(msh.rfind("$MeshFormat\n4.1 0 8", 0), 0u);
     EXPECT_NE(msh.find("\"page1\""), std::string::npos);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Real data, read in place from ../shared/data.
+
+namespace {
+std::vector<std::string> ts_files(const std::string& dir) {
+    std::vector<std::string> out;
+    for (const auto& e : std::filesystem::directory_iterator(test::shared_data() / dir)) {
+        if (e.path().extension() == ".ts") out.push_back(e.path().string());
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+Model round_trip(const Model& m, Format f) {
+    std::stringstream ss;
+    write_model(m, ss, f);
+    return read_model(ss, f, "round-trip." + std::string(to_string(f)));
+}
+}  // namespace
+
+TEST(IoRealDataTest, cfm_native_loads_with_source_counts_and_links_abutting_faults) {
+    GM_REQUIRE_DATA("scec-cfm7-wtra/native");
+    const auto files = ts_files("scec-cfm7-wtra/native");
+    ASSERT_EQ(files.size(), 77u);
+    ReadReport rep;
+    Model m = read_models(files, {}, &rep);
+    EXPECT_EQ(m.surfaces.size(), 77u);
+    EXPECT_EQ(m.vertex_count(), 44470u);  // SOURCE.md
+    EXPECT_EQ(m.face_count(), 79483u);
+    EXPECT_TRUE(rep.repairs.warnings.empty());
+    // Faults that abut share nodes exactly: those become linked, not duplicated.
+    EXPECT_GT(rep.repairs.welded_vertices, 0u);
+    EXPECT_LT(number_nodes(m).points.size(), m.vertex_count());
+    test::expect_valid(m);
+    for (Format f : {Format::inp, Format::obj, Format::ts}) {
+        SCOPED_TRACE(std::string(to_string(f)));
+        Model back = round_trip(m, f);
+        expect_same(m, back, f != Format::ts);
+    }
+}
+
+TEST(IoRealDataTest, cfm_1000m_loads_and_reports_its_duplicate_nodes) {
+    GM_REQUIRE_DATA("scec-cfm7-wtra/1000m");
+    const auto files = ts_files("scec-cfm7-wtra/1000m");
+    ASSERT_EQ(files.size(), 77u);
+    ReadReport rep;
+    Model m = read_models(files, {}, &rep);
+    EXPECT_EQ(m.surfaces.size(), 77u);
+    EXPECT_EQ(m.face_count(), 93469u);  // SOURCE.md: 93,469 triangles
+    // SOURCE.md: 51,035 vertices; one fault repeats nodes, which are merged and named.
+    EXPECT_GT(rep.repairs.duplicate_nodes, 0u);
+    EXPECT_NE(rep.repairs.warnings.front().find("North_Channel_fault_east"), std::string::npos);
+    test::expect_valid(m);
+    Model back = round_trip(m, Format::inp);
+    expect_same(m, back);
+    ReadOptions strict;
+    strict.assemble.strict = true;
+    EXPECT_THROW(read_models(files, strict), InvalidInput);
+}
+
+struct MlCase {
+    const char* file;
+    std::size_t surfaces, triangles, patches, regions;
+    std::size_t open_edges;  ///< model edges with one face: A4's fault F1 ends inside the volume
+};
+
+class IoModel3dTest : public ::testing::TestWithParam<MlCase> {};
+
+TEST_P(IoModel3dTest, loads_with_source_counts_and_round_trips) {
+    const MlCase c = GetParam();
+    GM_REQUIRE_DATA(std::string("ringmesh-models/") + c.file);
+    const std::string path = (test::shared_data() / "ringmesh-models" / c.file).string();
+    ReadReport rep;
+    Model m = read_model(path, {}, &rep);
+    EXPECT_EQ(m.surfaces.size(), c.surfaces);
+    EXPECT_EQ(m.face_count(), c.triangles);
+    EXPECT_EQ(m.patches.size(), c.patches);
+    EXPECT_EQ(m.regions.size(), c.regions);
+    test::expect_valid(m);
+    // Sealed models: every model edge has at least two faces around it, except the free tip
+    // of a fault that ends inside a layer (A4: 77 edges, all on F1).
+    EXPECT_EQ(model_edge_counts(m).open, c.open_edges);
+    std::size_t universes = 0;
+    for (const Region& r : m.regions) universes += r.is_universe;
+    EXPECT_EQ(universes, 1u);
+    for (Format f : {Format::inp, Format::obj, Format::ml}) {
+        SCOPED_TRACE(std::string(to_string(f)));
+        Model back = round_trip(m, f);
+        expect_same(m, back, f != Format::ml);
+        test::expect_valid(back);
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(RingModels, IoModel3dTest,
+                         ::testing::Values(MlCase{"modelA1.ml", 9, 7932, 21, 5, 0},
+                                           MlCase{"modelA2.ml", 6, 16346, 61, 13, 0},
+                                           MlCase{"modelA4.ml", 11, 48903, 55, 9, 77}));
+
+TEST(IoRealDataTest, gfm_block_shells_weld_into_closed_surfaces) {
+    const std::string dir = "scec-gfm/web/gfm_data/GFM_2020_tsurfs/block_boundaries";
+    GM_REQUIRE_DATA(dir);
+    for (const char* name : {"r5.ts", "r20.ts", "r21.ts", "r23.ts"}) {
+        SCOPED_TRACE(name);
+        ReadReport rep;
+        Model m = read_model((test::shared_data() / dir / name).string(), {}, &rep);
+        ASSERT_EQ(m.surfaces.size(), 1u);
+        const EdgeCounts e = model_edge_counts(m);
+        EXPECT_EQ(e.open, 0u);
+        EXPECT_EQ(e.non_manifold, 0u);
+        EXPECT_GT(rep.repairs.welded_vertices, 0u);  // the patches repeat their borders
+        test::expect_valid(m);
+    }
+}
+
+TEST(IoRealDataTest, drogon_fault_with_trailing_tokens_loads) {
+    GM_REQUIRE_DATA("equinor-drogon/surfaces/drogon/3/F5.ts");
+    Model m = read_model((test::shared_data() / "equinor-drogon/surfaces/drogon/3/F5.ts").string());
+    EXPECT_EQ(m.face_count(), 65u);
+    EXPECT_EQ(m.vertex_count(), 44u);
+    EXPECT_TRUE(m.meta.z_positive_down);
 }

@@ -1,20 +1,21 @@
 #include "model_io.h"
 
+#include <algorithm>
 #include <iostream>
 
 namespace geomesh::tools {
 
-Model read_input(const std::string& path, const std::string& format, bool strict,
+Model read_input(const std::vector<std::string>& paths, const std::string& format, bool strict,
                  const CommonOptions& common, nlohmann::json* repairs) {
     ReadOptions opt;
     if (!format.empty()) {
         opt.format = parse_format(format);
-    } else if (path == "-") {
+    } else if (std::find(paths.begin(), paths.end(), "-") != paths.end()) {
         throw UsageError("reading stdin ('-') needs --format");
     }
     opt.assemble.strict = strict;
     ReadReport rep;
-    Model model = read_model(path, opt, &rep);
+    Model model = read_models(paths, opt, &rep);
     for (const std::string& w : rep.repairs.warnings) {
         log(common, "warning: " + w);
     }

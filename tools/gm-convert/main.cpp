@@ -13,9 +13,10 @@ int main(int argc, char** argv) {
                  "(inp obj off stl ply ts ml -> inp obj off stl ply ts ml vtu msh)",
                  "gm-convert"};
     CommonOptions common;
-    std::string input, output, format, input_format, output_format;
+    std::vector<std::string> inputs;
+    std::string output, format, input_format, output_format;
     bool strict = false, binary = false;
-    app.add_option("input", input, "input file ('-' = stdin)")->required();
+    app.add_option("input", inputs, "input files ('-' = stdin); several are merged into one model")->required();
     app.add_option("-o,--output", output, "output file ('-' = stdout)")->required();
     app.add_option("--format", format, "format of '-' (stdin and/or stdout)");
     app.add_option("--input-format", input_format, "input format (overrides the extension)");
@@ -27,7 +28,7 @@ int main(int argc, char** argv) {
         return rc;
     }
     return run_tool("gm-convert", [&]() {
-        const std::string in_fmt = !input_format.empty() ? input_format : (input == "-" ? format : "");
+        const std::string in_fmt = !input_format.empty() ? input_format : (inputs.size() == 1 && inputs[0] == "-" ? format : "");
         const std::string out_fmt = !output_format.empty() ? output_format : (output == "-" ? format : "");
         if (!out_fmt.empty() && !can_write(parse_format(out_fmt))) {
             throw UsageError("cannot write format " + out_fmt);
@@ -36,12 +37,12 @@ int main(int argc, char** argv) {
             format_from_path(output);  // fail on an unknown extension before reading
         }
         nlohmann::json repairs;
-        Model model = read_input(input, in_fmt, strict, common, &repairs);
+        Model model = read_input(inputs, in_fmt, strict, common, &repairs);
         write_output(model, output, out_fmt, binary);
         if (!common.report.empty()) {
             write_json({{"tool", "gm-convert"},
                         {"version", version()},
-                        {"input", input},
+                        {"inputs", inputs},
                         {"output", output},
                         {"model", model_summary(model)},
                         {"repairs", repairs}},

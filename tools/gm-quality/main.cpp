@@ -14,10 +14,11 @@ using namespace geomesh::tools;
 int main(int argc, char** argv) {
     CLI::App app{"gm-quality: quality report of a mesh (JSON on stdout)", "gm-quality"};
     CommonOptions common;
-    std::string input, format, svg_dir;
+    std::vector<std::string> inputs;
+    std::string format, svg_dir;
     double spacing = 0.0;
     bool no_self = false, strict = false;
-    app.add_option("input", input, "input file ('-' = stdin)")->required();
+    app.add_option("input", inputs, "input files ('-' = stdin); several are merged into one model")->required();
     app.add_option("--format", format, "format of '-'");
     app.add_option("--spacing", spacing, "requested spacing H: normalise edge lengths by it");
     app.add_option("--svg", svg_dir, "write histogram SVG figures into this directory");
@@ -37,10 +38,10 @@ int main(int argc, char** argv) {
             throw UsageError(e.what());
         }
         nlohmann::json repairs;
-        Model model = read_input(input, format, strict, common, &repairs);
+        Model model = read_input(inputs, format, strict, common, &repairs);
         const QualityReport report = measure_quality(model, params);
         nlohmann::json j = to_json(report);
-        j["input"] = input;
+        j["inputs"] = inputs;
         j["repairs"] = repairs;
         if (!svg_dir.empty()) {
             std::filesystem::create_directories(svg_dir);

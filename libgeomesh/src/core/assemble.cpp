@@ -18,7 +18,8 @@ namespace {
 std::string where(const RawModel& raw, const RawSurface& s, std::size_t t) {
     std::string text = "surface '" + s.name + "', triangle " + std::to_string(t + 1);
     if (t < s.triangle_line.size() && s.triangle_line[t] != 0) {
-        text += " (" + raw.source + ":" + std::to_string(s.triangle_line[t]) + ")";
+        text += " (" + (s.source.empty() ? raw.source : s.source) + ":" +
+                std::to_string(s.triangle_line[t]) + ")";
     }
     return text;
 }
@@ -193,8 +194,17 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
     Tally split{"vertices kept apart (linked) to stay manifold"};
     Tally empty{"surfaces without triangles dropped"};
 
+    // Node ids follow the order of the points in the file, so that writing what was read
+    // reproduces the numbering.
     std::vector<int> node_of_point(n_points, -1);
-    int next_node = 0;
+    {
+        int next_node = 0;
+        for (std::size_t i = 0; i < n_points; ++i) {
+            if (used[i] && canon[i] == static_cast<int>(i)) {
+                node_of_point[i] = next_node++;
+            }
+        }
+    }
     std::set<std::string> names;
     int next_default_patch = 0;
     for (int id : patch_id) {
@@ -280,10 +290,7 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
             if (it != vertex_of.end()) {
                 return it->second;
             }
-            int& node = node_of_point[static_cast<std::size_t>(c)];
-            if (node < 0) {
-                node = next_node++;
-            }
+            const int node = node_of_point[static_cast<std::size_t>(c)];
             VertexHandle v = surf.add_vertex(raw.points[static_cast<std::size_t>(c)], node);
             vertex_of.emplace(c, v);
             point_of_vertex.emplace_back(v, c);

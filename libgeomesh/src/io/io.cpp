@@ -6,9 +6,11 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 
 #include "geomesh/core/error.h"
 
@@ -64,8 +66,8 @@ Format format_from_path(std::string_view path) {
 bool can_read(Format f) { return f != Format::vtu && f != Format::msh; }
 bool can_write(Format) { return true; }
 
-Model read_model(std::istream& in, Format format, const std::string& source,
-                 const ReadOptions& options, ReadReport* report) {
+namespace {
+RawModel parse_stream(std::istream& in, Format format, const std::string& source) {
     RawModel raw;
     switch (format) {
         case Format::inp: raw = parse_inp(in, source); break;
@@ -83,6 +85,11 @@ Model read_model(std::istream& in, Format format, const std::string& source,
     if (raw.meta.name.empty()) {
         raw.meta.name = std::filesystem::path(source).stem().string();
     }
+    return raw;
+}
+
+Model assemble_with_report(RawModel raw, Format format, const ReadOptions& options,
+                           ReadReport* report) {
     ReadReport rep;
     rep.format = format;
     Model model = assemble(std::move(raw), options.assemble, &rep.repairs);
@@ -91,15 +98,21 @@ Model read_model(std::istream& in, Format format, const std::string& source,
     }
     return model;
 }
+}  // namespace
 
-Model read_model(const std::string& path, const ReadOptions& options, ReadReport* report) {
+Model read_model(std::istream& in, Format format, const std::string& source,
+                 const ReadOptions& options, ReadReport* report) {
+    return assemble_with_report(parse_stream(in, format, source), format, options, report);
+}
+
+RawModel parse_file(const std::string& path, const std::optional<Format>& format_opt) {
     if (path == "-") {
-        if (!options.format) {
+        if (!format_opt) {
             throw InvalidInput("reading stdin needs --format");
         }
-        return read_model(std::cin, *options.format, "<stdin>", options, report);
+        return parse_stream(std::cin, *format_opt, "<stdin>");
     }
-    const Format format = options.format ? *options.format : format_from_path(path);
+    const Format format = format_opt ? *format_opt : format_from_path(path);
     std::error_code ec;
     if (std::filesystem::is_directory(path, ec)) {
         throw IoError("cannot read '" + path + "': is a directory");
@@ -108,7 +121,84 @@ Model read_model(const std::string& path, const ReadOptions& options, ReadReport
     if (!in) {
         throw IoError("cannot open '" + path + "': " + std::strerror(errno));
     }
-    return read_model(in, format, path, options, report);
+    return parse_stream(in, format, path);
+}
+
+Model read_model(const std::string& path, const ReadOptions& options, ReadReport* report) {
+    RawModel raw = parse_file(path, options.format);
+    const Format format = options.format ? *options.format : (path == "-" ? Format::inp : format_from_path(path));
+    return assemble_with_report(std::move(raw), format, options, report);
+}
+
+void append_raw(RawModel& a, RawModel b) {
+    const int point_base = static_cast<int>(a.points.size());
+    const int patch_base = static_cast<int>(a.patches.size());
+    for (auto& [name, values] : b.point_attributes) {
+        auto& dst = a.point_attributes[name];
+        dst.resize(a.points.size(), std::numeric_limits<double>::quiet_NaN());
+        dst.insert(dst.end(), values.begin(), values.end());
+    }
+    a.points.insert(a.points.end(), b.points.begin(), b.points.end());
+    for (auto& [name, values] : a.point_attributes) {
+        values.resize(a.points.size(), std::numeric_limits<double>::quiet_NaN());
+    }
+    for (RawSurface& s : b.surfaces) {
+        for (auto& t : s.triangles) {
+            for (int& i : t) i += point_base;
+        }
+        for (int& p : s.triangle_patch) {
+            if (p >= 0) p += patch_base;
+        }
+        a.surfaces.push_back(std::move(s));
+    }
+    for (RawPatch& p : b.patches) {
+        p.id = -1;  // ids of different files may clash: renumber
+        a.patches.push_back(std::move(p));
+    }
+    int region_base = 0;
+    for (const Region& r : a.regions) region_base = std::max(region_base, r.id + 1);
+    for (Region& r : b.regions) {
+        r.id += region_base;
+        for (RegionSide& side : r.sides) side.patch += patch_base;
+        a.regions.push_back(std::move(r));
+    }
+    for (auto& t : b.volume.tets) {
+        for (int& i : t) i += point_base;
+        a.volume.tets.push_back(t);
+    }
+    a.volume.tet_region.insert(a.volume.tet_region.end(), b.volume.tet_region.begin(),
+                               b.volume.tet_region.end());
+    a.indexed_nodes = a.indexed_nodes && b.indexed_nodes;
+    if (a.meta.name.empty()) a.meta = b.meta;
+}
+
+Model read_models(const std::vector<std::string>& paths, const ReadOptions& options,
+                  ReadReport* report) {
+    if (paths.empty()) {
+        throw InvalidInput("no input file");
+    }
+    if (paths.size() == 1) {
+        return read_model(paths.front(), options, report);
+    }
+    RawModel all;
+    all.source = paths.front() + " (+" + std::to_string(paths.size() - 1) + " more)";
+    for (const std::string& p : paths) {
+        RawModel raw = parse_file(p, options.format);
+        for (RawPatch& patch : raw.patches) patch.id = -1;
+        for (RawSurface& s : raw.surfaces) {
+            s.id = -1;  // renumbered in order
+            s.source = raw.source;
+        }
+        if (all.points.empty() && all.surfaces.empty()) {
+            const std::string src = all.source;
+            all = std::move(raw);
+            all.source = src;
+            all.meta.name = "model";
+        } else {
+            append_raw(all, std::move(raw));
+        }
+    }
+    return assemble_with_report(std::move(all), options.format ? *options.format : format_from_path(paths.front()), options, report);
 }
 
 void write_model(const Model& model, std::ostream& out, Format format, const WriteOptions& options) {

@@ -17,6 +17,7 @@ namespace geomesh {
 /// One surface as read: triangles index RawModel::points.
 struct RawSurface {
     std::string name;
+    std::string source;  ///< file it came from, when several files are merged (messages)
     SurfaceKind kind = SurfaceKind::unknown;
     int id = -1;  ///< surface id from the file; -1 = assign
     std::map<std::string, std::string> info;

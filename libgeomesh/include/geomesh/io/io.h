@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "geomesh/core/assemble.h"
 #include "geomesh/core/model.h"
@@ -39,6 +40,15 @@ struct ReadReport {
 /// file and line) or InvalidInput (bad geometry under `strict`).
 Model read_model(const std::string& path, const ReadOptions& options = {},
                  ReadReport* report = nullptr);
+/// Reads several files into one model: their surfaces are welded and linked together where
+/// they share points exactly (e.g. faults that abut), then repaired once. A single "-" may be
+/// among them.
+Model read_models(const std::vector<std::string>& paths, const ReadOptions& options = {},
+                  ReadReport* report = nullptr);
+/// Parses one file ("-" = stdin) without assembling it.
+RawModel parse_file(const std::string& path, const std::optional<Format>& format);
+/// Appends `b` to `a` (indices, patches and regions offset).
+void append_raw(RawModel& a, RawModel b);
 /// Reads from a stream; `source` names it in messages.
 Model read_model(std::istream& in, Format format, const std::string& source,
                  const ReadOptions& options = {}, ReadReport* report = nullptr);
