@@ -16,7 +16,6 @@
 namespace geomesh::tools {
 
 void add_common_options(CLI::App& app, CommonOptions& common) {
-    app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
     app.add_option("--config", common.config, "JSON file of options (keys = long option names)");
     app.add_option("--report", common.report, "write a JSON report to this file");
     app.add_flag("--print-config", common.print_config, "print the effective options as JSON and exit");
@@ -61,7 +60,7 @@ std::vector<std::string> config_args(CLI::App& app, const std::string& path) {
             throw UsageError("config '" + path + "': unknown key '" + it.key() + "'");
         }
         const auto& v = it.value();
-        if (opt->get_type_size() == 0) {  // a flag
+        if (opt->get_expected_max() == 0) {  // a flag
             if (!v.is_boolean()) {
                 throw UsageError("config '" + path + "': '" + it.key() + "' must be true or false");
             }
@@ -93,6 +92,12 @@ int parse(CLI::App& app, const CommonOptions& common, int argc, char** argv) {
             config = a.substr(9);
         }
     }
+    // A flag given on the command line overrides the same key from the config file.
+    for (CLI::Option* opt : app.get_options()) {
+        if (!opt->get_positional() && opt->get_expected_max() <= 1) {
+            opt->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+        }
+    }
     try {
         if (!config.empty()) {
             args = config_args(app, config);
@@ -116,7 +121,7 @@ int parse(CLI::App& app, const CommonOptions& common, int argc, char** argv) {
                 continue;
             }
             const auto results = opt->results();
-            if (opt->get_type_size() == 0) {
+            if (opt->get_expected_max() == 0) {
                 j[key] = opt->count() > 0;
             } else if (!results.empty()) {
                 j[key] = results.back();

@@ -4,6 +4,7 @@
 
 #include "../common/cli.h"
 #include "../common/model_io.h"
+#include "geomesh/core/error.h"
 
 using namespace geomesh;
 using namespace geomesh::tools;
@@ -30,11 +31,18 @@ int main(int argc, char** argv) {
     return run_tool("gm-convert", [&]() {
         const std::string in_fmt = !input_format.empty() ? input_format : (inputs.size() == 1 && inputs[0] == "-" ? format : "");
         const std::string out_fmt = !output_format.empty() ? output_format : (output == "-" ? format : "");
-        if (!out_fmt.empty() && !can_write(parse_format(out_fmt))) {
-            throw UsageError("cannot write format " + out_fmt);
-        }
-        if (output != "-" && out_fmt.empty()) {
-            format_from_path(output);  // fail on an unknown extension before reading
+        // Fail on an unknown output format before reading anything.
+        try {
+            if (!out_fmt.empty()) {
+                parse_format(out_fmt);
+            } else if (output != "-") {
+                format_from_path(output);
+            }
+            if (!in_fmt.empty()) {
+                parse_format(in_fmt);
+            }
+        } catch (const InvalidInput& e) {
+            throw UsageError(e.what());
         }
         nlohmann::json repairs;
         Model model = read_input(inputs, in_fmt, strict, common, &repairs);

@@ -81,22 +81,31 @@ RawModel parse_obj(std::istream& in, const std::string& source) {
                     raw.patches.push_back(RawPatch{id, kv.count("name") ? kv["name"] : ""});
                 }
                 cur_patch = it->second;
+            } else if (c.rfind("geomesh model ", 0) == 0) {
+                auto kv = parse_kv(c.substr(14));
+                raw.meta.name = kv["name"];
+                if (kv.count("units")) raw.meta.units = kv["units"];
+                if (kv.count("zpositive")) raw.meta.z_positive_down = kv["zpositive"] == "depth";
+                if (kv.count("crs")) raw.meta.crs = kv["crs"] == "-" ? "" : kv["crs"];
             } else if (c.rfind("geomesh region ", 0) == 0) {
                 auto kv = parse_kv(c.substr(15));
                 Region reg;
                 reg.id = static_cast<int>(detail::parse_int(kv["id"], r, "region id", 0, 1 << 30));
                 reg.name = kv["name"];
                 reg.is_universe = kv["universe"] == "1";
-                for (const char* side : {"front", "back"}) {
-                    std::string list = kv[side];
-                    for (std::string_view t : detail::split(list, true)) {
-                        const int pid = static_cast<int>(detail::parse_int(t, r, "patch id", 0, 1 << 30));
-                        auto it = patch_index.find(pid);
-                        if (it == patch_index.end()) {
-                            r.fail("region names unknown patch " + std::to_string(pid));
-                        }
-                        reg.sides.push_back(RegionSide{it->second, side[0] == 'f'});
+                // sides=f12,b3: patch 12 seen from its front, patch 3 from its back
+                const std::string list = kv["sides"];
+                for (std::string_view t : detail::split(list, true)) {
+                    if (t.size() < 2 || (t[0] != 'f' && t[0] != 'b')) {
+                        r.fail("bad region side '" + std::string(t) + "'");
                     }
+                    const int pid = static_cast<int>(
+                        detail::parse_int(t.substr(1), r, "patch id", 0, 1 << 30));
+                    auto it = patch_index.find(pid);
+                    if (it == patch_index.end()) {
+                        r.fail("region names unknown patch " + std::to_string(pid));
+                    }
+                    reg.sides.push_back(RegionSide{it->second, t[0] == 'f'});
                 }
                 raw.regions.push_back(std::move(reg));
             }
@@ -162,7 +171,10 @@ RawModel parse_obj(std::istream& in, const std::string& source) {
 void write_obj(const Model& model, std::ostream& out) {
     const NodeNumbering nodes = number_nodes(model);
     std::string buf;
-    buf += "# geomesh model name=" + model.meta.name + "\n";
+    buf += "# geomesh model units=" + detail::sanitize_name(model.meta.units) +
+           " zpositive=" + (model.meta.z_positive_down ? "depth" : "elevation") +
+           " crs=" + (model.meta.crs.empty() ? "-" : detail::sanitize_name(model.meta.crs)) +
+           " name=" + model.meta.name + "\n";
     for (const Vec3& p : nodes.points) {
         buf += "v ";
         detail::append_double(buf, p[0]);
@@ -196,13 +208,13 @@ void write_obj(const Model& model, std::ostream& out) {
         }
     }
     for (const Region& reg : model.regions) {
-        std::string front, back;
+        std::string sides;
         for (const RegionSide& side : reg.sides) {
-            std::string& list = side.front ? front : back;
-            list += (list.empty() ? "" : ",") + std::to_string(side.patch);
+            sides += (sides.empty() ? "" : ",") + std::string(side.front ? "f" : "b") +
+                     std::to_string(side.patch);
         }
         buf += "# geomesh region id=" + std::to_string(reg.id) +
-               " universe=" + (reg.is_universe ? "1" : "0") + " front=" + front + " back=" + back +
+               " universe=" + (reg.is_universe ? "1" : "0") + " sides=" + sides +
                " name=" + reg.name + "\n";
     }
     out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
