@@ -120,7 +120,9 @@ std::string histogram_svg(const Distribution& d,
             max_percent = std::max(max_percent, 100.0 * double(b) / double(d.count));
         }
     }
-    const auto [y_max, y_step] = percent_axis(max_percent);
+    const auto axis = percent_axis(max_percent);
+    const double y_max = axis.first;
+    const double y_step = axis.second;
     auto y_of = [&](double percent) { return kTop + kPlotH - percent / y_max * kPlotH; };
 
     std::string svg;

@@ -1,0 +1,24 @@
+# A geomesh pipeline as a Makefile: every stage is a file, so `make -j` rebuilds only what
+# changed. BIN is the directory of the gm-* tools, OUT the output directory.
+BIN ?= ../build/bin
+OUT ?= ../build/demo
+INPUTS := layered/horizons.ts layered/fault.ts
+
+all: $(OUT)/.dir $(OUT)/layered.inp $(OUT)/layered.vtu $(OUT)/layered.msh $(OUT)/layered_quality.json
+
+# 1. Separate surfaces -> one model file (names, kinds, ids kept; repairs reported).
+$(OUT)/layered.inp: $(INPUTS) | $(OUT)/.dir
+	$(BIN)/gm-convert $^ -o $@ --report $(OUT)/layered_convert.json -q
+
+# 2. Viewers and meshers.
+$(OUT)/layered.vtu $(OUT)/layered.msh: $(OUT)/layered.inp
+	$(BIN)/gm-convert $< -o $@ -q
+
+# 3. The paper's quality figures, as JSON and SVG histograms.
+$(OUT)/layered_quality.json: $(OUT)/layered.inp
+	$(BIN)/gm-quality $< --svg $(OUT)/svg -q > $@
+
+.PHONY: all
+
+$(OUT)/.dir:
+	mkdir -p $(OUT) && touch $@

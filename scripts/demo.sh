@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# make demo: runs the geomesh pipeline on the bundled example (examples/layered) and prints where
+# the results are. Grows with each stage.
+set -euo pipefail
+build=${1:-build}
+bin="$build/bin"
+out="$build/demo"
+mkdir -p "$out"
+make -s -C examples BIN="$(cd "$bin" && pwd)" OUT="$(mkdir -p "$out" && cd "$out" && pwd)" all
+echo
+echo "geomesh demo results in $out:"
+ls -1 "$out" | sed 's/^/  /'
+echo "Open $out/layered.vtu in ParaView (cell data: surface_id, patch, region_front/back)."
