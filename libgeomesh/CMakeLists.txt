@@ -14,10 +14,13 @@ add_library(geomesh
   src/io/obj.cpp
   src/io/off_stl_ply.cpp
   src/io/gocad.cpp
+  src/io/irap.cpp
   src/io/vtu_msh.cpp
   src/quality/quality.cpp
   src/quality/self_intersection.cpp
   src/quality/svg.cpp
+  src/sizing/sizing.cpp
+  src/remesh/remesh.cpp
 )
 add_library(geomesh::geomesh ALIAS geomesh)
 target_include_directories(geomesh

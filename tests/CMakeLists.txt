@@ -8,6 +8,7 @@ add_executable(geomesh_tests
   unit/analysis_test.cpp
   unit/io_test.cpp
   unit/gocad_test.cpp
+  unit/irap_test.cpp
   unit/quality_test.cpp
 )
 target_link_libraries(geomesh_tests PRIVATE geomesh::geomesh GTest::gtest_main geomesh_warnings

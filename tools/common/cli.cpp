@@ -35,7 +35,7 @@ std::string option_key(const CLI::Option* opt) {
 }
 
 // Arguments equivalent to the config file, to be parsed before the real ones.
-std::vector<std::string> config_args(CLI::App& app, const std::string& path) {
+std::vector<std::string> config_args(CLI::App& app, const std::string& path, CommonOptions& common) {
     std::ifstream in(path);
     if (!in) {
         throw UsageError("cannot open config '" + path + "': " + std::strerror(errno));
@@ -54,6 +54,11 @@ std::vector<std::string> config_args(CLI::App& app, const std::string& path) {
         std::string flag = it.key();
         for (char& c : flag) {
             if (c == '_') c = '-';
+        }
+        if (std::find(common.json_only_keys.begin(), common.json_only_keys.end(), it.key()) !=
+            common.json_only_keys.end()) {
+            common.json_only[it.key()] = it.value();
+            continue;
         }
         const CLI::Option* opt = app.get_option_no_throw("--" + flag);
         if (!opt || flag == "config" || flag == "print-config") {
@@ -80,8 +85,7 @@ std::vector<std::string> config_args(CLI::App& app, const std::string& path) {
 
 }  // namespace
 
-int parse(CLI::App& app, const CommonOptions& common, int argc, char** argv) {
-    (void)common;
+int parse(CLI::App& app, CommonOptions& common, int argc, char** argv) {
     std::vector<std::string> args;
     std::string config;
     for (int i = 1; i < argc; ++i) {
@@ -100,7 +104,7 @@ int parse(CLI::App& app, const CommonOptions& common, int argc, char** argv) {
     }
     try {
         if (!config.empty()) {
-            args = config_args(app, config);
+            args = config_args(app, config, common);
         }
         for (int i = 1; i < argc; ++i) args.emplace_back(argv[i]);
         std::reverse(args.begin(), args.end());  // CLI11 takes a reversed vector
@@ -128,6 +132,9 @@ int parse(CLI::App& app, const CommonOptions& common, int argc, char** argv) {
             } else {
                 j[key] = opt->get_default_str();
             }
+        }
+        for (auto it = common.json_only.begin(); it != common.json_only.end(); ++it) {
+            j[it.key()] = it.value();
         }
         std::cout << j.dump(2) << "\n";
         return kExitOk;

@@ -7,6 +7,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <variant>
 
 #include "exit_codes.h"
 
@@ -18,6 +19,8 @@ struct UsageError : std::runtime_error {
 };
 
 struct CommonOptions {
+    std::vector<std::string> json_only_keys;  ///< structured config keys with no flag
+    nlohmann::json json_only = nlohmann::json::object();  ///< their values from --config
     std::string config;
     std::string report;
     bool print_config = false;
@@ -30,7 +33,22 @@ void add_common_options(CLI::App& app, CommonOptions& common);
 
 /// Parses argv with the config file's keys applied first (defaults < config < flags).
 /// \returns -1 to go on, or an exit code (after --help, a usage error, or --print-config).
-int parse(CLI::App& app, const CommonOptions& common, int argc, char** argv);
+int parse(CLI::App& app, CommonOptions& common, int argc, char** argv);
+
+/// Adds one flag per field of a Params table (`--kebab-case-key`), bound to `p`.
+template <class P, class Table>
+void add_param_flags(CLI::App& app, P& p, const Table& table) {
+    for (const auto& f : table) {
+        std::string flag = f.key;
+        for (char& c : flag) {
+            if (c == '_') c = '-';
+        }
+        // Booleans take a value too (--check-intersections false), so a default of true can
+        // be turned off.
+        std::visit([&](auto m) { app.add_option("--" + flag, p.*m, f.help)->capture_default_str(); },
+                   f.member);
+    }
+}
 
 /// Runs `body`, mapping exceptions to exit codes and messages on stderr prefixed by the tool.
 int run_tool(const std::string& tool, const std::function<int()>& body);

@@ -52,6 +52,7 @@ void SurfaceProperties::attach(TriMesh& mesh) {
     get(patch, "f:patch");
     get(region, "f:region");
     get(edge_flags, "e:flags");
+    get(curve, "e:curve");
     get(vertex_flags, "v:flags");
     get(node, "v:node");
     get(spacing, "v:spacing");

@@ -97,7 +97,11 @@ int split_edge(Model& model, int s, EdgeHandle e, const Vec3& p) {
         // The halves keep the edge's flags; the new edges across the faces start clean.
         for (auto g : m.voh_range(v)) {
             const VertexHandle w = g.to();
-            m.property(surf.prop.edge_flags, g.edge()) = (w == va || w == vb) ? eflags : 0;
+            const bool half = w == va || w == vb;
+            m.property(surf.prop.edge_flags, g.edge()) = half ? eflags : 0;
+            if (!half) {
+                m.property(surf.prop.curve, g.edge()) = 0;
+            }
         }
         for (auto& attr : surf.vertex_attributes) {
             auto ah = surf.find_attribute(attr);
@@ -127,6 +131,7 @@ int split_face(Model& model, int s, FaceHandle f, const Vec3& p) {
     m.split_copy(f, v);
     for (auto g : m.voh_range(v)) {
         m.property(surf.prop.edge_flags, g.edge()) = 0;
+        m.property(surf.prop.curve, g.edge()) = 0;
     }
     for (auto& attr : surf.vertex_attributes) {
         auto ah = surf.find_attribute(attr);

@@ -23,7 +23,8 @@ struct FormatName {
 };
 constexpr FormatName kFormats[] = {{Format::inp, "inp"}, {Format::obj, "obj"}, {Format::off, "off"},
                                    {Format::stl, "stl"}, {Format::ply, "ply"}, {Format::ts, "ts"},
-                                   {Format::ml, "ml"},   {Format::vtu, "vtu"}, {Format::msh, "msh"}};
+                                   {Format::ml, "ml"},   {Format::gri, "gri"}, {Format::vtu, "vtu"},
+                                   {Format::msh, "msh"}};
 }  // namespace
 
 std::string_view to_string(Format format) {
@@ -46,7 +47,7 @@ Format parse_format(std::string_view name) {
         }
     }
     throw InvalidInput("unknown format '" + std::string(name) +
-                       "' (known: inp, obj, off, stl, ply, ts, ml, vtu, msh)");
+                       "' (known: inp, obj, off, stl, ply, ts, ml, gri, vtu, msh)");
 }
 
 Format format_from_path(std::string_view path) {
@@ -59,12 +60,12 @@ Format format_from_path(std::string_view path) {
         return parse_format(ext.substr(1));
     } catch (const InvalidInput&) {
         throw InvalidInput("unknown file extension '" + ext + "' of '" + std::string(path) +
-                           "' (known: .inp .obj .off .stl .ply .ts .ml .vtu .msh)");
+                           "' (known: .inp .obj .off .stl .ply .ts .ml .gri .vtu .msh)");
     }
 }
 
 bool can_read(Format f) { return f != Format::vtu && f != Format::msh; }
-bool can_write(Format) { return true; }
+bool can_write(Format f) { return f != Format::gri; }
 
 namespace {
 RawModel parse_stream(std::istream& in, Format format, const std::string& source) {
@@ -77,6 +78,7 @@ RawModel parse_stream(std::istream& in, Format format, const std::string& source
         case Format::ply: raw = parse_ply(in, source); break;
         case Format::ts:
         case Format::ml: raw = parse_gocad(in, source); break;
+        case Format::gri: raw = parse_irap(in, source); break;
         case Format::vtu:
         case Format::msh:
             throw InvalidInput("geomesh writes ." + std::string(to_string(format)) +
@@ -210,6 +212,8 @@ void write_model(const Model& model, std::ostream& out, Format format, const Wri
         case Format::ply: write_ply(model, out, options.binary); break;
         case Format::ts: write_ts(model, out); break;
         case Format::ml: write_ml(model, out); break;
+        case Format::gri:
+            throw InvalidInput("geomesh reads Irap .gri grids but does not write them");
         case Format::vtu: write_vtu(model, out); break;
         case Format::msh: write_msh(model, out); break;
     }

@@ -51,6 +51,8 @@ struct SurfaceProperties {
     OpenMesh::FPropHandleT<OpenMesh::Vec2i> region;  ///< "f:region": region on the front (normal)
                                                      ///< side [0] and the back side [1]
     OpenMesh::EPropHandleT<std::uint8_t> edge_flags;    ///< "e:flags": EdgeFlag bits
+    OpenMesh::EPropHandleT<int> curve;          ///< "e:curve": id of the feature curve the edge
+                                                ///< lies on (ids from 1; 0: none), set by stages
     OpenMesh::VPropHandleT<std::uint8_t> vertex_flags;  ///< "v:flags": VertexFlag bits
     OpenMesh::VPropHandleT<int> node;           ///< "v:node": global node id (link layer)
     OpenMesh::VPropHandleT<double> spacing;     ///< "v:spacing": requested spacing [model units]

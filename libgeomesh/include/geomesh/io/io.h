@@ -16,7 +16,7 @@
 
 namespace geomesh {
 
-enum class Format { inp, obj, off, stl, ply, ts, ml, vtu, msh };
+enum class Format { inp, obj, off, stl, ply, ts, ml, gri, vtu, msh };
 
 std::string_view to_string(Format format);
 /// Parses "inp", "obj", ...; \throws InvalidInput for an unknown name.
@@ -73,6 +73,7 @@ RawModel parse_off(std::istream& in, const std::string& source);
 RawModel parse_stl(std::istream& in, const std::string& source);
 RawModel parse_ply(std::istream& in, const std::string& source);
 RawModel parse_gocad(std::istream& in, const std::string& source);  ///< .ts and .ml
+RawModel parse_irap(std::istream& in, const std::string& source);  ///< Irap binary .gri
 
 void write_inp(const Model& model, std::ostream& out);
 void write_obj(const Model& model, std::ostream& out);

@@ -1,0 +1,6 @@
+# Benchmark programs (bench/*.sh runs them). EXCLUDE_FROM_ALL: compiling CGAL's remeshing takes
+# about a minute and 2-3 GB, so neither `make build` nor `make test` builds it; `make bench` and
+# bench/remesh.sh ask for the target explicitly.
+add_executable(bench_cgal_remesh EXCLUDE_FROM_ALL cgal_remesh.cpp)
+target_link_libraries(bench_cgal_remesh PRIVATE geomesh::geomesh CGAL::CGAL CLI11::CLI11
+  nlohmann_json::nlohmann_json geomesh_warnings geomesh_sanitize)

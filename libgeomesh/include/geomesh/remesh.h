@@ -1,0 +1,60 @@
+#pragma once
+/// \file remesh.h
+/// Surface remeshing (paper sec. 4, Algorithm 3) on non-manifold multi-surface models: edge
+/// split, collapse, swap and tangential smoothing driven by the normalised edge length against
+/// a sizing field (sizing.h). Boundaries, ridges, corners and every curve shared by several
+/// surfaces are preserved and remeshed once for all the surfaces that hold them (the link
+/// layer), so a conforming model stays conforming.
+
+#include <string>
+#include <vector>
+
+#include "geomesh/core/model.h"
+#include "geomesh/params.h"
+#include "geomesh/sizing.h"
+
+namespace geomesh {
+
+struct RemeshParams {
+    SizingParams sizing;             ///< the requested spacing (sec. 4.1)
+    double ridge_angle_deg = 45.0;   ///< (0,180): dihedral turn beyond which an edge is a ridge
+    double corner_angle_deg = 60.0;  ///< (0,180): turn of a curve beyond which a node is a corner
+    int iterations = 0;              ///< refinement/coarsening loops; 0 = from the initial
+                                     ///< lengths as in Algorithm 3 (capped at 30)
+    int smooth_iterations = 10;      ///< final loops of smoothing, split/collapse and swaps
+    double relaxation = 0.5;         ///< (0,1]: fraction of the way to the smoothed position
+    double max_normal_change_deg = 30.0;  ///< (0,90]: largest turn of a face normal that a
+                                          ///< collapse, swap or move may cause
+    bool check_intersections = true;  ///< refuse collapses that would make the surfaces
+                                      ///< intersect (triangle search tree, exact predicates)
+};
+void validate(const RemeshParams& params);
+
+/// JSON/CLI keys of RemeshParams (the sizing keys included).
+const std::vector<ParamField<RemeshParams>>& remesh_fields();
+nlohmann::ordered_json to_json(const RemeshParams& p);
+/// \throws InvalidInput for an unknown key or a wrong type.
+void remesh_from_json(RemeshParams& p, const nlohmann::json& j);
+
+struct RemeshReport {
+    std::size_t input_triangles = 0, output_triangles = 0;
+    int iterations = 0;
+    std::size_t splits = 0, collapses = 0, flips = 0, moves = 0;
+    std::size_t refused_collapses = 0;  ///< by topology, geometry or intersection checks
+    std::size_t refused_by_intersection = 0;
+    std::size_t feature_edges = 0, corners = 0, curves = 0;
+    double max_spacing_ratio = 1.0;  ///< largest spacing ratio between neighbours (gradation)
+    double hausdorff = 0.0;          ///< [model units] symmetric, sampled at nodes and centroids
+    double seconds_setup = 0.0, seconds_refine = 0.0, seconds_optimise = 0.0,
+           seconds_total = 0.0;
+    std::vector<std::string> warnings;
+};
+
+/// Remeshes every surface of `model` in place. \throws InvalidInput for bad parameters.
+RemeshReport remesh(Model& model, const RemeshParams& params);
+
+/// Largest distance between the two models' surfaces, sampled at the nodes and face centroids
+/// of each, both ways [model units].
+double hausdorff_distance(const Model& a, const Model& b);
+
+}  // namespace geomesh

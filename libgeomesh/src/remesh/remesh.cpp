@@ -1,0 +1,860 @@
+// Surface remeshing, paper sec. 4 and Algorithm 3. See remesh.h.
+//
+// The working model is changed only through topology_ops (so linked nodes and shared curves
+// change in every surface at once). A copy of the input is the reference geometry: new and
+// moved nodes are projected back onto it, interior nodes onto their surface's triangles, curve
+// nodes onto the reference polyline of their own curve.
+
+#include "geomesh/remesh.h"
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <queue>
+#include <set>
+
+#include "geomesh/core/analysis.h"
+#include "geomesh/core/checks.h"
+#include "geomesh/core/error.h"
+#include "geomesh/core/predicates.h"
+#include "geomesh/core/spatial_index.h"
+#include "geomesh/core/topology_ops.h"
+
+namespace geomesh {
+
+// ---------------------------------------------------------------------------------------------
+// Parameters
+
+void validate(const RemeshParams& p) {
+    validate(p.sizing);
+    FeatureParams fp;
+    fp.ridge_angle_deg = p.ridge_angle_deg;
+    fp.corner_angle_deg = p.corner_angle_deg;
+    validate(fp);
+    if (p.iterations < 0 || p.iterations > 1000) {
+        throw InvalidInput("iterations must be in [0, 1000]");
+    }
+    if (p.smooth_iterations < 0 || p.smooth_iterations > 1000) {
+        throw InvalidInput("smooth_iterations must be in [0, 1000]");
+    }
+    if (!(p.relaxation > 0.0 && p.relaxation <= 1.0)) {
+        throw InvalidInput("relaxation must be in (0, 1]");
+    }
+    if (!(p.max_normal_change_deg > 0.0 && p.max_normal_change_deg <= 90.0)) {
+        throw InvalidInput("max_normal_change_deg must be in (0, 90]");
+    }
+}
+
+const std::vector<ParamField<RemeshParams>>& remesh_fields() {
+    static const std::vector<ParamField<RemeshParams>> kFields = {
+        {"ridge_angle_deg", &RemeshParams::ridge_angle_deg,
+         "dihedral turn beyond which an edge is a ridge [deg]"},
+        {"corner_angle_deg", &RemeshParams::corner_angle_deg,
+         "turn of a curve beyond which a node is a corner [deg]"},
+        {"iterations", &RemeshParams::iterations,
+         "refinement/coarsening loops; 0 = from the initial edge lengths (Algorithm 3)"},
+        {"smooth_iterations", &RemeshParams::smooth_iterations,
+         "final loops of smoothing, split/collapse and swaps"},
+        {"relaxation", &RemeshParams::relaxation, "fraction of the way to the smoothed position"},
+        {"max_normal_change_deg", &RemeshParams::max_normal_change_deg,
+         "largest face-normal turn an operation may cause [deg]"},
+        {"check_intersections", &RemeshParams::check_intersections,
+         "refuse collapses that make surfaces intersect"},
+    };
+    return kFields;
+}
+
+nlohmann::ordered_json to_json(const RemeshParams& p) {
+    nlohmann::ordered_json j = to_json(p.sizing);
+    const nlohmann::ordered_json own = params_to_json(p, remesh_fields());
+    for (auto it = own.begin(); it != own.end(); ++it) {
+        j[it.key()] = it.value();
+    }
+    return j;
+}
+
+void remesh_from_json(RemeshParams& p, const nlohmann::json& j) {
+    std::vector<std::string> sizing_keys = {"surface_spacing", "sources"};
+    for (const auto& f : sizing_fields()) sizing_keys.emplace_back(f.key);
+    std::vector<std::string> remesh_keys;
+    for (const auto& f : remesh_fields()) remesh_keys.emplace_back(f.key);
+    sizing_from_json(p.sizing, j, remesh_keys);
+    params_from_json(p, remesh_fields(), j, sizing_keys);
+}
+
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Triangle = K::Triangle_3;
+using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
+
+constexpr double kHi = std::numbers::sqrt2;      // split above
+constexpr double kLo = 1.0 / std::numbers::sqrt2;  // collapse below
+constexpr std::uint8_t kFeature = kEdgeRidge | kEdgeCurve | kEdgeBoundary;
+
+K::Point_3 P(const Vec3& v) { return K::Point_3(v[0], v[1], v[2]); }
+Vec3 V(const K::Point_3& p) { return Vec3(p.x(), p.y(), p.z()); }
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
+    const Vec3 ab = b - a;
+    const double l2 = ab.sqrnorm();
+    const double t = l2 > 0.0 ? std::clamp(OpenMesh::dot(p - a, ab) / l2, 0.0, 1.0) : 0.0;
+    return a + t * ab;
+}
+
+double min_angle_deg(const Vec3& a, const Vec3& b, const Vec3& c) {
+    auto angle = [](const Vec3& o, const Vec3& p, const Vec3& q) {
+        const Vec3 u = p - o, v = q - o;
+        return std::atan2(OpenMesh::cross(u, v).norm(), OpenMesh::dot(u, v));
+    };
+    const double m = std::min({angle(a, b, c), angle(b, c, a), angle(c, a, b)});
+    return m * 180.0 / std::numbers::pi;
+}
+
+Vec3 unit_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
+    Vec3 n = OpenMesh::cross(b - a, c - a);
+    const double l = n.norm();
+    return l > 0.0 ? n / l : n;
+}
+
+// The input geometry, kept for projection and the Hausdorff distance.
+class Reference {
+public:
+    Reference(const Model& m, const std::map<std::uint64_t, int>& curve_of_pair) {
+        trees_.resize(m.surfaces.size());
+        tris_.resize(m.surfaces.size());
+        double total = 0.0;
+        std::size_t n = 0;
+        for (std::size_t si = 0; si < m.surfaces.size(); ++si) {
+            const Surface& s = m.surfaces[si];
+            for (auto f : s.mesh.faces()) {
+                auto it = s.mesh.cfv_iter(f);
+                const Vec3 a = s.mesh.point(*it), b = s.mesh.point(*++it), c = s.mesh.point(*++it);
+                if (!collinear(a, b, c)) {
+                    tris_[si].emplace_back(P(a), P(b), P(c));
+                }
+            }
+            if (!tris_[si].empty()) {
+                trees_[si] = std::make_unique<Tree>(tris_[si].begin(), tris_[si].end());
+                trees_[si]->accelerate_distance_queries();
+            }
+            for (auto e : s.mesh.edges()) {
+                auto h = s.mesh.halfedge_handle(e, 0);
+                const int a = s.mesh.property(s.prop.node, s.mesh.from_vertex_handle(h));
+                const int b = s.mesh.property(s.prop.node, s.mesh.to_vertex_handle(h));
+                auto c = curve_of_pair.find(NodePair::make(a, b).key());
+                if (c != curve_of_pair.end() && seen_.insert(NodePair::make(a, b).key()).second) {
+                    segs_.push_back(Seg{s.mesh.point(s.mesh.from_vertex_handle(h)),
+                                        s.mesh.point(s.mesh.to_vertex_handle(h)), c->second});
+                    total += s.mesh.calc_edge_length(e);
+                    ++n;
+                }
+            }
+        }
+        seg_cell_ = n ? std::max(1e-12, 2.0 * total / static_cast<double>(n)) : 1.0;
+        seg_index_ = std::make_unique<BoxIndex>(seg_cell_);
+        for (std::size_t i = 0; i < segs_.size(); ++i) {
+            Box3 b;
+            b.extend(segs_[i].a);
+            b.extend(segs_[i].b);
+            seg_index_->insert(i, b);
+        }
+    }
+
+    Vec3 onto_surface(int s, const Vec3& p) const {
+        const auto& tree = trees_[static_cast<std::size_t>(s)];
+        return tree ? V(tree->closest_point(P(p))) : p;
+    }
+
+    double distance_to_surface(int s, const Vec3& p) const {
+        const auto& tree = trees_[static_cast<std::size_t>(s)];
+        return tree ? std::sqrt(CGAL::to_double(tree->squared_distance(P(p)))) : 0.0;
+    }
+
+    // Closest point on the reference polyline of curve `curve`; `p` itself when none is near.
+    Vec3 onto_curve(int curve, const Vec3& p, double radius) const {
+        double r = std::max(radius, seg_cell_);
+        for (int tries = 0; tries < 6; ++tries, r *= 4.0) {
+            Box3 q;
+            q.extend(p);
+            q.inflate(r);
+            double best = std::numeric_limits<double>::infinity();
+            Vec3 out = p;
+            for (std::uint64_t id : seg_index_->query(q)) {
+                const Seg& sg = segs_[id];
+                if (sg.curve != curve) continue;
+                const Vec3 c = closest_on_segment(p, sg.a, sg.b);
+                const double d = (c - p).sqrnorm();
+                if (d < best) {
+                    best = d;
+                    out = c;
+                }
+            }
+            if (std::isfinite(best)) return out;
+        }
+        return p;
+    }
+
+private:
+    struct Seg {
+        Vec3 a, b;
+        int curve;
+    };
+    std::vector<std::vector<Triangle>> tris_;
+    std::vector<std::unique_ptr<Tree>> trees_;
+    std::vector<Seg> segs_;
+    std::set<std::uint64_t> seen_;
+    double seg_cell_ = 1.0;
+    std::unique_ptr<BoxIndex> seg_index_;
+};
+
+// Chains every feature edge of the model (by node pair) into curves between corners and sets
+// `e:curve` on every surface; corners get kVertexCorner in every surface holding them.
+std::map<std::uint64_t, int> assign_curves(Model& m, std::size_t* n_curves) {
+    std::map<std::uint64_t, int> curve_of;  // ordered: deterministic ids
+    std::map<int, std::vector<std::uint64_t>> at_node;
+    std::set<int> corner;
+    for (const Surface& s : m.surfaces) {
+        for (auto e : s.mesh.edges()) {
+            if (!(s.mesh.property(s.prop.edge_flags, e) & kFeature)) continue;
+            auto h = s.mesh.halfedge_handle(e, 0);
+            const NodePair p = NodePair::make(s.mesh.property(s.prop.node, s.mesh.from_vertex_handle(h)),
+                                              s.mesh.property(s.prop.node, s.mesh.to_vertex_handle(h)));
+            if (curve_of.emplace(p.key(), 0).second) {
+                at_node[p.a].push_back(p.key());
+                at_node[p.b].push_back(p.key());
+            }
+        }
+        for (auto v : s.mesh.vertices()) {
+            if (s.mesh.property(s.prop.vertex_flags, v) & (kVertexCorner | kVertexLocked)) {
+                corner.insert(s.mesh.property(s.prop.node, v));
+            }
+        }
+    }
+    for (const auto& [node, keys] : at_node) {
+        if (keys.size() != 2) corner.insert(node);
+    }
+    int next = 1;
+    auto walk = [&](int start, std::uint64_t first) {
+        const int id = next++;
+        int node = start;
+        std::uint64_t key = first;
+        while (curve_of[key] == 0) {
+            curve_of[key] = id;
+            const NodePair p{static_cast<int>(key >> 32), static_cast<int>(key & 0xffffffffu)};
+            node = p.a == node ? p.b : p.a;
+            if (corner.count(node)) break;
+            const auto& inc = at_node[node];
+            key = inc[0] == key ? inc[1] : inc[0];
+        }
+    };
+    for (int c : corner) {
+        auto it = at_node.find(c);
+        if (it == at_node.end()) continue;
+        std::vector<std::uint64_t> keys = it->second;
+        std::sort(keys.begin(), keys.end());
+        for (std::uint64_t k : keys) {
+            if (curve_of[k] == 0) walk(c, k);
+        }
+    }
+    for (auto& [key, id] : curve_of) {  // closed loops without corners
+        if (id == 0) walk(static_cast<int>(key >> 32), key);
+    }
+    *n_curves = static_cast<std::size_t>(next - 1);
+    for (Surface& s : m.surfaces) {
+        for (auto e : s.mesh.edges()) {
+            auto h = s.mesh.halfedge_handle(e, 0);
+            const NodePair p = NodePair::make(s.mesh.property(s.prop.node, s.mesh.from_vertex_handle(h)),
+                                              s.mesh.property(s.prop.node, s.mesh.to_vertex_handle(h)));
+            auto it = curve_of.find(p.key());
+            s.mesh.property(s.prop.curve, e) = it == curve_of.end() ? 0 : it->second;
+        }
+        for (auto v : s.mesh.vertices()) {
+            if (corner.count(s.mesh.property(s.prop.node, v))) {
+                s.mesh.property(s.prop.vertex_flags, v) |= kVertexCorner;
+            }
+        }
+    }
+    return curve_of;
+}
+
+class Remesher {
+public:
+    Remesher(Model& m, const RemeshParams& p, RemeshReport& rep)
+        : m_(m), p_(p), rep_(rep), field_(p.sizing, m), cos_normal_(std::cos(p.max_normal_change_deg * std::numbers::pi / 180.0)) {}
+
+    void run() {
+        const auto t0 = std::chrono::steady_clock::now();
+        FeatureParams fp;
+        fp.ridge_angle_deg = p_.ridge_angle_deg;
+        fp.corner_angle_deg = p_.corner_angle_deg;
+        const FeatureReport fr = detect_features(m_, fp);
+        rep_.feature_edges = fr.boundary_edges + fr.ridge_edges + fr.shared_edges;
+        std::size_t n_curves = 0;
+        const auto curve_of = assign_curves(m_, &n_curves);
+        rep_.curves = n_curves;
+        for (const Surface& s : m_.surfaces) {
+            for (auto v : s.mesh.vertices()) {
+                rep_.corners += (s.mesh.property(s.prop.vertex_flags, v) & kVertexCorner) != 0;
+            }
+        }
+        if (field_.uses_curvature()) {
+            for (std::size_t si = 0; si < m_.surfaces.size(); ++si) {
+                compute_curvature(m_, static_cast<int>(si));
+            }
+        }
+        ref_ = std::make_unique<Reference>(m_, curve_of);
+        refresh_spacing();
+        rebuild_index();
+        int n_iter = p_.iterations;
+        if (n_iter == 0) {
+            double max_l = 0.0, min_l = std::numeric_limits<double>::infinity();
+            for_each_edge([&](int s, EdgeHandle e) {
+                const double l = nlen(s, e);
+                max_l = std::max(max_l, l);
+                min_l = std::min(min_l, l);
+            });
+            // Algorithm 3, line 5.
+            n_iter = static_cast<int>(std::max(max_l / kHi, std::isfinite(min_l) ? min_l * kHi : 0.0)) + 1;
+            n_iter = std::clamp(n_iter, 3, 30);
+        }
+        rep_.seconds_setup = seconds_since(t0);
+
+        const auto t1 = std::chrono::steady_clock::now();
+        for (int it = 0; it < n_iter; ++it) {
+            const std::size_t before = rep_.splits + rep_.collapses;
+            split_pass();
+            collapse_pass();
+            flip_pass(false);
+            smooth_pass();
+            next_iteration();
+            ++rep_.iterations;
+            if (rep_.splits + rep_.collapses == before && it >= 2) break;
+        }
+        rep_.seconds_refine = seconds_since(t1);
+        const auto t2 = std::chrono::steady_clock::now();
+        for (int it = 0; it < p_.smooth_iterations; ++it) {
+            smooth_pass();
+            split_pass();
+            collapse_pass();
+            flip_pass(true);
+            next_iteration();
+        }
+        rep_.seconds_optimise = seconds_since(t2);
+    }
+
+private:
+    // -- helpers ---------------------------------------------------------------------------
+    Surface& S(int s) { return m_.surfaces[static_cast<std::size_t>(s)]; }
+    int node(int s, VertexHandle v) { return S(s).mesh.property(S(s).prop.node, v); }
+    std::uint8_t vflags(int s, VertexHandle v) { return S(s).mesh.property(S(s).prop.vertex_flags, v); }
+    bool is_corner(int s, VertexHandle v) { return vflags(s, v) & (kVertexCorner | kVertexLocked); }
+    bool is_feature_vertex(int s, VertexHandle v) {
+        // A node linked to another surface lies on a shared curve even when this surface's
+        // edges there are not flagged (e.g. a touching point): treat it as a feature.
+        return (vflags(s, v) & kVertexRidge) || m_.links.is_linked(node(s, v));
+    }
+    int curve(int s, EdgeHandle e) { return S(s).mesh.property(S(s).prop.curve, e); }
+    bool is_feature_edge(int s, EdgeHandle e) { return S(s).mesh.property(S(s).prop.edge_flags, e) & kFeature; }
+
+    template <class F>
+    void for_each_edge(F f) {
+        for (std::size_t si = 0; si < m_.surfaces.size(); ++si) {
+            for (auto e : S(static_cast<int>(si)).mesh.edges()) f(static_cast<int>(si), EdgeHandle(e));
+        }
+    }
+
+    double spacing(int s, VertexHandle v) { return S(s).mesh.property(S(s).prop.spacing, v); }
+
+    double nlen(int s, EdgeHandle e) {
+        const TriMesh& mesh = S(s).mesh;
+        auto h = mesh.halfedge_handle(e, 0);
+        const VertexHandle a = mesh.from_vertex_handle(h), b = mesh.to_vertex_handle(h);
+        const double h_ab = 0.5 * (spacing(s, a) + spacing(s, b));
+        return (mesh.point(a) - mesh.point(b)).norm() / h_ab;
+    }
+
+    void refresh_spacing() {
+        rep_.max_spacing_ratio =
+            assign_spacing(m_, field_, p_.sizing.gradation, p_.sizing.gradation_passes);
+    }
+
+    void rebuild_index() {
+        double total = 0.0;
+        std::size_t n = 0;
+        for (const Surface& s : m_.surfaces) {
+            for (auto v : s.mesh.vertices()) {
+                total += s.mesh.property(s.prop.spacing, v);
+                ++n;
+            }
+        }
+        index_ = std::make_unique<BoxIndex>(n ? std::max(1e-12, 1.5 * total / static_cast<double>(n)) : 1.0);
+        for (std::size_t si = 0; si < m_.surfaces.size(); ++si) {
+            const TriMesh& mesh = m_.surfaces[si].mesh;
+            for (auto f : mesh.faces()) index_->insert(face_key(static_cast<int>(si), f), face_box(mesh, f));
+        }
+    }
+
+    void touch_node(int nd) {
+        for (const NodeRef& r : m_.links.occurrences(nd)) {
+            const TriMesh& mesh = S(r.surface).mesh;
+            for (auto f : mesh.vf_range(r.vertex)) index_->update(face_key(r.surface, f), face_box(mesh, f));
+        }
+    }
+
+    void next_iteration() {
+        m_.garbage_collection();
+        refresh_spacing();
+        rebuild_index();
+    }
+
+    Vec3 project(int s, VertexHandle v_or_invalid, EdgeHandle on_edge, const Vec3& p, double radius) {
+        // On a feature edge (or at a feature vertex): onto the reference curve; else the surface.
+        int c = 0;
+        if (on_edge.is_valid()) {
+            c = curve(s, on_edge);
+        } else if (v_or_invalid.is_valid()) {
+            for (auto h : S(s).mesh.voh_range(v_or_invalid)) {
+                if (is_feature_edge(s, h.edge()) && curve(s, h.edge()) > 0) {
+                    c = curve(s, h.edge());
+                    break;
+                }
+            }
+        }
+        if (c > 0) return ref_->onto_curve(c, p, radius);
+        return ref_->onto_surface(s, p);
+    }
+
+    // -- split -----------------------------------------------------------------------------
+    void split_pass() {
+        using Item = std::tuple<double, int, int>;  // normalised length, surface, edge
+        std::priority_queue<Item> queue;
+        for_each_edge([&](int s, EdgeHandle e) {
+            const double l = nlen(s, e);
+            if (l > kHi) queue.emplace(l, s, e.idx());
+        });
+        std::size_t guard = 0;
+        while (!queue.empty() && guard++ < 20'000'000) {
+            auto [l0, s, ei] = queue.top();
+            queue.pop();
+            const EdgeHandle e(ei);
+            TriMesh& mesh = S(s).mesh;
+            if (mesh.status(e).deleted()) continue;
+            const double l = nlen(s, e);
+            if (l <= kHi) continue;
+            if (std::abs(l - l0) > 1e-12 * l0) {  // the edge changed since it was queued
+                queue.emplace(l, s, ei);
+                continue;
+            }
+            auto h = mesh.halfedge_handle(e, 0);
+            const Vec3 a = mesh.point(mesh.from_vertex_handle(h)), b = mesh.point(mesh.to_vertex_handle(h));
+            const Vec3 mid = 0.5 * (a + b);
+            Vec3 p = project(s, VertexHandle(), e, mid, 0.5 * (a - b).norm());
+            if ((p - mid).norm() > 0.25 * (a - b).norm()) p = mid;  // projection went astray
+            const int nd = split_edge(m_, s, e, p);
+            ++rep_.splits;
+            for (const NodeRef& r : m_.links.occurrences(nd)) {
+                const TriMesh& mm = S(r.surface).mesh;
+                for (auto f : mm.vf_range(r.vertex)) index_->update(face_key(r.surface, f), face_box(mm, f));
+                for (auto g : mm.voh_range(r.vertex)) {
+                    const double lg = nlen(r.surface, g.edge());
+                    if (lg > kHi) queue.emplace(lg, r.surface, g.edge().idx());
+                }
+            }
+        }
+    }
+
+    // -- collapse --------------------------------------------------------------------------
+    struct Candidate {
+        HalfedgeHandle h;  // from-node disappears
+        Vec3 pos;
+    };
+
+    // Faces around the nodes `a` and `b` (all surfaces), each once.
+    std::vector<std::pair<int, FaceHandle>> faces_around(int a, int b) {
+        std::vector<std::pair<int, FaceHandle>> out;
+        std::set<std::uint64_t> seen;
+        for (int nd : {a, b}) {
+            for (const NodeRef& r : m_.links.occurrences(nd)) {
+                for (auto f : S(r.surface).mesh.vf_range(r.vertex)) {
+                    if (seen.insert(face_key(r.surface, f)).second) out.emplace_back(r.surface, f);
+                }
+            }
+        }
+        return out;
+    }
+
+    // Quality after merging nodes a, b at pos: the smallest angle of the surviving faces, or
+    // -1 when the result is invalid (flipped or degenerate face, edge too long, intersection).
+    double evaluate_collapse(int a, int b, const Vec3& pos, double h_target) {
+        double worst = 180.0;
+        const auto faces = faces_around(a, b);
+        std::vector<std::array<Vec3, 3>> new_tris;
+        std::vector<std::array<int, 3>> new_nodes;
+        for (const auto& [s, f] : faces) {
+            const TriMesh& mesh = S(s).mesh;
+            std::array<Vec3, 3> q, o;
+            std::array<int, 3> nn;
+            int k = 0, hits = 0;
+            for (auto v : mesh.fv_range(f)) {
+                const int n = node(s, v);
+                o[static_cast<std::size_t>(k)] = mesh.point(v);
+                if (n == a || n == b) {
+                    q[static_cast<std::size_t>(k)] = pos;
+                    nn[static_cast<std::size_t>(k)] = b;
+                    ++hits;
+                } else {
+                    q[static_cast<std::size_t>(k)] = mesh.point(v);
+                    nn[static_cast<std::size_t>(k)] = n;
+                }
+                ++k;
+            }
+            if (hits >= 2) continue;  // the face disappears
+            const Vec3 n_old = unit_normal(o[0], o[1], o[2]);
+            const Vec3 n_new = unit_normal(q[0], q[1], q[2]);
+            if (n_new.sqrnorm() == 0.0 || OpenMesh::dot(n_old, n_new) < cos_normal_) return -1.0;
+            for (int i = 0; i < 3; ++i) {
+                if (nn[static_cast<std::size_t>(i)] == b) {
+                    for (int j = 0; j < 3; ++j) {
+                        if (j != i && (q[static_cast<std::size_t>(j)] - pos).norm() > kHi * h_target) return -1.0;
+                    }
+                }
+            }
+            worst = std::min(worst, min_angle_deg(q[0], q[1], q[2]));
+            new_tris.push_back(q);
+            new_nodes.push_back(nn);
+        }
+        if (worst < 1e-3) return -1.0;
+        if (p_.check_intersections && intersects(new_tris, new_nodes, a, b)) {
+            ++rep_.refused_by_intersection;
+            return -1.0;
+        }
+        return worst;
+    }
+
+    // Whether any of the new triangles would intersect a face of the model that is not part
+    // of the changed neighbourhood.
+    bool intersects(const std::vector<std::array<Vec3, 3>>& tris, const std::vector<std::array<int, 3>>& nodes,
+                    int a, int b) {
+        for (std::size_t t = 0; t < tris.size(); ++t) {
+            Box3 box;
+            for (const Vec3& q : tris[t]) box.extend(q);
+            for (std::uint64_t id : index_->query(box)) {
+                const int s = static_cast<int>(id >> 32);
+                const FaceHandle f(static_cast<int>(id & 0xffffffffu));
+                const TriMesh& mesh = S(s).mesh;
+                if (mesh.status(f).deleted()) continue;
+                std::array<Vec3, 3> o;
+                std::array<int, 3> on;
+                int k = 0;
+                bool around = false;
+                for (auto v : mesh.fv_range(f)) {
+                    on[static_cast<std::size_t>(k)] = node(s, v);
+                    o[static_cast<std::size_t>(k)] = mesh.point(v);
+                    around = around || on[static_cast<std::size_t>(k)] == a || on[static_cast<std::size_t>(k)] == b;
+                    ++k;
+                }
+                if (around) continue;  // a face being changed: checked as a new triangle
+                int shared = 0, si = -1, sj = -1;
+                for (int i = 0; i < 3; ++i) {
+                    for (int j = 0; j < 3; ++j) {
+                        if (nodes[t][static_cast<std::size_t>(i)] == on[static_cast<std::size_t>(j)]) {
+                            ++shared;
+                            si = i;
+                            sj = j;
+                        }
+                    }
+                }
+                if (shared >= 2) continue;
+                if (collinear(o[0], o[1], o[2]) || collinear(tris[t][0], tris[t][1], tris[t][2])) continue;
+                if (shared == 0) {
+                    if (triangles_intersect(tris[t][0], tris[t][1], tris[t][2], o[0], o[1], o[2])) return true;
+                } else {
+                    // Sharing one node: they intersect iff an edge opposite the shared node
+                    // crosses the other triangle.
+                    const Vec3& p0 = tris[t][static_cast<std::size_t>((si + 1) % 3)];
+                    const Vec3& p1 = tris[t][static_cast<std::size_t>((si + 2) % 3)];
+                    const Vec3& q0 = o[static_cast<std::size_t>((sj + 1) % 3)];
+                    const Vec3& q1 = o[static_cast<std::size_t>((sj + 2) % 3)];
+                    if (segment_intersects_triangle(p0, p1, o[0], o[1], o[2]) ||
+                        segment_intersects_triangle(q0, q1, tris[t][0], tris[t][1], tris[t][2])) {
+                        return true;
+                    }
+                }
+            }
+        }
+        return false;
+    }
+
+    bool try_collapse(int s, EdgeHandle e) {
+        TriMesh& mesh = S(s).mesh;
+        const HalfedgeHandle h0 = mesh.halfedge_handle(e, 0), h1 = mesh.halfedge_handle(e, 1);
+        const VertexHandle va = mesh.from_vertex_handle(h0), vb = mesh.to_vertex_handle(h0);
+        const bool ca = is_corner(s, va), cb = is_corner(s, vb);
+        const bool fa = ca || is_feature_vertex(s, va), fb = cb || is_feature_vertex(s, vb);
+        const bool on_curve = is_feature_edge(s, e);
+        std::vector<Candidate> cand;
+        const Vec3 pa = mesh.point(va), pb = mesh.point(vb);
+        if (!fa && !fb) {
+            cand.push_back({h0, pb});
+            cand.push_back({h1, pa});
+            const Vec3 mid = ref_->onto_surface(s, 0.5 * (pa + pb));
+            cand.push_back({h0, mid});
+        } else if (!fa) {
+            cand.push_back({h0, pb});  // toward the feature node
+        } else if (!fb) {
+            cand.push_back({h1, pa});
+        } else {
+            // Both on features: only along a curve, between consecutive nodes of it.
+            if (!on_curve || curve(s, e) == 0 || (ca && cb)) return false;
+            if (ca) {
+                cand.push_back({h1, pa});
+            } else if (cb) {
+                cand.push_back({h0, pb});
+            } else {
+                cand.push_back({h0, pb});
+                cand.push_back({h1, pa});
+                cand.push_back({h0, ref_->onto_curve(curve(s, e), 0.5 * (pa + pb), (pa - pb).norm())});
+            }
+        }
+        const double h_target = 0.5 * (spacing(s, va) + spacing(s, vb));
+        double best = -1.0;
+        std::size_t best_i = 0;
+        for (std::size_t i = 0; i < cand.size(); ++i) {
+            if (!can_collapse(m_, s, cand[i].h)) continue;
+            const int from = node(s, mesh.from_vertex_handle(cand[i].h));
+            const int to = node(s, mesh.to_vertex_handle(cand[i].h));
+            const double q = evaluate_collapse(from, to, cand[i].pos, h_target);
+            if (q > best) {
+                best = q;
+                best_i = i;
+            }
+        }
+        if (best < 0.0) {
+            ++rep_.refused_collapses;
+            return false;
+        }
+        const Candidate c = cand[best_i];
+        const int to = node(s, mesh.to_vertex_handle(c.h));
+        // Faces that disappear leave the search tree.
+        const int from = node(s, mesh.from_vertex_handle(c.h));
+        for (const auto& [fs, f] : faces_around(from, to)) {
+            index_->remove(face_key(fs, f));
+        }
+        collapse_edge(m_, s, c.h, c.pos);
+        ++rep_.collapses;
+        for (const NodeRef& r : m_.links.occurrences(to)) {
+            const TriMesh& mm = S(r.surface).mesh;
+            for (auto f : mm.vf_range(r.vertex)) index_->insert(face_key(r.surface, f), face_box(mm, f));
+        }
+        return true;
+    }
+
+    void collapse_pass() {
+        std::vector<std::tuple<double, int, int>> items;
+        for_each_edge([&](int s, EdgeHandle e) {
+            const double l = nlen(s, e);
+            if (l < kLo) items.emplace_back(l, s, e.idx());
+        });
+        std::sort(items.begin(), items.end());
+        for (const auto& [l0, s, ei] : items) {
+            const EdgeHandle e(ei);
+            if (S(s).mesh.status(e).deleted()) continue;
+            if (nlen(s, e) >= kLo) continue;
+            try_collapse(s, e);
+        }
+    }
+
+    // -- flips -----------------------------------------------------------------------------
+    int valence_target(int s, VertexHandle v) {
+        return S(s).mesh.is_boundary(v) || is_feature_vertex(s, v) ? 4 : 6;
+    }
+
+    void flip_pass(bool valence) {
+        for (std::size_t si = 0; si < m_.surfaces.size(); ++si) {
+            const int s = static_cast<int>(si);
+            TriMesh& mesh = S(s).mesh;
+            for (auto e : mesh.edges()) {
+                if (!can_flip(m_, s, e)) continue;
+                auto h = mesh.halfedge_handle(e, 0);
+                const VertexHandle a = mesh.from_vertex_handle(h), b = mesh.to_vertex_handle(h);
+                const VertexHandle c = mesh.to_vertex_handle(mesh.next_halfedge_handle(h));
+                const VertexHandle d = mesh.to_vertex_handle(mesh.next_halfedge_handle(mesh.opposite_halfedge_handle(h)));
+                const Vec3 pa = mesh.point(a), pb = mesh.point(b), pc = mesh.point(c), pd = mesh.point(d);
+                // Before: (a, b, c) and (b, a, d); after: (c, d, b)... oriented as (a, d, c), (b, c, d).
+                const Vec3 n0 = unit_normal(pa, pb, pc), n1 = unit_normal(pb, pa, pd);
+                const Vec3 m0 = unit_normal(pa, pd, pc), m1 = unit_normal(pb, pc, pd);
+                if (m0.sqrnorm() == 0.0 || m1.sqrnorm() == 0.0) continue;
+                // Geometric approximation first: the new pair must stay as flat as the old one
+                // and must not turn away from it.
+                const double flat_old = OpenMesh::dot(n0, n1), flat_new = OpenMesh::dot(m0, m1);
+                const Vec3 navg = (n0 + n1).normalized();
+                if (OpenMesh::dot(m0, navg) < cos_normal_ || OpenMesh::dot(m1, navg) < cos_normal_) continue;
+                if (flat_new < std::min(flat_old, 0.985)) continue;  // ~10 degrees
+                const double q_old = std::min(min_angle_deg(pa, pb, pc), min_angle_deg(pb, pa, pd));
+                const double q_new = std::min(min_angle_deg(pa, pd, pc), min_angle_deg(pb, pc, pd));
+                bool do_flip = q_new > q_old + 1e-6 && !valence;
+                if (valence) {
+                    auto dev = [&](VertexHandle v, int delta) {
+                        const int d0 = static_cast<int>(mesh.valence(v)) + delta - valence_target(s, v);
+                        return d0 * d0;
+                    };
+                    const int before = dev(a, 0) + dev(b, 0) + dev(c, 0) + dev(d, 0);
+                    const int after = dev(a, -1) + dev(b, -1) + dev(c, 1) + dev(d, 1);
+                    do_flip = (after < before && q_new >= 0.9 * q_old) || (after <= before && q_new > q_old + 1e-6);
+                }
+                if (!do_flip) continue;
+                flip_edge(m_, s, e);
+                ++rep_.flips;
+                for (int k = 0; k < 2; ++k) {
+                    const FaceHandle f = mesh.face_handle(mesh.halfedge_handle(e, static_cast<unsigned>(k)));
+                    index_->update(face_key(s, f), face_box(mesh, f));
+                }
+            }
+        }
+    }
+
+    // -- smoothing -------------------------------------------------------------------------
+    void smooth_pass() {
+        std::set<int> done;
+        for (std::size_t si = 0; si < m_.surfaces.size(); ++si) {
+            const int s = static_cast<int>(si);
+            TriMesh& mesh = S(s).mesh;
+            for (auto v : mesh.vertices()) {
+                if (is_corner(s, v)) continue;
+                const int nd = node(s, v);
+                if (m_.links.is_linked(nd) && !done.insert(nd).second) continue;
+                const Vec3 p = mesh.point(v);
+                Vec3 target;
+                bool feature = is_feature_vertex(s, v);
+                int c = 0;
+                if (feature) {
+                    // Along the curve: halfway between the two neighbours on the same curve.
+                    std::vector<Vec3> nb;
+                    for (auto h : mesh.voh_range(v)) {
+                        if (is_feature_edge(s, h.edge()) && curve(s, h.edge()) > 0) {
+                            if (c == 0) c = curve(s, h.edge());
+                            if (curve(s, h.edge()) == c) nb.push_back(mesh.point(h.to()));
+                        }
+                    }
+                    if (nb.size() != 2) continue;
+                    target = 0.5 * (nb[0] + nb[1]);
+                } else {
+                    // Spring analogy in the tangent plane: the area-weighted centroid of the
+                    // neighbouring triangles.
+                    Vec3 acc(0.0), n(0.0);
+                    double area = 0.0;
+                    for (auto f : mesh.vf_range(v)) {
+                        auto it = mesh.cfv_iter(f);
+                        const Vec3 a = mesh.point(*it), b = mesh.point(*++it), cc = mesh.point(*++it);
+                        const Vec3 cr = OpenMesh::cross(b - a, cc - a);
+                        const double w = cr.norm();
+                        acc += w * (a + b + cc) / 3.0;
+                        area += w;
+                        n += cr;
+                    }
+                    if (area <= 0.0 || n.norm() == 0.0) continue;
+                    n.normalize();
+                    target = acc / area;
+                    target -= OpenMesh::dot(target - p, n) * n;  // stay in the tangent plane
+                }
+                Vec3 q = p + p_.relaxation * (target - p);
+                const double radius = (q - p).norm() + 1e-12;
+                q = c > 0 ? ref_->onto_curve(c, q, radius) : ref_->onto_surface(s, q);
+                if ((q - p).sqrnorm() == 0.0) continue;
+                if (!move_improves(nd, q)) continue;
+                move_node(m_, nd, q);
+                touch_node(nd);
+                ++rep_.moves;
+            }
+        }
+    }
+
+    // The move of node `nd` to q is accepted when no face turns by more than the limit and the
+    // smallest angle around the node does not get worse.
+    bool move_improves(int nd, const Vec3& q) {
+        double before = 180.0, after = 180.0;
+        for (const NodeRef& r : m_.links.occurrences(nd)) {
+            const TriMesh& mesh = S(r.surface).mesh;
+            for (auto f : mesh.vf_range(r.vertex)) {
+                std::array<Vec3, 3> o, n;
+                int k = 0;
+                for (auto w : mesh.fv_range(f)) {
+                    o[static_cast<std::size_t>(k)] = mesh.point(w);
+                    n[static_cast<std::size_t>(k)] = w == r.vertex ? q : mesh.point(w);
+                    ++k;
+                }
+                const Vec3 no = unit_normal(o[0], o[1], o[2]), nn = unit_normal(n[0], n[1], n[2]);
+                if (nn.sqrnorm() == 0.0 || (no.sqrnorm() > 0.0 && OpenMesh::dot(no, nn) < cos_normal_)) return false;
+                before = std::min(before, min_angle_deg(o[0], o[1], o[2]));
+                after = std::min(after, min_angle_deg(n[0], n[1], n[2]));
+            }
+        }
+        return after >= before - 1e-9;
+    }
+
+    Model& m_;
+    const RemeshParams& p_;
+    RemeshReport& rep_;
+    SizingField field_;
+    double cos_normal_;
+    std::unique_ptr<Reference> ref_;
+    std::unique_ptr<BoxIndex> index_;
+};
+
+}  // namespace
+
+double hausdorff_distance(const Model& a, const Model& b) {
+    auto one_way = [](const Model& from, const Model& to) {
+        std::vector<Triangle> tris;
+        for (const Surface& s : to.surfaces) {
+            for (auto f : s.mesh.faces()) {
+                auto it = s.mesh.cfv_iter(f);
+                const Vec3 p = s.mesh.point(*it), q = s.mesh.point(*++it), r = s.mesh.point(*++it);
+                if (!collinear(p, q, r)) tris.emplace_back(P(p), P(q), P(r));
+            }
+        }
+        if (tris.empty()) return 0.0;
+        Tree tree(tris.begin(), tris.end());
+        tree.accelerate_distance_queries();
+        double d = 0.0;
+        for (const Surface& s : from.surfaces) {
+            for (auto v : s.mesh.vertices()) d = std::max(d, CGAL::to_double(tree.squared_distance(P(s.mesh.point(v)))));
+            for (auto f : s.mesh.faces()) {
+                d = std::max(d, CGAL::to_double(tree.squared_distance(P(s.mesh.calc_face_centroid(f)))));
+            }
+        }
+        return std::sqrt(d);
+    };
+    return std::max(one_way(a, b), one_way(b, a));
+}
+
+RemeshReport remesh(Model& model, const RemeshParams& params) {
+    validate(params);
+    const auto t0 = std::chrono::steady_clock::now();
+    RemeshReport rep;
+    rep.input_triangles = model.face_count();
+    const Model input = model;
+    Remesher r(model, params, rep);
+    r.run();
+    model.garbage_collection();
+    GM_EXPENSIVE_CHECK(model_violations(model).empty());
+    rep.output_triangles = model.face_count();
+    rep.seconds_total = seconds_since(t0);
+    rep.hausdorff = hausdorff_distance(input, model);
+    return rep;
+}
+
+}  // namespace geomesh

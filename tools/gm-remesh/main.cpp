@@ -1,0 +1,90 @@
+// gm-remesh: remeshes every surface of a model to the requested spacing (paper sec. 4), keeping
+// boundaries, ridges, corners and shared curves, so a conforming model stays conforming.
+
+#include "../common/cli.h"
+#include "../common/model_io.h"
+#include "geomesh/core/error.h"
+#include "geomesh/quality.h"
+#include "geomesh/remesh.h"
+
+using namespace geomesh;
+using namespace geomesh::tools;
+
+int main(int argc, char** argv) {
+    CLI::App app{"gm-remesh: remesh surfaces to a spacing (uniform, per surface, curvature, "
+                 "sources, background mesh), preserving features and shared curves",
+                 "gm-remesh"};
+    CommonOptions common;
+    common.json_only_keys = {"surface_spacing", "sources"};
+    std::vector<std::string> inputs;
+    std::string output, format;
+    bool strict = false;
+    RemeshParams params;
+    app.add_option("input", inputs, "input files ('-' = stdin); several are merged")->required();
+    app.add_option("-o,--output", output, "output file ('-' = stdout)")->required();
+    app.add_option("--format", format, "format of '-' (stdin and/or stdout)");
+    app.add_flag("--strict", strict, "refuse defective input; exit 5 when warnings are raised");
+    add_param_flags(app, params.sizing, sizing_fields());
+    add_param_flags(app, params, remesh_fields());
+    add_common_options(app, common);
+    if (int rc = parse(app, common, argc, argv); rc >= 0) {
+        return rc;
+    }
+    return run_tool("gm-remesh", [&]() {
+        try {
+            sizing_from_json(params.sizing, common.json_only);
+            validate(params);
+        } catch (const InvalidInput& e) {
+            throw UsageError(e.what());
+        }
+        const std::string in_fmt = inputs.size() == 1 && inputs[0] == "-" ? format : "";
+        const std::string out_fmt = output == "-" ? format : "";
+        try {
+            if (output != "-") format_from_path(output);
+        } catch (const InvalidInput& e) {
+            throw UsageError(e.what());
+        }
+        nlohmann::json repairs;
+        Model model = read_input(inputs, in_fmt, strict, common, &repairs);
+        log(common, "gm-remesh: " + std::to_string(model.surfaces.size()) + " surfaces, " +
+                        std::to_string(model.face_count()) + " triangles");
+        const RemeshReport r = remesh(model, params);
+        write_output(model, output, out_fmt);
+        log(common, "gm-remesh: " + std::to_string(r.output_triangles) + " triangles in " +
+                        std::to_string(r.seconds_total) + " s -> " + output);
+        if (!common.report.empty()) {
+            QualityParams qp;
+            qp.spacing = params.sizing.spacing;
+            nlohmann::json j = {
+                {"tool", "gm-remesh"},
+                {"version", version()},
+                {"inputs", inputs},
+                {"output", output},
+                {"params", to_json(params)},
+                {"repairs", repairs},
+                {"remesh",
+                 {{"input_triangles", r.input_triangles},
+                  {"output_triangles", r.output_triangles},
+                  {"iterations", r.iterations},
+                  {"splits", r.splits},
+                  {"collapses", r.collapses},
+                  {"flips", r.flips},
+                  {"moves", r.moves},
+                  {"refused_collapses", r.refused_collapses},
+                  {"refused_by_intersection", r.refused_by_intersection},
+                  {"feature_edges", r.feature_edges},
+                  {"corners", r.corners},
+                  {"curves", r.curves},
+                  {"max_spacing_ratio", r.max_spacing_ratio},
+                  {"hausdorff", r.hausdorff},
+                  {"timings",
+                   {{"setup", r.seconds_setup},
+                    {"refine", r.seconds_refine},
+                    {"optimise", r.seconds_optimise},
+                    {"total", r.seconds_total}}}}},
+                {"quality", to_json(measure_quality(model, qp))}};
+            write_json(j, common.report);
+        }
+        return strict && !repairs["warnings"].empty() ? kExitWarnings : kExitOk;
+    });
+}
