@@ -5,14 +5,14 @@
 # (bench/make_big_surface.py). Both outputs are measured by the same gm-quality.
 # Usage: bench/remesh.sh BUILD_DIR   (prints Markdown tables on stdout)
 # Environment: GEOMESH_SHARED_DATA (default ../shared/data), CFM_SPACING (1000),
-#   BIG_SPACING (50: about 370k output triangles), CGAL_ITERATIONS (3), RUNS (1: median of RUNS).
+#   BIG_SPACING (60: about 310k output triangles), CGAL_ITERATIONS (3), RUNS (1: median of RUNS).
 set -euo pipefail
 build=${1:-build}
 here=$(cd "$(dirname "$0")" && pwd)
 bin=$(cd "$build/bin" && pwd)
 data=${GEOMESH_SHARED_DATA:-$here/../../shared/data}
 cfm_spacing=${CFM_SPACING:-1000}
-big_spacing=${BIG_SPACING:-50}
+big_spacing=${BIG_SPACING:-60}
 iterations=${CGAL_ITERATIONS:-3}
 runs=${RUNS:-1}
 tmp=$(mktemp -d)
@@ -83,7 +83,7 @@ def seconds(path):
             else json.load(open(path))
     except (OSError, ValueError, IndexError):
         return "-"
-    for d in (j, j.get("report") if isinstance(j.get("report"), dict) else {}):
+    for d in [j] + [j[k] for k in ("report", "remesh") if isinstance(j.get(k), dict)]:
         if isinstance(d.get("seconds"), (int, float)):
             return "%.2f" % d["seconds"]
         t = d.get("timings")
@@ -94,7 +94,7 @@ def seconds(path):
             if vals:
                 return "%.2f" % sum(vals)
     return "-"
-print("| %s | %s | %s | %s | %d | %.3f | %.3f | %.1f | %d |" % (
+print("| %s | %s | %s | %s | %d | %.3f | %.3f | %.2f | %d |" % (
     label, wall, seconds(internal), rss, o["triangles"], o["edge_length"]["share_in_band"],
     o["min_angle_deg"]["share_in_band"], o["min_angle_deg"]["min"],
     q["self_intersecting_pairs"]))
@@ -133,6 +133,15 @@ bench_case() {
   else
     echo "| CGAL isotropic_remeshing | failed | | | | | | | |"
   fi
+  # For reference: the same constraints, but CGAL may split and collapse them (the input's short
+  # border edges then no longer leave slivers), i.e. borders kept in place but resampled.
+  if timed "$case_id.cgalr" "$bin/bench_cgal_remesh" "$@" --spacing "$spacing" \
+      --iterations "$iterations" --resample-borders -o "$tmp/$case_id.cgalr.inp"; then
+    row "CGAL, borders resampled (ref.)" "$case_id.cgalr" "$tmp/$case_id.cgalr.out" \
+      "$tmp/$case_id.cgalr.inp"
+  else
+    echo "| CGAL, borders resampled (ref.) | failed | | | | | | | |"
+  fi
   echo
   if [[ $gm_ok -eq 1 ]]; then
     ratio "$case_id.gm" "$case_id.cgal"
@@ -144,7 +153,9 @@ echo
 echo "Wall time and peak RSS from /usr/bin/time (median of $runs run(s)), including I/O; the"
 echo "tool's own remesh time excludes reading and writing. Quality by gm-quality --spacing H."
 echo "CGAL: CGAL::Polygon_mesh_processing::isotropic_remeshing, $iterations iterations, borders,"
-echo "ridges (45°), shared curves and patch borders protected after split_long_edges."
+echo "ridges (45°), shared curves and patch borders protected after split_long_edges (the"
+echo "issue's setting); the reference row lets CGAL split and collapse those constrained edges."
+echo "The ratio compares gm-remesh with the protected-borders CGAL row."
 echo
 if [[ $have_gm -eq 0 ]]; then
   echo "**gm-remesh is not built** ($bin/gm-remesh missing): CGAL rows only."

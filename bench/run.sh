@@ -5,3 +5,6 @@ build=${1:-build}
 here=$(dirname "$0")
 echo "## I/O (bench/io.sh)"
 bash "$here/io.sh" "$build"
+echo
+echo "## Surface remeshing (bench/remesh.sh)"
+bash "$here/remesh.sh" "$build"

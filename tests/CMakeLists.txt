@@ -10,6 +10,8 @@ add_executable(geomesh_tests
   unit/gocad_test.cpp
   unit/irap_test.cpp
   unit/quality_test.cpp
+  unit/sizing_test.cpp
+  unit/remesh_test.cpp
 )
 target_link_libraries(geomesh_tests PRIVATE geomesh::geomesh GTest::gtest_main geomesh_warnings
   geomesh_sanitize)

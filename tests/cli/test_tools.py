@@ -198,6 +198,45 @@ else:
     skipped += 1
     print("SKIP ../shared/data/ringmesh-models not found")
 
+# --- gm-remesh: bad parameters (exit 2), a piped three-stage pipeline, determinism. ---------
+grid_obj = ["v %d %d 0" % (i, j) for j in range(11) for i in range(11)]
+faces = []
+for j in range(10):
+    for i in range(10):
+        a = j * 11 + i + 1
+        faces += ["f %d %d %d" % (a, a + 1, a + 12), "f %d %d %d" % (a, a + 12, a + 11)]
+plate = write("plate.obj", "\n".join(grid_obj + faces) + "\n")
+bad_cfg = write("remesh_bad.json", '{"spacing": 1, "no_such_key": 3}')
+for name, argv in [
+    ("negative spacing", [plate, "-o", os.path.join(tmp, "r.inp"), "--spacing", "-2"]),
+    ("no spacing at all", [plate, "-o", os.path.join(tmp, "r.inp")]),
+    ("min > max", [plate, "-o", os.path.join(tmp, "r.inp"), "--spacing", "1", "--curvature-tolerance", "0.1", "--min-spacing", "3", "--max-spacing", "2"]),
+    ("unknown config key", [plate, "-o", os.path.join(tmp, "r.inp"), "--config", bad_cfg]),
+    ("bad relaxation", [plate, "-o", os.path.join(tmp, "r.inp"), "--spacing", "1", "--relaxation", "7"]),
+]:
+    rc, _, err = run("gm-remesh", *argv)
+    check(f"gm-remesh {name}: exit 2", rc == 2, f"rc={rc} {err.strip()}")
+    check(f"gm-remesh {name}: no output", not os.path.exists(os.path.join(tmp, "r.inp")))
+rc, _, err = run("gm-remesh", plate, "-o", os.path.join(tmp, "r.inp"), "--config", bad_cfg)
+check("gm-remesh names the unknown key", "no_such_key" in err, err)
+src_cfg = write("remesh_src.json", '{"spacing": 2.0, "sources": [{"type": "point", "a": [5, 5, 0], "spacing": 0.5, "inner_radius": 1, "outer_radius": 3}]}')
+# convert | remesh | quality, all through pipes
+p1 = subprocess.Popen([os.path.join(BIN, "gm-convert"), plate, "-o", "-", "--format", "inp", "-q"], stdout=subprocess.PIPE)
+p2 = subprocess.Popen([os.path.join(BIN, "gm-remesh"), "-", "--format", "inp", "-o", "-", "--config", src_cfg, "-q"],
+                      stdin=p1.stdout, stdout=subprocess.PIPE)
+p3 = subprocess.run([os.path.join(BIN, "gm-quality"), "-", "--format", "inp"], stdin=p2.stdout, capture_output=True, timeout=300)
+p2.wait()
+p1.wait()
+q = json.loads(p3.stdout) if p3.returncode == 0 else {}
+check("pipe convert | remesh | quality", p3.returncode == 0 and p2.returncode == 0 and q["overall"]["triangles"] > 0, p3.stderr.decode())
+check("source refines: more triangles than uniform 2.0", q.get("overall", {}).get("triangles", 0) > 60)
+r1, r2 = os.path.join(tmp, "r1.inp"), os.path.join(tmp, "r2.inp")
+run("gm-remesh", plate, "-o", r1, "--config", src_cfg, "-q")
+rc, _, err = run("gm-remesh", plate, "-o", r2, "--config", src_cfg, "-q", "--report", os.path.join(tmp, "rr.json"))
+check("gm-remesh deterministic", rc == 0 and open(r1, "rb").read() == open(r2, "rb").read(), err)
+rr = json.load(open(os.path.join(tmp, "rr.json")))
+check("gm-remesh report has timings and quality", "timings" in rr["remesh"] and "overall" in rr["quality"] and rr["params"]["spacing"] == 2.0)
+
 # --- gm-quality on hand-checkable input. ----------------------------------------------------
 sq = write("square.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4\nf 1 4 3\n")
 rc, out, err = run("gm-quality", sq, "--spacing", "1", "--svg", os.path.join(tmp, "svg"))

@@ -116,6 +116,15 @@ int parse(CLI::App& app, CommonOptions& common, int argc, char** argv) {
         std::cerr << app.get_name() << ": " << e.what() << "\n";
         return kExitUsage;
     }
+    if (common.print_config && common.effective_config) {
+        try {
+            std::cout << common.effective_config().dump(2) << "\n";
+        } catch (const std::exception& e) {
+            std::cerr << app.get_name() << ": " << e.what() << "\n";
+            return kExitUsage;
+        }
+        return kExitOk;
+    }
     if (common.print_config) {
         nlohmann::json j = nlohmann::json::object();
         for (const CLI::Option* opt : app.get_options()) {

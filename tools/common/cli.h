@@ -21,6 +21,9 @@ struct UsageError : std::runtime_error {
 struct CommonOptions {
     std::vector<std::string> json_only_keys;  ///< structured config keys with no flag
     nlohmann::json json_only = nlohmann::json::object();  ///< their values from --config
+    /// When set, --print-config prints this (the tool's typed parameters) instead of the raw
+    /// option strings.
+    std::function<nlohmann::json()> effective_config;
     std::string config;
     std::string report;
     bool print_config = false;

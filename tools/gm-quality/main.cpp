@@ -7,6 +7,7 @@
 #include "../common/model_io.h"
 #include "geomesh/core/error.h"
 #include "geomesh/quality.h"
+#include "geomesh/remesh.h"
 
 using namespace geomesh;
 using namespace geomesh::tools;
@@ -15,13 +16,15 @@ int main(int argc, char** argv) {
     CLI::App app{"gm-quality: quality report of a mesh (JSON on stdout)", "gm-quality"};
     CommonOptions common;
     std::vector<std::string> inputs;
-    std::string format, svg_dir;
+    std::string format, svg_dir, reference;
     double spacing = 0.0;
     bool no_self = false, strict = false;
     app.add_option("input", inputs, "input files ('-' = stdin); several are merged into one model")->required();
     app.add_option("--format", format, "format of '-'");
     app.add_option("--spacing", spacing, "requested spacing H: normalise edge lengths by it");
     app.add_option("--svg", svg_dir, "write histogram SVG figures into this directory");
+    app.add_option("--reference", reference,
+                   "model to compare with: Hausdorff distance overall and per surface (by name)");
     app.add_flag("--no-self-intersections", no_self, "skip the self-intersection search");
     app.add_flag("--strict", strict, "refuse defective input instead of repairing it");
     add_common_options(app, common);
@@ -41,6 +44,15 @@ int main(int argc, char** argv) {
         Model model = read_input(inputs, format, strict, common, &repairs);
         const QualityReport report = measure_quality(model, params);
         nlohmann::json j = to_json(report);
+        if (!reference.empty()) {
+            const Model ref = read_input({reference}, "", false, common);
+            j["hausdorff"] = hausdorff_distance(model, ref);
+            const std::vector<double> per = hausdorff_by_surface(model, ref);
+            for (std::size_t i = 0; i < per.size() && i < j["surfaces"].size(); ++i) {
+                j["surfaces"][i]["hausdorff"] = per[i] < 0.0 ? nlohmann::json() : nlohmann::json(per[i]);
+            }
+            if (spacing > 0.0) j["hausdorff_rel"] = j["hausdorff"].get<double>() / spacing;
+        }
         j["inputs"] = inputs;
         j["repairs"] = repairs;
         if (!svg_dir.empty()) {

@@ -27,6 +27,11 @@ int main(int argc, char** argv) {
     add_param_flags(app, params.sizing, sizing_fields());
     add_param_flags(app, params, remesh_fields());
     add_common_options(app, common);
+    common.effective_config = [&]() {
+        RemeshParams p = params;
+        sizing_from_json(p.sizing, common.json_only);
+        return nlohmann::json(to_json(p));
+    };
     if (int rc = parse(app, common, argc, argv); rc >= 0) {
         return rc;
     }
@@ -48,7 +53,9 @@ int main(int argc, char** argv) {
         Model model = read_input(inputs, in_fmt, strict, common, &repairs);
         log(common, "gm-remesh: " + std::to_string(model.surfaces.size()) + " surfaces, " +
                         std::to_string(model.face_count()) + " triangles");
-        const RemeshReport r = remesh(model, params);
+        const RemeshReport r = remesh(model, params, [&](const std::string& line) {
+            if (common.verbose > 0 || !common.quiet) log(common, "gm-remesh: " + line);
+        });
         write_output(model, output, out_fmt);
         log(common, "gm-remesh: " + std::to_string(r.output_triangles) + " triangles in " +
                         std::to_string(r.seconds_total) + " s -> " + output);

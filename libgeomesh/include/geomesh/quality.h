@@ -56,6 +56,7 @@ struct SurfaceQuality {
     std::string name;
     std::size_t vertices = 0, triangles = 0;
     std::size_t degenerate = 0;      ///< zero-area triangles
+    std::size_t self_intersecting_pairs = 0;  ///< pairs of this surface's faces that intersect
     Distribution edge_length;        ///< normalised when a spacing is known, else absolute
     Distribution node_ratio;         ///< shortest / longest edge at each node
     Distribution min_angle_deg;      ///< minimum angle of each triangle
@@ -74,7 +75,8 @@ struct QualityReport {
     bool normalised = false;  ///< edge lengths are normalised by a spacing
     std::vector<SurfaceQuality> surfaces;
     SurfaceQuality overall;   ///< id -1; edge counts over model edges (by node)
-    std::size_t self_intersecting_pairs = 0;
+    std::size_t self_intersecting_pairs = 0;   ///< all pairs of intersecting faces
+    std::size_t self_intersecting_within = 0;  ///< pairs inside one surface
     std::vector<std::array<std::size_t, 4>> self_intersection_examples;  ///< (s, f, s, f)
     std::size_t regions = 0;
 };
@@ -92,10 +94,14 @@ double tet_min_dihedral_deg(const Vec3& a, const Vec3& b, const Vec3& c, const V
 
 /// Self-intersecting pairs of triangles of the model (faces of all surfaces), found with box
 /// intersection and exact predicates. Faces that share nodes intersect only if they meet beyond
-/// the shared vertex or edge. `examples` gets up to `max_examples` pairs (s, f, s, f).
+/// the shared vertex or edge. `examples` gets up to `max_examples` pairs (s, f, s, f);
+/// `within_surfaces` the number of pairs whose faces belong to the same surface (separate
+/// surfaces that cross before gm-intersect make the others).
 std::size_t count_self_intersections(const Model& model,
                                      std::vector<std::array<std::size_t, 4>>* examples = nullptr,
-                                     std::size_t max_examples = 10);
+                                     std::size_t max_examples = 10,
+                                     std::size_t* within_surfaces = nullptr,
+                                     std::vector<std::size_t>* per_surface = nullptr);
 
 nlohmann::json to_json(const Distribution& d);
 nlohmann::json to_json(const QualityReport& r);

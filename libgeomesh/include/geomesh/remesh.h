@@ -6,6 +6,7 @@
 /// surfaces are preserved and remeshed once for all the surfaces that hold them (the link
 /// layer), so a conforming model stays conforming.
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,9 @@ struct RemeshParams {
                                           ///< collapse, swap or move may cause
     bool check_intersections = true;  ///< refuse collapses that would make the surfaces
                                       ///< intersect (triangle search tree, exact predicates)
+    double max_deviation_rel = 0.05;  ///< >= 0: a collapse may not remove a node farther than
+                                      ///< this fraction of the spacing from the new surface
+                                      ///< (keeps the Hausdorff distance small); 0 = off
 };
 void validate(const RemeshParams& params);
 
@@ -50,11 +54,17 @@ struct RemeshReport {
     std::vector<std::string> warnings;
 };
 
+/// Called with a line of progress after each iteration.
+using ProgressFn = std::function<void(const std::string&)>;
+
 /// Remeshes every surface of `model` in place. \throws InvalidInput for bad parameters.
-RemeshReport remesh(Model& model, const RemeshParams& params);
+RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& progress = {});
 
 /// Largest distance between the two models' surfaces, sampled at the nodes and face centroids
 /// of each, both ways [model units].
 double hausdorff_distance(const Model& a, const Model& b);
+/// The same per surface of `a`, against the surface of `b` with the same name (-1 when `b` has
+/// none).
+std::vector<double> hausdorff_by_surface(const Model& a, const Model& b);
 
 }  // namespace geomesh

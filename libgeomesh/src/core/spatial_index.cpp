@@ -38,13 +38,21 @@ bool Box3::overlaps(const Box3& b) const {
     return true;
 }
 
-double Box3::diagonal() const { return empty() ? 0.0 : (hi - lo).norm(); }
+bool Box3::contains(const Box3& b) const {
+    for (int i = 0; i < 3; ++i) {
+        if (b.lo[i] < lo[i] || b.hi[i] > hi[i]) {
+            return false;
+        }
+    }
+    return true;
+}
 
-namespace {
-// Items spanning more cells than this are kept in one list that every query scans.
-constexpr std::int64_t kMaxCellsPerItem = 512;
-constexpr std::uint64_t kOversized = ~std::uint64_t(0);
-}  // namespace
+bool BoxIndex::contains_box(std::uint64_t id, const Box3& box) const {
+    auto it = items_.find(id);
+    return it != items_.end() && it->second.box.contains(box);
+}
+
+double Box3::diagonal() const { return empty() ? 0.0 : (hi - lo).norm(); }
 
 BoxIndex::BoxIndex(double cell) : cell_(cell) {
     if (!(cell > 0.0) || !std::isfinite(cell)) {
@@ -52,41 +60,56 @@ BoxIndex::BoxIndex(double cell) : cell_(cell) {
     }
 }
 
-BoxIndex::CellKey BoxIndex::key(std::int64_t i, std::int64_t j, std::int64_t k) const {
-    const auto u = static_cast<std::uint64_t>(i & 0x1fffff);
-    const auto v = static_cast<std::uint64_t>(j & 0x1fffff);
-    const auto w = static_cast<std::uint64_t>(k & 0x1fffff);
-    return (u << 42) | (v << 21) | w;
+int BoxIndex::level_of(const Box3& box) const {
+    const double extent = std::max({box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]});
+    int level = 0;
+    double c = cell_;
+    while (c < extent && level < kLevels - 1) {
+        c *= 2.0;
+        ++level;
+    }
+    return level;
 }
 
-std::array<std::int64_t, 6> BoxIndex::range(const Box3& box) const {
+BoxIndex::CellKey BoxIndex::key(int level, std::int64_t i, std::int64_t j, std::int64_t k) const {
+    const auto u = static_cast<std::uint64_t>(i & 0xfffff);
+    const auto v = static_cast<std::uint64_t>(j & 0xfffff);
+    const auto w = static_cast<std::uint64_t>(k & 0xfffff);
+    return (static_cast<std::uint64_t>(level) << 60) | (u << 40) | (v << 20) | w;
+}
+
+std::array<std::int64_t, 6> BoxIndex::range(const Box3& box, int level) const {
+    const double c = std::ldexp(cell_, level);
     std::array<std::int64_t, 6> r{};
     for (int d = 0; d < 3; ++d) {
-        r[static_cast<std::size_t>(d)] = static_cast<std::int64_t>(std::floor(box.lo[d] / cell_));
-        r[static_cast<std::size_t>(d + 3)] =
-            static_cast<std::int64_t>(std::floor(box.hi[d] / cell_));
+        r[static_cast<std::size_t>(d)] = static_cast<std::int64_t>(std::floor(box.lo[d] / c));
+        r[static_cast<std::size_t>(d + 3)] = static_cast<std::int64_t>(std::floor(box.hi[d] / c));
     }
     return r;
+}
+
+template <class F>
+void BoxIndex::for_cells(const Box3& box, int level, F f) const {
+    const auto r = range(box, level);
+    for (std::int64_t i = r[0]; i <= r[3]; ++i) {
+        for (std::int64_t j = r[1]; j <= r[4]; ++j) {
+            for (std::int64_t k = r[2]; k <= r[5]; ++k) {
+                f(key(level, i, j, k));
+            }
+        }
+    }
 }
 
 void BoxIndex::insert(std::uint64_t id, const Box3& box) {
     if (items_.count(id)) {
         remove(id);
     }
-    items_.emplace(id, box);
-    const auto r = range(box);
-    const std::int64_t n = (r[3] - r[0] + 1) * (r[4] - r[1] + 1) * (r[5] - r[2] + 1);
-    if (n > kMaxCellsPerItem || n <= 0) {
-        cells_[kOversized].push_back(id);
-        return;
-    }
-    for (std::int64_t i = r[0]; i <= r[3]; ++i) {
-        for (std::int64_t j = r[1]; j <= r[4]; ++j) {
-            for (std::int64_t k = r[2]; k <= r[5]; ++k) {
-                cells_[key(i, j, k)].push_back(id);
-            }
-        }
-    }
+    const int level = level_of(box);
+    items_.emplace(id, Item{box, level});
+    ++level_count_[static_cast<std::size_t>(level)];
+    level_items_[static_cast<std::size_t>(level)].push_back(id);
+    // The cell is at least the box: it touches at most 2 cells per axis.
+    for_cells(box, level, [&](CellKey k) { cells_[k].push_back(Entry{id, box}); });
 }
 
 void BoxIndex::remove(std::uint64_t id) {
@@ -94,66 +117,71 @@ void BoxIndex::remove(std::uint64_t id) {
     if (it == items_.end()) {
         return;
     }
-    auto drop = [&](CellKey k) {
+    for_cells(it->second.box, it->second.level, [&](CellKey k) {
         auto c = cells_.find(k);
         if (c != cells_.end()) {
             auto& v = c->second;
-            v.erase(std::remove(v.begin(), v.end(), id), v.end());
+            for (std::size_t i = 0; i < v.size(); ++i) {
+                if (v[i].id == id) {
+                    v[i] = v.back();
+                    v.pop_back();
+                    break;
+                }
+            }
             if (v.empty()) {
                 cells_.erase(c);
             }
         }
-    };
-    const auto r = range(it->second);
-    const std::int64_t n = (r[3] - r[0] + 1) * (r[4] - r[1] + 1) * (r[5] - r[2] + 1);
-    if (n > kMaxCellsPerItem || n <= 0) {
-        drop(kOversized);
-    } else {
-        for (std::int64_t i = r[0]; i <= r[3]; ++i) {
-            for (std::int64_t j = r[1]; j <= r[4]; ++j) {
-                for (std::int64_t k = r[2]; k <= r[5]; ++k) {
-                    drop(key(i, j, k));
-                }
-            }
-        }
-    }
+    });
+    const auto lv = static_cast<std::size_t>(it->second.level);
+    --level_count_[lv];
     items_.erase(it);
+    // Prune the level's list when removed ids dominate it.
+    if (level_items_[lv].size() > 2 * level_count_[lv] + 64) {
+        auto& list = level_items_[lv];
+        std::sort(list.begin(), list.end());
+        list.erase(std::unique(list.begin(), list.end()), list.end());
+        list.erase(std::remove_if(list.begin(), list.end(),
+                                  [&](std::uint64_t x) {
+                                      auto f = items_.find(x);
+                                      return f == items_.end() || f->second.level != static_cast<int>(lv);
+                                  }),
+                   list.end());
+    }
 }
 
 void BoxIndex::update(std::uint64_t id, const Box3& box) { insert(id, box); }
 
 std::vector<std::uint64_t> BoxIndex::query(const Box3& box) const {
     std::vector<std::uint64_t> out;
-    auto scan = [&](CellKey k) {
-        auto c = cells_.find(k);
-        if (c == cells_.end()) {
-            return;
+    for (int level = 0; level < kLevels; ++level) {
+        if (level_count_[static_cast<std::size_t>(level)] == 0) {
+            continue;
         }
-        for (std::uint64_t id : c->second) {
-            if (items_.at(id).overlaps(box)) {
-                out.push_back(id);
-            }
-        }
-    };
-    scan(kOversized);
-    const auto r = range(box);
-    const std::int64_t n = (r[3] - r[0] + 1) * (r[4] - r[1] + 1) * (r[5] - r[2] + 1);
-    if (n > static_cast<std::int64_t>(cells_.size()) * 4 || n <= 0) {
-        // A query box larger than the occupied grid: scan the items instead.
-        out.clear();
-        for (const auto& [id, b] : items_) {
-            if (b.overlaps(box)) {
-                out.push_back(id);
-            }
-        }
-    } else {
-        for (std::int64_t i = r[0]; i <= r[3]; ++i) {
-            for (std::int64_t j = r[1]; j <= r[4]; ++j) {
-                for (std::int64_t k = r[2]; k <= r[5]; ++k) {
-                    scan(key(i, j, k));
+        const auto r = range(box, level);
+        const std::int64_t n = (r[3] - r[0] + 1) * (r[4] - r[1] + 1) * (r[5] - r[2] + 1);
+        if (n > static_cast<std::int64_t>(level_count_[static_cast<std::size_t>(level)]) * 8 ||
+            n <= 0) {
+            // The query spans more cells than the level has items: scan its items instead.
+            for (std::uint64_t id : level_items_[static_cast<std::size_t>(level)]) {
+                auto it = items_.find(id);
+                if (it != items_.end() && it->second.level == level && it->second.box.overlaps(box)) {
+                    out.push_back(id);
                 }
             }
+            continue;
         }
+        for_cells(box, level, [&](CellKey k) {
+            auto c = cells_.find(k);
+            if (c == cells_.end()) {
+                return;
+            }
+            for (const Entry& e : c->second) {
+                if (e.box.overlaps(box)) {
+                    out.push_back(e.id);
+                }
+            }
+        });
     }
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());

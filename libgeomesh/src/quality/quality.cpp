@@ -203,6 +203,7 @@ nlohmann::json surface_json(const SurfaceQuality& s) {
             {"vertices", s.vertices},
             {"triangles", s.triangles},
             {"degenerate", s.degenerate},
+            {"self_intersecting_pairs", s.self_intersecting_pairs},
             {"edge_length", to_json(s.edge_length)},
             {"node_ratio", to_json(s.node_ratio)},
             {"min_angle_deg", to_json(s.min_angle_deg)},
@@ -483,8 +484,13 @@ QualityReport measure_quality(const Model& model, const QualityParams& params) {
     report.overall.edge_length = make_length_distribution(lengths, report.normalised, params.bins);
 
     if (params.self_intersections) {
+        std::vector<std::size_t> per_surface;
         report.self_intersecting_pairs =
-            count_self_intersections(model, &report.self_intersection_examples);
+            count_self_intersections(model, &report.self_intersection_examples, 10,
+                                     &report.self_intersecting_within, &per_surface);
+        for (std::size_t i = 0; i < per_surface.size() && i < report.surfaces.size(); ++i) {
+            report.surfaces[i].self_intersecting_pairs = per_surface[i];
+        }
     }
     return report;
 }
@@ -517,6 +523,9 @@ nlohmann::json to_json(const QualityReport& r) {
             {"overall", surface_json(r.overall)},
             {"surfaces", surfaces},
             {"self_intersecting_pairs", r.self_intersecting_pairs},
+            {"self_intersecting_pairs_within_surfaces", r.self_intersecting_within},
+            {"self_intersecting_pairs_between_surfaces",
+             r.self_intersecting_pairs - r.self_intersecting_within},
             {"self_intersection_examples", examples},
             {"regions", r.regions}};
 }

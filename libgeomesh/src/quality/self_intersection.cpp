@@ -124,7 +124,8 @@ bool is_degenerate(const Vec3& a, const Vec3& b, const Vec3& c) {
 
 std::size_t count_self_intersections(const Model& model,
                                      std::vector<std::array<std::size_t, 4>>* examples,
-                                     std::size_t max_examples) {
+                                     std::size_t max_examples, std::size_t* within_surfaces,
+                                     std::vector<std::size_t>* per_surface) {
     const detail::NodeKeys keys = detail::node_keys(model);
 
     std::size_t total_faces = 0;
@@ -196,6 +197,20 @@ std::size_t count_self_intersections(const Model& model,
     std::sort(pairs.begin(), pairs.end());
     pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
 
+    if (per_surface != nullptr) {
+        per_surface->assign(model.surfaces.size(), 0);
+        for (const auto& pr : pairs) {
+            if (faces[pr.first].surface == faces[pr.second].surface) {
+                ++(*per_surface)[faces[pr.first].surface];
+            }
+        }
+    }
+    if (within_surfaces != nullptr) {
+        *within_surfaces = static_cast<std::size_t>(
+            std::count_if(pairs.begin(), pairs.end(), [&](const auto& pr) {
+                return faces[pr.first].surface == faces[pr.second].surface;
+            }));
+    }
     if (examples != nullptr) {
         examples->clear();
         const std::size_t n = std::min(max_examples, pairs.size());

@@ -10,7 +10,7 @@
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Simple_cartesian.h>
 
 #include <algorithm>
 #include <chrono>
@@ -47,6 +47,9 @@ void validate(const RemeshParams& p) {
     if (!(p.relaxation > 0.0 && p.relaxation <= 1.0)) {
         throw InvalidInput("relaxation must be in (0, 1]");
     }
+    if (!(p.max_deviation_rel >= 0.0 && std::isfinite(p.max_deviation_rel))) {
+        throw InvalidInput("max_deviation_rel must be >= 0");
+    }
     if (!(p.max_normal_change_deg > 0.0 && p.max_normal_change_deg <= 90.0)) {
         throw InvalidInput("max_normal_change_deg must be in (0, 90]");
     }
@@ -67,6 +70,9 @@ const std::vector<ParamField<RemeshParams>>& remesh_fields() {
          "largest face-normal turn an operation may cause [deg]"},
         {"check_intersections", &RemeshParams::check_intersections,
          "refuse collapses that make surfaces intersect"},
+        {"max_deviation_rel", &RemeshParams::max_deviation_rel,
+         "largest distance of a removed node from the new surface, as a fraction of the "
+         "spacing; 0 = off"},
     };
     return kFields;
 }
@@ -91,7 +97,9 @@ void remesh_from_json(RemeshParams& p, const nlohmann::json& j) {
 
 namespace {
 
-using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+// Projection and distances need no exact predicates (and CGAL's exact distance comparisons
+// would dominate the run time): a plain double kernel for the AABB trees.
+using K = CGAL::Simple_cartesian<double>;
 using Triangle = K::Triangle_3;
 using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
@@ -99,6 +107,7 @@ using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
 constexpr double kHi = std::numbers::sqrt2;      // split above
 constexpr double kLo = 1.0 / std::numbers::sqrt2;  // collapse below
 constexpr std::uint8_t kFeature = kEdgeRidge | kEdgeCurve | kEdgeBoundary;
+constexpr unsigned kMaxValence = 16;  // of a node made by a collapse
 
 K::Point_3 P(const Vec3& v) { return K::Point_3(v[0], v[1], v[2]); }
 Vec3 V(const K::Point_3& p) { return Vec3(p.x(), p.y(), p.z()); }
@@ -115,18 +124,101 @@ Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
 }
 
 double min_angle_deg(const Vec3& a, const Vec3& b, const Vec3& c) {
-    auto angle = [](const Vec3& o, const Vec3& p, const Vec3& q) {
-        const Vec3 u = p - o, v = q - o;
-        return std::atan2(OpenMesh::cross(u, v).norm(), OpenMesh::dot(u, v));
-    };
-    const double m = std::min({angle(a, b, c), angle(b, c, a), angle(c, a, b)});
-    return m * 180.0 / std::numbers::pi;
+    // The smallest angle is opposite the shortest edge: one atan2.
+    const Vec3 ab = b - a, bc = c - b, ca = a - c;
+    const double lab = ab.sqrnorm(), lbc = bc.sqrnorm(), lca = ca.sqrnorm();
+    Vec3 u, v;
+    if (lab <= lbc && lab <= lca) {
+        u = a - c, v = b - c;
+    } else if (lbc <= lca) {
+        u = b - a, v = c - a;
+    } else {
+        u = c - b, v = a - b;
+    }
+    return std::atan2(OpenMesh::cross(u, v).norm(), OpenMesh::dot(u, v)) * 180.0 / std::numbers::pi;
+}
+
+// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).
+Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+    const Vec3 ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = OpenMesh::dot(ab, ap), d2 = OpenMesh::dot(ac, ap);
+    if (d1 <= 0.0 && d2 <= 0.0) return a;
+    const Vec3 bp = p - b;
+    const double d3 = OpenMesh::dot(ab, bp), d4 = OpenMesh::dot(ac, bp);
+    if (d3 >= 0.0 && d4 <= d3) return b;
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + (d1 / (d1 - d3)) * ab;
+    const Vec3 cp = p - c;
+    const double d5 = OpenMesh::dot(ab, cp), d6 = OpenMesh::dot(ac, cp);
+    if (d6 >= 0.0 && d5 <= d6) return c;
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + (d2 / (d2 - d6)) * ac;
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+        return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+    }
+    const double denom = va + vb + vc;
+    if (denom == 0.0) return a;
+    return a + (vb / denom) * ab + (vc / denom) * ac;
 }
 
 Vec3 unit_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
     Vec3 n = OpenMesh::cross(b - a, c - a);
     const double l = n.norm();
     return l > 0.0 ? n / l : n;
+}
+
+// Separating-axis test in floating point: true when the convex hulls of the point sets a and b
+// (segments or triangles) are certainly apart, by more than a small relative margin. Only when
+// it cannot prove separation do the callers ask the exact predicates.
+bool clearly_separated(const Vec3* a, int na, const Vec3* b, int nb) {
+    Vec3 ea[3], eb[3];
+    const int ka = na == 3 ? 3 : 1, kb = nb == 3 ? 3 : 1;
+    for (int i = 0; i < ka; ++i) ea[i] = a[(i + 1) % na] - a[i];
+    for (int i = 0; i < kb; ++i) eb[i] = b[(i + 1) % nb] - b[i];
+    double scale2 = 0.0;
+    for (int i = 0; i < ka; ++i) scale2 = std::max(scale2, ea[i].sqrnorm());
+    for (int j = 0; j < kb; ++j) scale2 = std::max(scale2, eb[j].sqrnorm());
+    const double ref = std::max({std::abs(a[0][0]), std::abs(a[0][1]), std::abs(a[0][2])}) +
+                       std::sqrt(scale2);
+    const double margin = 1e-9 * ref;
+    // Separated along `ax` (not normalised): the gap between the projections exceeds the margin.
+    auto separates = [&](const Vec3& ax) {
+        const double len2 = ax.sqrnorm();
+        if (len2 <= 1e-24 * scale2 * scale2) return false;
+        double amin = 1e300, amax = -1e300, bmin = 1e300, bmax = -1e300;
+        for (int i = 0; i < na; ++i) {
+            const double d = OpenMesh::dot(a[i], ax);
+            amin = std::min(amin, d);
+            amax = std::max(amax, d);
+        }
+        for (int i = 0; i < nb; ++i) {
+            const double d = OpenMesh::dot(b[i], ax);
+            bmin = std::min(bmin, d);
+            bmax = std::max(bmax, d);
+        }
+        const double gap = std::max(amin - bmax, bmin - amax);
+        return gap > 0.0 && gap * gap > margin * margin * len2;
+    };
+    // Plane normals first (they separate most pairs), then in-plane axes (coplanar neighbours
+    // on a flat surface), then the edge-edge axes.
+    const Vec3 na_n = na == 3 ? OpenMesh::cross(ea[0], ea[1]) : Vec3(0.0);
+    const Vec3 nb_n = nb == 3 ? OpenMesh::cross(eb[0], eb[1]) : Vec3(0.0);
+    if (na == 3 && separates(na_n)) return true;
+    if (nb == 3 && separates(nb_n)) return true;
+    const Vec3 plane = na == 3 ? na_n : nb_n;
+    for (int i = 0; i < ka; ++i) {
+        if (separates(OpenMesh::cross(plane, ea[i]))) return true;
+    }
+    for (int j = 0; j < kb; ++j) {
+        if (separates(OpenMesh::cross(plane, eb[j]))) return true;
+    }
+    for (int i = 0; i < ka; ++i) {
+        for (int j = 0; j < kb; ++j) {
+            if (separates(OpenMesh::cross(ea[i], eb[j]))) return true;
+        }
+    }
+    return false;
 }
 
 // The input geometry, kept for projection and the Hausdorff distance.
@@ -292,8 +384,8 @@ std::map<std::uint64_t, int> assign_curves(Model& m, std::size_t* n_curves) {
 
 class Remesher {
 public:
-    Remesher(Model& m, const RemeshParams& p, RemeshReport& rep)
-        : m_(m), p_(p), rep_(rep), field_(p.sizing, m), cos_normal_(std::cos(p.max_normal_change_deg * std::numbers::pi / 180.0)) {}
+    Remesher(Model& m, const RemeshParams& p, RemeshReport& rep, const ProgressFn& progress)
+        : m_(m), p_(p), rep_(rep), progress_(progress), field_(p.sizing, m), cos_normal_(std::cos(p.max_normal_change_deg * std::numbers::pi / 180.0)) {}
 
     void run() {
         const auto t0 = std::chrono::steady_clock::now();
@@ -335,13 +427,23 @@ public:
         const auto t1 = std::chrono::steady_clock::now();
         for (int it = 0; it < n_iter; ++it) {
             const std::size_t before = rep_.splits + rep_.collapses;
+            const std::size_t s0 = rep_.splits, c0 = rep_.collapses;
             split_pass();
             collapse_pass();
             flip_pass(false);
             smooth_pass();
             next_iteration();
             ++rep_.iterations;
-            if (rep_.splits + rep_.collapses == before && it >= 2) break;
+            if (progress_) {
+                progress_("refine " + std::to_string(it + 1) + "/" + std::to_string(n_iter) + ": " +
+                          std::to_string(rep_.splits - s0) + " splits, " +
+                          std::to_string(rep_.collapses - c0) + " collapses, " +
+                          std::to_string(m_.face_count()) + " triangles");
+            }
+            // Stop when the sizes have converged: almost nothing is split or collapsed any more.
+            std::size_t edges = 0;
+            for (const Surface& sf : m_.surfaces) edges += sf.mesh.n_edges();
+            if (it >= 2 && (rep_.splits + rep_.collapses - before) * 1000 < edges) break;
         }
         rep_.seconds_refine = seconds_since(t1);
         const auto t2 = std::chrono::steady_clock::now();
@@ -400,21 +502,37 @@ private:
                 ++n;
             }
         }
-        index_ = std::make_unique<BoxIndex>(n ? std::max(1e-12, 1.5 * total / static_cast<double>(n)) : 1.0);
+        const double cell = n ? std::max(1e-12, 0.5 * total / static_cast<double>(n)) : 1.0;
+        index_ = std::make_unique<BoxIndex>(cell);
+        slack_ = 0.1 * cell;
         for (std::size_t si = 0; si < m_.surfaces.size(); ++si) {
-            const TriMesh& mesh = m_.surfaces[si].mesh;
-            for (auto f : mesh.faces()) index_->insert(face_key(static_cast<int>(si), f), face_box(mesh, f));
+            for (auto f : m_.surfaces[si].mesh.faces()) store(static_cast<int>(si), f);
         }
     }
 
+    // Boxes in the search tree are inflated, so that the small moves of smoothing rarely
+    // need an update; queries filter with the exact boxes.
+    void store(int s, FaceHandle f) {
+        Box3 b = face_box(S(s).mesh, f);
+        b.inflate(slack_);
+        index_->insert(face_key(s, f), b);
+    }
+    void refresh(int s, FaceHandle f) {
+        const Box3 b = face_box(S(s).mesh, f);
+        if (!index_->contains_box(face_key(s, f), b)) store(s, f);
+    }
     void touch_node(int nd) {
         for (const NodeRef& r : m_.links.occurrences(nd)) {
-            const TriMesh& mesh = S(r.surface).mesh;
-            for (auto f : mesh.vf_range(r.vertex)) index_->update(face_key(r.surface, f), face_box(mesh, f));
+            for (auto f : S(r.surface).mesh.vf_range(r.vertex)) refresh(r.surface, f);
         }
     }
 
     void next_iteration() {
+        const std::size_t changes = rep_.splits + rep_.collapses + rep_.flips;
+        if (changes == changes_at_last_rebuild_ && !field_.uses_curvature()) {
+            return;  // positions moved only: spacing is uniform per surface, the index is lazy
+        }
+        changes_at_last_rebuild_ = changes;
         m_.garbage_collection();
         refresh_spacing();
         rebuild_index();
@@ -467,7 +585,7 @@ private:
             ++rep_.splits;
             for (const NodeRef& r : m_.links.occurrences(nd)) {
                 const TriMesh& mm = S(r.surface).mesh;
-                for (auto f : mm.vf_range(r.vertex)) index_->update(face_key(r.surface, f), face_box(mm, f));
+                for (auto f : mm.vf_range(r.vertex)) store(r.surface, f);
                 for (auto g : mm.voh_range(r.vertex)) {
                     const double lg = nlen(r.surface, g.edge());
                     if (lg > kHi) queue.emplace(lg, r.surface, g.edge().idx());
@@ -500,9 +618,11 @@ private:
     // -1 when the result is invalid (flipped or degenerate face, edge too long, intersection).
     double evaluate_collapse(int a, int b, const Vec3& pos, double h_target) {
         double worst = 180.0;
+        // The points that leave the mesh: node a, and node b when it moves.
         const auto faces = faces_around(a, b);
-        std::vector<std::array<Vec3, 3>> new_tris;
+        std::vector<std::array<Vec3, 3>> new_tris, old_tris;
         std::vector<std::array<int, 3>> new_nodes;
+        std::vector<int> new_surface;
         for (const auto& [s, f] : faces) {
             const TriMesh& mesh = S(s).mesh;
             std::array<Vec3, 3> q, o;
@@ -521,6 +641,7 @@ private:
                 }
                 ++k;
             }
+            old_tris.push_back(o);
             if (hits >= 2) continue;  // the face disappears
             const Vec3 n_old = unit_normal(o[0], o[1], o[2]);
             const Vec3 n_new = unit_normal(q[0], q[1], q[2]);
@@ -535,9 +656,25 @@ private:
             worst = std::min(worst, min_angle_deg(q[0], q[1], q[2]));
             new_tris.push_back(q);
             new_nodes.push_back(nn);
+            new_surface.push_back(s);
         }
         if (worst < 1e-3) return -1.0;
-        if (p_.check_intersections && intersects(new_tris, new_nodes, a, b)) {
+        // Geometric approximation: the removed node(s) must stay close to the new surface.
+        if (p_.max_deviation_rel > 0.0) {
+            const double tol = p_.max_deviation_rel * h_target;
+            for (int nd : {a, b}) {
+                const auto& refs = m_.links.occurrences(nd);
+                if (refs.empty()) continue;
+                const Vec3 q = S(refs[0].surface).mesh.point(refs[0].vertex);
+                if (nd == b && q == pos) continue;
+                double best = std::numeric_limits<double>::infinity();
+                for (const auto& t : new_tris) {
+                    best = std::min(best, (closest_on_triangle(q, t[0], t[1], t[2]) - q).norm());
+                }
+                if (best > tol) return -1.0;
+            }
+        }
+        if (p_.check_intersections && intersects(new_tris, new_nodes, new_surface, old_tris, a, b)) {
             ++rep_.refused_by_intersection;
             return -1.0;
         }
@@ -546,27 +683,46 @@ private:
 
     // Whether any of the new triangles would intersect a face of the model that is not part
     // of the changed neighbourhood.
+    // Faces of other surfaces that the old neighbourhood already crossed (surfaces that cross
+    // before gm-intersect) do not count: only intersections the collapse would create.
     bool intersects(const std::vector<std::array<Vec3, 3>>& tris, const std::vector<std::array<int, 3>>& nodes,
-                    int a, int b) {
-        for (std::size_t t = 0; t < tris.size(); ++t) {
-            Box3 box;
-            for (const Vec3& q : tris[t]) box.extend(q);
-            for (std::uint64_t id : index_->query(box)) {
-                const int s = static_cast<int>(id >> 32);
-                const FaceHandle f(static_cast<int>(id & 0xffffffffu));
-                const TriMesh& mesh = S(s).mesh;
-                if (mesh.status(f).deleted()) continue;
-                std::array<Vec3, 3> o;
-                std::array<int, 3> on;
-                int k = 0;
-                bool around = false;
-                for (auto v : mesh.fv_range(f)) {
-                    on[static_cast<std::size_t>(k)] = node(s, v);
-                    o[static_cast<std::size_t>(k)] = mesh.point(v);
-                    around = around || on[static_cast<std::size_t>(k)] == a || on[static_cast<std::size_t>(k)] == b;
-                    ++k;
+                    const std::vector<int>& surface, const std::vector<std::array<Vec3, 3>>& old_tris,
+                    int a, int b, bool skip_adjacent = false) {
+        auto crossed_before = [&](const std::array<Vec3, 3>& o) {
+            for (const auto& t : old_tris) {
+                if (!collinear(t[0], t[1], t[2]) && triangles_intersect(t[0], t[1], t[2], o[0], o[1], o[2])) {
+                    return true;
                 }
-                if (around) continue;  // a face being changed: checked as a new triangle
+            }
+            return false;
+        };
+        // One query for the whole neighbourhood, then each candidate against each new triangle.
+        Box3 all;
+        std::vector<Box3> boxes(tris.size());
+        for (std::size_t t = 0; t < tris.size(); ++t) {
+            for (const Vec3& q : tris[t]) boxes[t].extend(q);
+            all.extend(boxes[t]);
+        }
+        for (std::uint64_t id : index_->query(all)) {
+            const int s = static_cast<int>(id >> 32);
+            const FaceHandle f(static_cast<int>(id & 0xffffffffu));
+            const TriMesh& mesh = S(s).mesh;
+            if (mesh.status(f).deleted()) continue;
+            std::array<Vec3, 3> o;
+            std::array<int, 3> on;
+            Box3 obox;
+            int k = 0;
+            bool around = false;
+            for (auto v : mesh.fv_range(f)) {
+                on[static_cast<std::size_t>(k)] = node(s, v);
+                o[static_cast<std::size_t>(k)] = mesh.point(v);
+                obox.extend(o[static_cast<std::size_t>(k)]);
+                around = around || on[static_cast<std::size_t>(k)] == a || on[static_cast<std::size_t>(k)] == b;
+                ++k;
+            }
+            if (around) continue;  // a face being changed: checked as a new triangle
+            for (std::size_t t = 0; t < tris.size(); ++t) {
+                if (!boxes[t].overlaps(obox)) continue;
                 int shared = 0, si = -1, sj = -1;
                 for (int i = 0; i < 3; ++i) {
                     for (int j = 0; j < 3; ++j) {
@@ -578,9 +734,19 @@ private:
                     }
                 }
                 if (shared >= 2) continue;
-                if (collinear(o[0], o[1], o[2]) || collinear(tris[t][0], tris[t][1], tris[t][2])) continue;
+                // A move keeps the topology: a face that shares a node with the moved fan and
+                // lies in the same surface can only be crossed through a fold, which the
+                // normal-change limit already refuses.
+                if (skip_adjacent && shared == 1 && s == surface[t]) continue;
+                auto degenerate = [&]() {
+                    return collinear(o[0], o[1], o[2]) || collinear(tris[t][0], tris[t][1], tris[t][2]);
+                };
                 if (shared == 0) {
-                    if (triangles_intersect(tris[t][0], tris[t][1], tris[t][2], o[0], o[1], o[2])) return true;
+                    if (clearly_separated(tris[t].data(), 3, o.data(), 3) || degenerate()) continue;
+                    if (triangles_intersect(tris[t][0], tris[t][1], tris[t][2], o[0], o[1], o[2]) &&
+                        (s == surface[t] || !crossed_before(o))) {
+                        return true;
+                    }
                 } else {
                     // Sharing one node: they intersect iff an edge opposite the shared node
                     // crosses the other triangle.
@@ -588,8 +754,15 @@ private:
                     const Vec3& p1 = tris[t][static_cast<std::size_t>((si + 2) % 3)];
                     const Vec3& q0 = o[static_cast<std::size_t>((sj + 1) % 3)];
                     const Vec3& q1 = o[static_cast<std::size_t>((sj + 2) % 3)];
-                    if (segment_intersects_triangle(p0, p1, o[0], o[1], o[2]) ||
-                        segment_intersects_triangle(q0, q1, tris[t][0], tris[t][1], tris[t][2])) {
+                    const Vec3 seg_p[2] = {p0, p1}, seg_q[2] = {q0, q1};
+                    if ((clearly_separated(seg_p, 2, o.data(), 3) &&
+                         clearly_separated(seg_q, 2, tris[t].data(), 3)) ||
+                        degenerate()) {
+                        continue;
+                    }
+                    if ((segment_intersects_triangle(p0, p1, o[0], o[1], o[2]) ||
+                         segment_intersects_triangle(q0, q1, tris[t][0], tris[t][1], tris[t][2])) &&
+                        (s == surface[t] || !crossed_before(o))) {
                         return true;
                     }
                 }
@@ -634,6 +807,13 @@ private:
         std::size_t best_i = 0;
         for (std::size_t i = 0; i < cand.size(); ++i) {
             if (!can_collapse(m_, s, cand[i].h)) continue;
+            // Bound the valence of the merged node: huge fans make bad triangles and make every
+            // later check on them slow.
+            const VertexHandle vf = mesh.from_vertex_handle(cand[i].h), vt = mesh.to_vertex_handle(cand[i].h);
+            if (mesh.valence(vf) + mesh.valence(vt) > kMaxValence + 3 &&
+                mesh.valence(vf) + mesh.valence(vt) - 3 > mesh.valence(vt)) {
+                continue;
+            }
             const int from = node(s, mesh.from_vertex_handle(cand[i].h));
             const int to = node(s, mesh.to_vertex_handle(cand[i].h));
             const double q = evaluate_collapse(from, to, cand[i].pos, h_target);
@@ -656,8 +836,7 @@ private:
         collapse_edge(m_, s, c.h, c.pos);
         ++rep_.collapses;
         for (const NodeRef& r : m_.links.occurrences(to)) {
-            const TriMesh& mm = S(r.surface).mesh;
-            for (auto f : mm.vf_range(r.vertex)) index_->insert(face_key(r.surface, f), face_box(mm, f));
+            for (auto f : S(r.surface).mesh.vf_range(r.vertex)) store(r.surface, f);
         }
         return true;
     }
@@ -719,8 +898,7 @@ private:
                 flip_edge(m_, s, e);
                 ++rep_.flips;
                 for (int k = 0; k < 2; ++k) {
-                    const FaceHandle f = mesh.face_handle(mesh.halfedge_handle(e, static_cast<unsigned>(k)));
-                    index_->update(face_key(s, f), face_box(mesh, f));
+                    store(s, mesh.face_handle(mesh.halfedge_handle(e, static_cast<unsigned>(k))));
                 }
             }
         }
@@ -786,6 +964,9 @@ private:
     // smallest angle around the node does not get worse.
     bool move_improves(int nd, const Vec3& q) {
         double before = 180.0, after = 180.0;
+        std::vector<std::array<Vec3, 3>> new_tris, old_tris;
+        std::vector<std::array<int, 3>> new_nodes;
+        std::vector<int> new_surface;
         for (const NodeRef& r : m_.links.occurrences(nd)) {
             const TriMesh& mesh = S(r.surface).mesh;
             for (auto f : mesh.vf_range(r.vertex)) {
@@ -800,54 +981,89 @@ private:
                 if (nn.sqrnorm() == 0.0 || (no.sqrnorm() > 0.0 && OpenMesh::dot(no, nn) < cos_normal_)) return false;
                 before = std::min(before, min_angle_deg(o[0], o[1], o[2]));
                 after = std::min(after, min_angle_deg(n[0], n[1], n[2]));
+                std::array<int, 3> nn_ids;
+                k = 0;
+                for (auto w : mesh.fv_range(f)) nn_ids[static_cast<std::size_t>(k++)] = node(r.surface, w);
+                old_tris.push_back(o);
+                new_tris.push_back(n);
+                new_nodes.push_back(nn_ids);
+                new_surface.push_back(r.surface);
             }
         }
-        return after >= before - 1e-9;
+        if (after < before - 1e-9) return false;
+        return !p_.check_intersections ||
+               !intersects(new_tris, new_nodes, new_surface, old_tris, nd, nd, true);
     }
 
     Model& m_;
     const RemeshParams& p_;
     RemeshReport& rep_;
+    const ProgressFn& progress_;
     SizingField field_;
     double cos_normal_;
     std::unique_ptr<Reference> ref_;
     std::unique_ptr<BoxIndex> index_;
+    double slack_ = 0.0;
+    std::size_t changes_at_last_rebuild_ = ~std::size_t(0);
 };
 
 }  // namespace
 
-double hausdorff_distance(const Model& a, const Model& b) {
-    auto one_way = [](const Model& from, const Model& to) {
-        std::vector<Triangle> tris;
-        for (const Surface& s : to.surfaces) {
-            for (auto f : s.mesh.faces()) {
-                auto it = s.mesh.cfv_iter(f);
-                const Vec3 p = s.mesh.point(*it), q = s.mesh.point(*++it), r = s.mesh.point(*++it);
-                if (!collinear(p, q, r)) tris.emplace_back(P(p), P(q), P(r));
-            }
+namespace {
+// Largest distance from the nodes and face centroids of `from` to the triangles of `to`.
+double one_way_distance(const std::vector<const Surface*>& from, const std::vector<const Surface*>& to) {
+    std::vector<Triangle> tris;
+    for (const Surface* s : to) {
+        for (auto f : s->mesh.faces()) {
+            auto it = s->mesh.cfv_iter(f);
+            const Vec3 p = s->mesh.point(*it), q = s->mesh.point(*++it), r = s->mesh.point(*++it);
+            if (!collinear(p, q, r)) tris.emplace_back(P(p), P(q), P(r));
         }
-        if (tris.empty()) return 0.0;
-        Tree tree(tris.begin(), tris.end());
-        tree.accelerate_distance_queries();
-        double d = 0.0;
-        for (const Surface& s : from.surfaces) {
-            for (auto v : s.mesh.vertices()) d = std::max(d, CGAL::to_double(tree.squared_distance(P(s.mesh.point(v)))));
-            for (auto f : s.mesh.faces()) {
-                d = std::max(d, CGAL::to_double(tree.squared_distance(P(s.mesh.calc_face_centroid(f)))));
-            }
-        }
-        return std::sqrt(d);
-    };
-    return std::max(one_way(a, b), one_way(b, a));
+    }
+    if (tris.empty()) return 0.0;
+    Tree tree(tris.begin(), tris.end());
+    tree.accelerate_distance_queries();
+    double d = 0.0;
+    for (const Surface* s : from) {
+        for (auto v : s->mesh.vertices()) d = std::max(d, tree.squared_distance(P(s->mesh.point(v))));
+        for (auto f : s->mesh.faces()) d = std::max(d, tree.squared_distance(P(s->mesh.calc_face_centroid(f))));
+    }
+    return std::sqrt(d);
 }
 
-RemeshReport remesh(Model& model, const RemeshParams& params) {
+std::vector<const Surface*> all_surfaces(const Model& m) {
+    std::vector<const Surface*> out;
+    for (const Surface& s : m.surfaces) out.push_back(&s);
+    return out;
+}
+}  // namespace
+
+double hausdorff_distance(const Model& a, const Model& b) {
+    return std::max(one_way_distance(all_surfaces(a), all_surfaces(b)),
+                    one_way_distance(all_surfaces(b), all_surfaces(a)));
+}
+
+std::vector<double> hausdorff_by_surface(const Model& a, const Model& b) {
+    std::vector<double> out;
+    for (const Surface& s : a.surfaces) {
+        const int j = b.find_surface(s.name);
+        if (j < 0) {
+            out.push_back(-1.0);
+            continue;
+        }
+        const Surface* t = &b.surfaces[static_cast<std::size_t>(j)];
+        out.push_back(std::max(one_way_distance({&s}, {t}), one_way_distance({t}, {&s})));
+    }
+    return out;
+}
+
+RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& progress) {
     validate(params);
     const auto t0 = std::chrono::steady_clock::now();
     RemeshReport rep;
     rep.input_triangles = model.face_count();
     const Model input = model;
-    Remesher r(model, params, rep);
+    Remesher r(model, params, rep, progress);
     r.run();
     model.garbage_collection();
     GM_EXPENSIVE_CHECK(model_violations(model).empty());

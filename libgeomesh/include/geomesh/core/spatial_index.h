@@ -1,13 +1,15 @@
 #pragma once
 /// \file spatial_index.h
 /// Dynamic spatial search over boxes (the paper's ADTs T_p, T_e, T_t): items are inserted, moved
-/// and removed while a mesh changes, and queried by box overlap. A uniform hash grid whose cell
-/// is chosen from the typical item size; results come back sorted, so algorithms stay
+/// and removed while a mesh changes, and queried by box overlap. A hierarchy of uniform hash
+/// grids whose cells double from level to level: each item lives at the level whose cell is at
+/// least its size, in the at most 8 cells its box touches, so meshes whose triangles range from
+/// centimetres to kilometres (real data) stay fast. Results come back sorted, so algorithms stay
 /// deterministic.
 
 #include <array>
-#include <limits>
 #include <cstdint>
+#include <limits>
 #include <unordered_map>
 #include <vector>
 
@@ -22,19 +24,22 @@ struct Box3 {
     void extend(const Box3& b);
     void inflate(double d);
     bool overlaps(const Box3& b) const;
+    bool contains(const Box3& b) const;
     bool empty() const { return lo[0] > hi[0]; }
     double diagonal() const;
 };
 
 class BoxIndex {
 public:
-    /// \param cell grid cell edge [model units], > 0.
+    /// \param cell edge of the finest grid cell [model units], > 0; a typical small item size.
     explicit BoxIndex(double cell);
 
     void insert(std::uint64_t id, const Box3& box);
     void remove(std::uint64_t id);
     void update(std::uint64_t id, const Box3& box);
     bool contains(std::uint64_t id) const { return items_.count(id) != 0; }
+    /// True when `id` is stored with a box that contains `box`.
+    bool contains_box(std::uint64_t id, const Box3& box) const;
     std::size_t size() const { return items_.size(); }
 
     /// Ids whose box overlaps `box`, sorted ascending, each once.
@@ -42,12 +47,26 @@ public:
 
 private:
     using CellKey = std::uint64_t;
-    CellKey key(std::int64_t i, std::int64_t j, std::int64_t k) const;
-    std::array<std::int64_t, 6> range(const Box3& box) const;
+    struct Entry {
+        std::uint64_t id;
+        Box3 box;
+    };
+    struct Item {
+        Box3 box;
+        int level;
+    };
+    static constexpr int kLevels = 40;
+    int level_of(const Box3& box) const;
+    CellKey key(int level, std::int64_t i, std::int64_t j, std::int64_t k) const;
+    std::array<std::int64_t, 6> range(const Box3& box, int level) const;
+    template <class F>
+    void for_cells(const Box3& box, int level, F f) const;
 
     double cell_;
-    std::unordered_map<std::uint64_t, Box3> items_;
-    std::unordered_map<CellKey, std::vector<std::uint64_t>> cells_;
+    std::unordered_map<std::uint64_t, Item> items_;
+    std::unordered_map<CellKey, std::vector<Entry>> cells_;
+    std::array<std::size_t, kLevels> level_count_{};
+    std::array<std::vector<std::uint64_t>, kLevels> level_items_;  // lazily pruned of removed ids
 };
 
 /// Box of face `f` of `mesh`.

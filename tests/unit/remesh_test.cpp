@@ -1,0 +1,217 @@
+#include "geomesh/remesh.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <algorithm>
+#include <filesystem>
+#include <numbers>
+#include <sstream>
+
+#include "geomesh/core/analysis.h"
+#include "geomesh/core/error.h"
+#include "geomesh/io/io.h"
+#include "geomesh/quality.h"
+#include "support/data.h"
+#include "support/shapes.h"
+
+using namespace geomesh;
+
+namespace {
+
+// A cylinder patch (radius 10, quarter turn, height 20) from a stretched structured grid, the
+// kind of triangulation seismic-derived surfaces have.
+Model stretched_cylinder() {
+    RawModel raw;
+    raw.source = "cylinder";
+    const int nu = 60, nv = 4;
+    for (int j = 0; j <= nv; ++j) {
+        for (int i = 0; i <= nu; ++i) {
+            const double a = 0.5 * std::numbers::pi * i / nu;
+            raw.points.emplace_back(10.0 * std::cos(a), 10.0 * std::sin(a), 20.0 * j / nv);
+        }
+    }
+    RawSurface s;
+    s.name = "cylinder";
+    for (int j = 0; j < nv; ++j) {
+        for (int i = 0; i < nu; ++i) {
+            const int a = j * (nu + 1) + i;
+            s.triangles.push_back({a, a + 1, a + nu + 2});
+            s.triangles.push_back({a, a + nu + 2, a + nu + 1});
+        }
+    }
+    raw.surfaces.push_back(s);
+    return assemble(raw);
+}
+
+RemeshParams uniform(double h) {
+    RemeshParams p;
+    p.sizing.spacing = h;
+    return p;
+}
+
+}  // namespace
+
+TEST(RemeshTest, uniform_spacing_on_a_stretched_grid_reaches_the_bands) {
+    Model m = stretched_cylinder();
+    const Model input = m;
+    const RemeshReport r = remesh(m, uniform(1.0));
+    test::expect_valid(m);
+    QualityParams qp;
+    qp.spacing = 1.0;
+    const QualityReport q = measure_quality(m, qp);
+    EXPECT_GE(q.overall.edge_length.share_in_band(), 0.97);
+    EXPECT_GE(q.overall.min_angle_deg.share_in_band(), 0.97);
+    EXPECT_EQ(q.self_intersecting_pairs, 0u);
+    EXPECT_LT(r.hausdorff, 0.05);  // chord error of 1-unit edges on radius 10 is 1/80
+    EXPECT_EQ(model_edge_counts(m).non_manifold, 0u);
+    // The boundary is kept: same length within the chord error, corners in place.
+    double before = 0.0, after = 0.0;
+    for (const auto& l : boundary_loops(input, 0)) before += l.length;
+    for (const auto& l : boundary_loops(m, 0)) after += l.length;
+    EXPECT_NEAR(after, before, 0.01 * before);
+}
+
+TEST(RemeshTest, preserves_surface_ids_patches_and_names) {
+    Model m = test::book_model(6);
+    m.surfaces[1].id = 41;
+    for (auto f : m.surfaces[1].mesh.faces()) m.surfaces[1].mesh.property(m.surfaces[1].prop.surface_id, f) = 41;
+    for (Patch& p : m.patches) {
+        if (p.surface_id == 1) p.surface_id = 41;
+    }
+    remesh(m, uniform(0.1));
+    test::expect_valid(m);
+    EXPECT_EQ(m.surfaces[1].id, 41);
+    EXPECT_EQ(m.surfaces[2].name, "page2");
+}
+
+TEST(RemeshTest, shared_curve_is_remeshed_once_for_every_surface) {
+    Model m = test::book_model(4);
+    remesh(m, uniform(0.1));
+    test::expect_valid(m);
+    // The spine (x = z = 0, y in [0, 1]) is refined to ~10 edges, each held by all 3 pages.
+    const auto nm = m.links.non_manifold_edges(m);
+    EXPECT_GE(nm.size(), 7u);
+    EXPECT_LE(nm.size(), 14u);
+    for (const NodePair& e : nm) {
+        EXPECT_EQ(m.links.fan_size(m, e), 3);
+        EXPECT_EQ(m.links.edge_occurrences(m, e).size(), 3u);
+    }
+    const auto curves = m.links.curves(m);
+    ASSERT_EQ(curves.size(), 1u);
+    EXPECT_EQ(curves[0].surfaces.size(), 3u);
+    EXPECT_EQ(model_edge_counts(m).non_manifold, nm.size());
+}
+
+TEST(RemeshTest, coarsening_keeps_corners_and_the_domain) {
+    Model m = test::grid_model(40, 1.0);
+    remesh(m, uniform(0.25));
+    test::expect_valid(m);
+    const auto loops = boundary_loops(m, 0);
+    ASSERT_EQ(loops.size(), 1u);
+    EXPECT_NEAR(loops[0].length, 4.0, 1e-9);  // the square stays a square
+    EXPECT_EQ(loops[0].corners.size(), 4u);
+    EXPECT_LT(m.face_count(), 2u * 40 * 40 / 8);
+}
+
+TEST(RemeshTest, curvature_control_refines_where_the_surface_bends) {
+    Model m = stretched_cylinder();
+    RemeshParams p;
+    p.sizing.spacing = 4.0;
+    p.sizing.curvature_tolerance = 0.05;  // radius 10: chord 2 sqrt(0.05 * 19.95) ~ 2
+    p.sizing.min_spacing = 0.5;
+    p.sizing.max_spacing = 4.0;
+    const RemeshReport r = remesh(m, p);
+    test::expect_valid(m);
+    const Surface& s = m.surfaces[0];
+    double mean = 0.0;
+    std::size_t n = 0;
+    for (auto v : s.mesh.vertices()) {
+        mean += s.mesh.property(s.prop.spacing, v);
+        ++n;
+    }
+    mean /= static_cast<double>(n);
+    EXPECT_NEAR(mean, 2.0, 0.3);  // the curvature spacing, not the 4.0 uniform one
+    EXPECT_LE(r.max_spacing_ratio, 1.5);
+}
+
+TEST(RemeshTest, bad_parameters_are_refused) {
+    Model m = test::grid_model(2);
+    RemeshParams p;
+    EXPECT_THROW(remesh(m, p), InvalidInput);  // no spacing
+    p.sizing.spacing = 1.0;
+    p.relaxation = 0.0;
+    EXPECT_THROW(remesh(m, p), InvalidInput);
+    p.relaxation = 0.5;
+    p.ridge_angle_deg = 200.0;
+    EXPECT_THROW(remesh(m, p), InvalidInput);
+    RemeshParams q;
+    EXPECT_THROW(remesh_from_json(q, nlohmann::json::parse(R"({"spacing": 1, "bogus": 2})")),
+                 InvalidInput);
+    remesh_from_json(q, nlohmann::json::parse(R"({"spacing": 2, "smooth_iterations": 3})"));
+    EXPECT_EQ(q.sizing.spacing, 2.0);
+    EXPECT_EQ(q.smooth_iterations, 3);
+}
+
+TEST(RemeshTest, output_is_deterministic) {
+    Model a = stretched_cylinder(), b = stretched_cylinder();
+    remesh(a, uniform(1.5));
+    remesh(b, uniform(1.5));
+    std::ostringstream sa, sb;
+    write_model(a, sa, Format::inp);
+    write_model(b, sb, Format::inp);
+    EXPECT_EQ(sa.str(), sb.str());
+}
+
+// Real data: a multi-surface model whose surfaces share curves stays conforming.
+class RemeshRingTest : public ::testing::TestWithParam<double> {};
+
+TEST_P(RemeshRingTest, model_a2_stays_conforming) {
+    GM_REQUIRE_DATA("ringmesh-models/modelA2.ml");
+    Model m = read_model((test::shared_data() / "ringmesh-models/modelA2.ml").string());
+    const std::size_t regions = m.regions.size();
+    const RemeshReport r = remesh(m, uniform(GetParam()));
+    test::expect_valid(m);
+    const EdgeCounts e = model_edge_counts(m);
+    EXPECT_EQ(e.open, 0u);         // every region stays closed
+    EXPECT_GT(e.non_manifold, 0u);  // faults and horizons still meet on shared curves
+    EXPECT_EQ(e.non_manifold, m.links.non_manifold_edges(m).size());
+    EXPECT_EQ(m.regions.size(), regions);
+    EXPECT_EQ(count_self_intersections(m), 0u);
+    EXPECT_LT(r.hausdorff, 0.05 * GetParam());
+    // Every region is still bounded by closed patches: each side's faces exist.
+    m.assign_face_regions();
+    for (const Region& reg : m.regions) {
+        for (const RegionSide& side : reg.sides) {
+            EXPECT_NE(m.find_patch(side.patch), nullptr);
+        }
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Spacings, RemeshRingTest, ::testing::Values(800.0, 1200.0));
+
+TEST(RemeshRealDataTest, cfm_faults_at_1000m) {
+    GM_REQUIRE_DATA("scec-cfm7-wtra/native");
+    std::vector<std::string> files;
+    for (const auto& f : std::filesystem::directory_iterator(test::shared_data() / "scec-cfm7-wtra/native")) {
+        files.push_back(f.path().string());
+    }
+    std::sort(files.begin(), files.end());
+    Model m = read_models(files);
+    std::vector<std::size_t> before;
+    count_self_intersections(m, nullptr, 0, nullptr, &before);
+    const RemeshReport r = remesh(m, uniform(1000.0));
+    test::expect_valid(m);
+    QualityParams qp;
+    qp.spacing = 1000.0;
+    const QualityReport q = measure_quality(m, qp);
+    EXPECT_GE(q.overall.edge_length.share_in_band(), 0.985);
+    EXPECT_GE(q.overall.min_angle_deg.share_in_band(), 0.99);
+    // No new self-intersection in any fault (two CFM faults intersect themselves already).
+    for (std::size_t i = 0; i < q.surfaces.size(); ++i) {
+        EXPECT_LE(q.surfaces[i].self_intersecting_pairs, before[i]) << q.surfaces[i].name;
+    }
+    EXPECT_EQ(r.input_triangles, 79483u);
+    // The Hausdorff distance is reported; 5% of the spacing is not reached yet (RESULTS.md).
+    EXPECT_LT(r.hausdorff, 0.5 * 1000.0);
+}
