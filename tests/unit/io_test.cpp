@@ -252,7 +252,11 @@ TEST_P(IoModel3dTest, loads_with_source_counts_and_round_trips) {
 INSTANTIATE_TEST_SUITE_P(RingModels, IoModel3dTest,
                          ::testing::Values(MlCase{"modelA1.ml", 9, 7932, 21, 5, 0},
                                            MlCase{"modelA2.ml", 6, 16346, 61, 13, 0},
-                                           MlCase{"modelA4.ml", 11, 48903, 55, 9, 77}));
+                                           MlCase{"modelA4.ml", 11, 48903, 55, 9, 77}),
+                         [](const ::testing::TestParamInfo<MlCase>& info) {
+                             std::string name = info.param.file;
+                             return name.substr(0, name.find('.'));
+                         });
 
 TEST(IoRealDataTest, gfm_block_shells_weld_into_closed_surfaces) {
     const std::string dir = "scec-gfm/web/gfm_data/GFM_2020_tsurfs/block_boundaries";
@@ -276,4 +280,25 @@ TEST(IoRealDataTest, drogon_fault_with_trailing_tokens_loads) {
     EXPECT_EQ(m.face_count(), 65u);
     EXPECT_EQ(m.vertex_count(), 44u);
     EXPECT_TRUE(m.meta.z_positive_down);
+}
+
+TEST(IoRealDataTest, small_ring_cubes_load_with_their_regions) {
+    GM_REQUIRE_DATA("ringmesh-models/split_cube.ml");
+    struct Case {
+        const char* file;
+        std::size_t regions, triangles;
+    };
+    for (const Case& c : {Case{"split_cube.ml", 3, 22}, Case{"non_split_cube.ml", 2, 22},
+                          Case{"not_sealed_cube.ml", 1, 12}}) {
+        SCOPED_TRACE(c.file);
+        Model m = read_model((test::shared_data() / "ringmesh-models" / c.file).string());
+        EXPECT_EQ(m.regions.size(), c.regions);
+        EXPECT_EQ(m.face_count(), c.triangles);
+        test::expect_valid(m);
+        Model back = round_trip(m, Format::inp);
+        expect_same(m, back);
+    }
+    // The deliberately unsealed cube: six separate sides, open along every side's border.
+    Model open_cube = read_model((test::shared_data() / "ringmesh-models/not_sealed_cube.ml").string());
+    EXPECT_GT(model_edge_counts(open_cube).open, 0u);
 }

@@ -188,7 +188,10 @@ TEST_P(RemeshRingTest, model_a2_stays_conforming) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Spacings, RemeshRingTest, ::testing::Values(800.0, 1200.0));
+INSTANTIATE_TEST_SUITE_P(Spacings, RemeshRingTest, ::testing::Values(800.0, 1200.0),
+                         [](const ::testing::TestParamInfo<double>& info) {
+                             return "h" + std::to_string(static_cast<int>(info.param));
+                         });
 
 TEST(RemeshRealDataTest, cfm_faults_at_1000m) {
     GM_REQUIRE_DATA("scec-cfm7-wtra/native");
