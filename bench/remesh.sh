@@ -94,10 +94,10 @@ def seconds(path):
             if vals:
                 return "%.2f" % sum(vals)
     return "-"
-print("| %s | %s | %s | %s | %d | %.3f | %.3f | %.2f | %d |" % (
+print("| %s | %s | %s | %s | %d | %.3f | %.3f | %.2f | %d (%d) |" % (
     label, wall, seconds(internal), rss, o["triangles"], o["edge_length"]["share_in_band"],
     o["min_angle_deg"]["share_in_band"], o["min_angle_deg"]["min"],
-    q["self_intersecting_pairs"]))
+    q["self_intersecting_pairs"], q.get("self_intersecting_pairs_within_surfaces", 0)))
 EOF
 }
 
@@ -113,7 +113,7 @@ bench_case() {
   local case_id=${title%% *}
   echo "### $title, spacing $spacing"
   echo
-  echo "| tool | wall s | remesh s (tool's own) | peak RSS MB | output triangles | edges in [1/√2, √2] | min angle in [30°, 60°] | min angle min ° | self-intersecting pairs |"
+  echo "| tool | wall s | remesh s (tool's own) | peak RSS MB | output triangles | edges in [1/√2, √2] | min angle in [30°, 60°] | min angle min ° | self-intersecting pairs (within one surface) |"
   echo "|---|---|---|---|---|---|---|---|---|"
   row "input (not remeshed)" "$case_id.none" "" "$@"
   local gm_ok=0

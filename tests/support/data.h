@@ -21,10 +21,10 @@ inline bool has_shared_data(const std::string& sub) {
 
 }  // namespace geomesh::test
 
-#define GM_REQUIRE_DATA(sub)                                                              \
-    do {                                                                                  \
-        if (!::geomesh::test::has_shared_data(sub)) {                                     \
-            GTEST_SKIP() << "shared data '" << (sub) << "' not found under "              \
+#define GM_REQUIRE_DATA(sub)                                                                \
+    do {                                                                                    \
+        if (!::geomesh::test::has_shared_data(sub)) {                                       \
+            GTEST_SKIP() << "shared data '" << (sub) << "' not found under "                \
                          << ::geomesh::test::shared_data() << " (set GEOMESH_SHARED_DATA)"; \
-        }                                                                                 \
+        }                                                                                   \
     } while (false)

@@ -11,7 +11,11 @@ namespace geomesh::test {
 
 /// A planar grid of n x n quads (2 triangles each) of size `size` in the plane z = z0, as a raw
 /// surface appended to `raw`.
-inline void add_grid(RawModel& raw, const std::string& name, int n, double size, double z0,
+inline void add_grid(RawModel& raw,
+                     const std::string& name,
+                     int n,
+                     double size,
+                     double z0,
                      SurfaceKind kind = SurfaceKind::unknown) {
     const int base = static_cast<int>(raw.points.size());
     for (int j = 0; j <= n; ++j) {

@@ -5,7 +5,6 @@
 #include <cmath>
 
 #include "geomesh/core/error.h"
-
 #include "support/shapes.h"
 
 using namespace geomesh;

@@ -249,12 +249,13 @@ TEST_P(IoModel3dTest, loads_with_source_counts_and_round_trips) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(RingModels, IoModel3dTest,
+INSTANTIATE_TEST_SUITE_P(RingModels,
+                         IoModel3dTest,
                          ::testing::Values(MlCase{"modelA1.ml", 9, 7932, 21, 5, 0},
                                            MlCase{"modelA2.ml", 6, 16346, 61, 13, 0},
                                            MlCase{"modelA4.ml", 11, 48903, 55, 9, 77}),
-                         [](const ::testing::TestParamInfo<MlCase>& info) {
-                             std::string name = info.param.file;
+                         [](const ::testing::TestParamInfo<MlCase>& p) {
+                             std::string name = p.param.file;
                              return name.substr(0, name.find('.'));
                          });
 
@@ -299,6 +300,7 @@ TEST(IoRealDataTest, small_ring_cubes_load_with_their_regions) {
         expect_same(m, back);
     }
     // The deliberately unsealed cube: six separate sides, open along every side's border.
-    Model open_cube = read_model((test::shared_data() / "ringmesh-models/not_sealed_cube.ml").string());
+    Model open_cube =
+        read_model((test::shared_data() / "ringmesh-models/not_sealed_cube.ml").string());
     EXPECT_GT(model_edge_counts(open_cube).open, 0u);
 }

@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <numbers>
 #include <sstream>
@@ -75,7 +75,8 @@ TEST(RemeshTest, uniform_spacing_on_a_stretched_grid_reaches_the_bands) {
 TEST(RemeshTest, preserves_surface_ids_patches_and_names) {
     Model m = test::book_model(6);
     m.surfaces[1].id = 41;
-    for (auto f : m.surfaces[1].mesh.faces()) m.surfaces[1].mesh.property(m.surfaces[1].prop.surface_id, f) = 41;
+    for (auto f : m.surfaces[1].mesh.faces())
+        m.surfaces[1].mesh.property(m.surfaces[1].prop.surface_id, f) = 41;
     for (Patch& p : m.patches) {
         if (p.surface_id == 1) p.surface_id = 41;
     }
@@ -173,7 +174,7 @@ TEST_P(RemeshRingTest, model_a2_stays_conforming) {
     const RemeshReport r = remesh(m, uniform(GetParam()));
     test::expect_valid(m);
     const EdgeCounts e = model_edge_counts(m);
-    EXPECT_EQ(e.open, 0u);         // every region stays closed
+    EXPECT_EQ(e.open, 0u);          // every region stays closed
     EXPECT_GT(e.non_manifold, 0u);  // faults and horizons still meet on shared curves
     EXPECT_EQ(e.non_manifold, m.links.non_manifold_edges(m).size());
     EXPECT_EQ(m.regions.size(), regions);
@@ -188,15 +189,18 @@ TEST_P(RemeshRingTest, model_a2_stays_conforming) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Spacings, RemeshRingTest, ::testing::Values(800.0, 1200.0),
-                         [](const ::testing::TestParamInfo<double>& info) {
-                             return "h" + std::to_string(static_cast<int>(info.param));
+INSTANTIATE_TEST_SUITE_P(Spacings,
+                         RemeshRingTest,
+                         ::testing::Values(800.0, 1200.0),
+                         [](const ::testing::TestParamInfo<double>& p) {
+                             return "h" + std::to_string(static_cast<int>(p.param));
                          });
 
 TEST(RemeshRealDataTest, cfm_faults_at_1000m) {
     GM_REQUIRE_DATA("scec-cfm7-wtra/native");
     std::vector<std::string> files;
-    for (const auto& f : std::filesystem::directory_iterator(test::shared_data() / "scec-cfm7-wtra/native")) {
+    for (const auto& f :
+         std::filesystem::directory_iterator(test::shared_data() / "scec-cfm7-wtra/native")) {
         files.push_back(f.path().string());
     }
     std::sort(files.begin(), files.end());

@@ -101,12 +101,16 @@ TEST(SizingTest, background_vtu_is_interpolated_linearly) {
     {
         std::ofstream out(path);
         out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\"><UnstructuredGrid>"
-               "<Piece NumberOfPoints=\"4\" NumberOfCells=\"1\"><Points><DataArray type=\"Float64\" "
-               "NumberOfComponents=\"3\" format=\"ascii\">0 0 0 10 0 0 0 10 0 0 0 10</DataArray></Points>"
-               "<Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">0 1 2 3</DataArray>"
+               "<Piece NumberOfPoints=\"4\" NumberOfCells=\"1\"><Points><DataArray "
+               "type=\"Float64\" "
+               "NumberOfComponents=\"3\" format=\"ascii\">0 0 0 10 0 0 0 10 0 0 0 "
+               "10</DataArray></Points>"
+               "<Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">0 1 2 "
+               "3</DataArray>"
                "<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">4</DataArray>"
                "<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">10</DataArray></Cells>"
-               "<PointData><DataArray type=\"Float64\" Name=\"spacing\" format=\"ascii\">1 3 5 7</DataArray>"
+               "<PointData><DataArray type=\"Float64\" Name=\"spacing\" format=\"ascii\">1 3 5 "
+               "7</DataArray>"
                "</PointData></Piece></UnstructuredGrid></VTKFile>\n";
     }
     Model m = test::grid_model(2);

@@ -28,8 +28,9 @@ TEST(TopologyOpsTest, split_on_a_shared_curve_splits_every_surface) {
     EdgeHandle e = find_edge(s0, nm[0].a, nm[0].b);
     ASSERT_TRUE(e.is_valid());
     const std::size_t faces = m.face_count();
-    const Vec3 mid = 0.5 * (s0.mesh.point(s0.mesh.from_vertex_handle(s0.mesh.halfedge_handle(e, 0))) +
-                            s0.mesh.point(s0.mesh.to_vertex_handle(s0.mesh.halfedge_handle(e, 0))));
+    const Vec3 mid =
+        0.5 * (s0.mesh.point(s0.mesh.from_vertex_handle(s0.mesh.halfedge_handle(e, 0))) +
+               s0.mesh.point(s0.mesh.to_vertex_handle(s0.mesh.halfedge_handle(e, 0))));
     const int node = split_edge(m, 0, e, mid);
     EXPECT_EQ(m.links.occurrences(node).size(), 3u);
     EXPECT_EQ(m.face_count(), faces + 3u);
@@ -99,7 +100,8 @@ TEST(TopologyOpsTest, move_node_moves_every_occurrence) {
     move_node(m, node, Vec3(0.0, 0.25, 0.0));
     test::expect_valid(m);
     for (const NodeRef& r : m.links.occurrences(node)) {
-        EXPECT_EQ(m.surfaces[static_cast<std::size_t>(r.surface)].mesh.point(r.vertex), Vec3(0.0, 0.25, 0.0));
+        EXPECT_EQ(m.surfaces[static_cast<std::size_t>(r.surface)].mesh.point(r.vertex),
+                  Vec3(0.0, 0.25, 0.0));
     }
 }
 

@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -18,7 +17,8 @@ namespace geomesh::tools {
 void add_common_options(CLI::App& app, CommonOptions& common) {
     app.add_option("--config", common.config, "JSON file of options (keys = long option names)");
     app.add_option("--report", common.report, "write a JSON report to this file");
-    app.add_flag("--print-config", common.print_config, "print the effective options as JSON and exit");
+    app.add_flag("--print-config", common.print_config,
+                 "print the effective options as JSON and exit");
     app.add_flag("-q,--quiet", common.quiet, "no progress messages");
     app.add_flag("-v,--verbose", common.verbose, "more progress messages");
     app.set_version_flag("--version", version());
@@ -35,7 +35,9 @@ std::string option_key(const CLI::Option* opt) {
 }
 
 // Arguments equivalent to the config file, to be parsed before the real ones.
-std::vector<std::string> config_args(CLI::App& app, const std::string& path, CommonOptions& common) {
+std::vector<std::string> config_args(CLI::App& app,
+                                     const std::string& path,
+                                     CommonOptions& common) {
     std::ifstream in(path);
     if (!in) {
         throw UsageError("cannot open config '" + path + "': " + std::strerror(errno));
@@ -188,8 +190,9 @@ void write_text(const std::string& text, const std::string& path) {
         return;
     }
     const std::filesystem::path target(path);
-    std::string tmpl = (target.has_parent_path() ? target.parent_path().string() + "/" : std::string()) +
-                       "." + target.filename().string() + ".tmp.XXXXXX";
+    std::string tmpl =
+        (target.has_parent_path() ? target.parent_path().string() + "/" : std::string()) + "." +
+        target.filename().string() + ".tmp.XXXXXX";
     std::vector<char> name(tmpl.begin(), tmpl.end());
     name.push_back('\0');
     const int fd = ::mkstemp(name.data());
@@ -213,7 +216,9 @@ void write_text(const std::string& text, const std::string& path) {
     }
 }
 
-void write_json(const nlohmann::json& j, const std::string& path) { write_text(j.dump(2) + "\n", path); }
+void write_json(const nlohmann::json& j, const std::string& path) {
+    write_text(j.dump(2) + "\n", path);
+}
 
 std::string version() { return "geomesh 0.1.0"; }
 

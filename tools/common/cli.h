@@ -19,7 +19,7 @@ struct UsageError : std::runtime_error {
 };
 
 struct CommonOptions {
-    std::vector<std::string> json_only_keys;  ///< structured config keys with no flag
+    std::vector<std::string> json_only_keys;              ///< structured config keys with no flag
     nlohmann::json json_only = nlohmann::json::object();  ///< their values from --config
     /// When set, --print-config prints this (the tool's typed parameters) instead of the raw
     /// option strings.
@@ -48,8 +48,9 @@ void add_param_flags(CLI::App& app, P& p, const Table& table) {
         }
         // Booleans take a value too (--check-intersections false), so a default of true can
         // be turned off.
-        std::visit([&](auto m) { app.add_option("--" + flag, p.*m, f.help)->capture_default_str(); },
-                   f.member);
+        std::visit(
+            [&](auto m) { app.add_option("--" + flag, p.*m, f.help)->capture_default_str(); },
+            f.member);
     }
 }
 

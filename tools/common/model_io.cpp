@@ -5,8 +5,11 @@
 
 namespace geomesh::tools {
 
-Model read_input(const std::vector<std::string>& paths, const std::string& format, bool strict,
-                 const CommonOptions& common, nlohmann::json* repairs) {
+Model read_input(const std::vector<std::string>& paths,
+                 const std::string& format,
+                 bool strict,
+                 const CommonOptions& common,
+                 nlohmann::json* repairs) {
     ReadOptions opt;
     if (!format.empty()) {
         opt.format = parse_format(format);
@@ -34,7 +37,9 @@ Model read_input(const std::vector<std::string>& paths, const std::string& forma
     return model;
 }
 
-void write_output(const Model& model, const std::string& path, const std::string& format,
+void write_output(const Model& model,
+                  const std::string& path,
+                  const std::string& format,
                   bool binary) {
     WriteOptions opt;
     opt.binary = binary;
@@ -57,7 +62,9 @@ nlohmann::json model_summary(const Model& model) {
     }
     nlohmann::json regions = nlohmann::json::array();
     for (const Region& r : model.regions) {
-        regions.push_back({{"id", r.id}, {"name", r.name}, {"sides", r.sides.size()},
+        regions.push_back({{"id", r.id},
+                           {"name", r.name},
+                           {"sides", r.sides.size()},
                            {"universe", r.is_universe}});
     }
     return {{"name", model.meta.name},

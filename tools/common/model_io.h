@@ -13,11 +13,16 @@ namespace geomesh::tools {
 
 /// Reads `path` ("-" = stdin, then `format` is required), logs warnings, and returns the model;
 /// `repairs` receives the repair counts as JSON.
-Model read_input(const std::vector<std::string>& paths, const std::string& format, bool strict,
-                 const CommonOptions& common, nlohmann::json* repairs = nullptr);
+Model read_input(const std::vector<std::string>& paths,
+                 const std::string& format,
+                 bool strict,
+                 const CommonOptions& common,
+                 nlohmann::json* repairs = nullptr);
 
 /// Writes `model` to `path` ("-" = stdout, then `format` is required).
-void write_output(const Model& model, const std::string& path, const std::string& format,
+void write_output(const Model& model,
+                  const std::string& path,
+                  const std::string& format,
                   bool binary = false);
 
 /// Summary counts of a model (surfaces, vertices, triangles, nodes, regions, ...).

@@ -10,14 +10,16 @@ using namespace geomesh;
 using namespace geomesh::tools;
 
 int main(int argc, char** argv) {
-    CLI::App app{"gm-convert: convert a surface model between formats "
-                 "(inp obj off stl ply ts ml -> inp obj off stl ply ts ml vtu msh)",
-                 "gm-convert"};
+    CLI::App app{
+        "gm-convert: convert a surface model between formats "
+        "(inp obj off stl ply ts ml -> inp obj off stl ply ts ml vtu msh)",
+        "gm-convert"};
     CommonOptions common;
     std::vector<std::string> inputs;
     std::string output, format, input_format, output_format;
     bool strict = false, binary = false;
-    app.add_option("input", inputs, "input files ('-' = stdin); several are merged into one model")->required();
+    app.add_option("input", inputs, "input files ('-' = stdin); several are merged into one model")
+        ->required();
     app.add_option("-o,--output", output, "output file ('-' = stdout)")->required();
     app.add_option("--format", format, "format of '-' (stdin and/or stdout)");
     app.add_option("--input-format", input_format, "input format (overrides the extension)");
@@ -29,8 +31,11 @@ int main(int argc, char** argv) {
         return rc;
     }
     return run_tool("gm-convert", [&]() {
-        const std::string in_fmt = !input_format.empty() ? input_format : (inputs.size() == 1 && inputs[0] == "-" ? format : "");
-        const std::string out_fmt = !output_format.empty() ? output_format : (output == "-" ? format : "");
+        const std::string in_fmt = !input_format.empty()
+                                       ? input_format
+                                       : (inputs.size() == 1 && inputs[0] == "-" ? format : "");
+        const std::string out_fmt =
+            !output_format.empty() ? output_format : (output == "-" ? format : "");
         // Fail on an unknown output format before reading anything.
         try {
             if (!out_fmt.empty()) {

@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
     std::string format, svg_dir, reference;
     double spacing = 0.0;
     bool no_self = false, strict = false;
-    app.add_option("input", inputs, "input files ('-' = stdin); several are merged into one model")->required();
+    app.add_option("input", inputs, "input files ('-' = stdin); several are merged into one model")
+        ->required();
     app.add_option("--format", format, "format of '-'");
     app.add_option("--spacing", spacing, "requested spacing H: normalise edge lengths by it");
     app.add_option("--svg", svg_dir, "write histogram SVG figures into this directory");
@@ -49,7 +50,8 @@ int main(int argc, char** argv) {
             j["hausdorff"] = hausdorff_distance(model, ref);
             const std::vector<double> per = hausdorff_by_surface(model, ref);
             for (std::size_t i = 0; i < per.size() && i < j["surfaces"].size(); ++i) {
-                j["surfaces"][i]["hausdorff"] = per[i] < 0.0 ? nlohmann::json() : nlohmann::json(per[i]);
+                j["surfaces"][i]["hausdorff"] =
+                    per[i] < 0.0 ? nlohmann::json() : nlohmann::json(per[i]);
             }
             if (spacing > 0.0) j["hausdorff_rel"] = j["hausdorff"].get<double>() / spacing;
         }

@@ -11,9 +11,10 @@ using namespace geomesh;
 using namespace geomesh::tools;
 
 int main(int argc, char** argv) {
-    CLI::App app{"gm-remesh: remesh surfaces to a spacing (uniform, per surface, curvature, "
-                 "sources, background mesh), preserving features and shared curves",
-                 "gm-remesh"};
+    CLI::App app{
+        "gm-remesh: remesh surfaces to a spacing (uniform, per surface, curvature, "
+        "sources, background mesh), preserving features and shared curves",
+        "gm-remesh"};
     CommonOptions common;
     common.json_only_keys = {"surface_spacing", "sources"};
     std::vector<std::string> inputs;
@@ -62,34 +63,35 @@ int main(int argc, char** argv) {
         if (!common.report.empty()) {
             QualityParams qp;
             qp.spacing = params.sizing.spacing;
-            nlohmann::json j = {
-                {"tool", "gm-remesh"},
-                {"version", version()},
-                {"inputs", inputs},
-                {"output", output},
-                {"params", to_json(params)},
-                {"repairs", repairs},
-                {"remesh",
-                 {{"input_triangles", r.input_triangles},
-                  {"output_triangles", r.output_triangles},
-                  {"iterations", r.iterations},
-                  {"splits", r.splits},
-                  {"collapses", r.collapses},
-                  {"flips", r.flips},
-                  {"moves", r.moves},
-                  {"refused_collapses", r.refused_collapses},
-                  {"refused_by_intersection", r.refused_by_intersection},
-                  {"feature_edges", r.feature_edges},
-                  {"corners", r.corners},
-                  {"curves", r.curves},
-                  {"max_spacing_ratio", r.max_spacing_ratio},
-                  {"hausdorff", r.hausdorff},
-                  {"timings",
-                   {{"setup", r.seconds_setup},
-                    {"refine", r.seconds_refine},
-                    {"optimise", r.seconds_optimise},
-                    {"total", r.seconds_total}}}}},
-                {"quality", to_json(measure_quality(model, qp))}};
+            nlohmann::json j = {{"tool", "gm-remesh"},
+                                {"version", version()},
+                                {"inputs", inputs},
+                                {"output", output},
+                                {"params", to_json(params)},
+                                {"repairs", repairs},
+                                {"remesh",
+                                 {{"input_triangles", r.input_triangles},
+                                  {"output_triangles", r.output_triangles},
+                                  {"iterations", r.iterations},
+                                  {"splits", r.splits},
+                                  {"collapses", r.collapses},
+                                  {"flips", r.flips},
+                                  {"moves", r.moves},
+                                  {"refused_collapses", r.refused_collapses},
+                                  {"refused_by_intersection", r.refused_by_intersection},
+                                  {"feature_edges", r.feature_edges},
+                                  {"corners", r.corners},
+                                  {"curves", r.curves},
+                                  {"below_15_deg_at_features", r.below_15_at_features},
+                                  {"below_15_deg_interior", r.below_15_interior},
+                                  {"max_spacing_ratio", r.max_spacing_ratio},
+                                  {"hausdorff", r.hausdorff},
+                                  {"timings",
+                                   {{"setup", r.seconds_setup},
+                                    {"refine", r.seconds_refine},
+                                    {"optimise", r.seconds_optimise},
+                                    {"total", r.seconds_total}}}}},
+                                {"quality", to_json(measure_quality(model, qp))}};
             write_json(j, common.report);
         }
         return strict && !repairs["warnings"].empty() ? kExitWarnings : kExitOk;

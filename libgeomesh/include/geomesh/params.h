@@ -17,7 +17,7 @@ namespace geomesh {
 template <class P>
 struct ParamField {
     using Member = std::variant<double P::*, int P::*, bool P::*, std::string P::*>;
-    const char* key;   ///< snake_case JSON key; the flag is its kebab-case version
+    const char* key;  ///< snake_case JSON key; the flag is its kebab-case version
     Member member;
     const char* help;  ///< meaning, unit, range
 };
@@ -35,7 +35,9 @@ nlohmann::ordered_json params_to_json(const P& p, const std::vector<ParamField<P
 /// Sets the fields named in `j`; \throws InvalidInput for an unknown key or a wrong type.
 /// Keys in `extra` are skipped (structured keys the caller reads itself).
 template <class P>
-void params_from_json(P& p, const std::vector<ParamField<P>>& table, const nlohmann::json& j,
+void params_from_json(P& p,
+                      const std::vector<ParamField<P>>& table,
+                      const nlohmann::json& j,
                       const std::vector<std::string>& extra = {}) {
     if (!j.is_object()) {
         throw InvalidInput("parameters must be a JSON object");

@@ -33,8 +33,8 @@ struct Distribution {
 /// Accumulates values into a Distribution.
 class DistributionBuilder {
 public:
-    DistributionBuilder(double band_lo, double band_hi, double hist_lo, double hist_hi,
-                        std::size_t bins);
+    DistributionBuilder(
+        double band_lo, double band_hi, double hist_lo, double hist_hi, std::size_t bins);
     void add(double value);
     Distribution finish() const;
 
@@ -55,26 +55,26 @@ struct SurfaceQuality {
     int id = 0;
     std::string name;
     std::size_t vertices = 0, triangles = 0;
-    std::size_t degenerate = 0;      ///< zero-area triangles
+    std::size_t degenerate = 0;               ///< zero-area triangles
     std::size_t self_intersecting_pairs = 0;  ///< pairs of this surface's faces that intersect
-    Distribution edge_length;        ///< normalised when a spacing is known, else absolute
-    Distribution node_ratio;         ///< shortest / longest edge at each node
-    Distribution min_angle_deg;      ///< minimum angle of each triangle
+    Distribution edge_length;                 ///< normalised when a spacing is known, else absolute
+    Distribution node_ratio;                  ///< shortest / longest edge at each node
+    Distribution min_angle_deg;               ///< minimum angle of each triangle
     EdgeCounts edges;
 };
 
 struct QualityParams {
-    double spacing = 0.0;          ///< > 0: normalise edge lengths by it; 0: use `v:spacing` when
-                                   ///< set on the vertices, else report absolute lengths
+    double spacing = 0.0;            ///< > 0: normalise edge lengths by it; 0: use `v:spacing` when
+                                     ///< set on the vertices, else report absolute lengths
     bool self_intersections = true;  ///< search self-intersecting triangle pairs (exact)
-    std::size_t bins = 20;         ///< histogram bins per measure
+    std::size_t bins = 20;           ///< histogram bins per measure
 };
 void validate(const QualityParams& params);
 
 struct QualityReport {
     bool normalised = false;  ///< edge lengths are normalised by a spacing
     std::vector<SurfaceQuality> surfaces;
-    SurfaceQuality overall;   ///< id -1; edge counts over model edges (by node)
+    SurfaceQuality overall;                    ///< id -1; edge counts over model edges (by node)
     std::size_t self_intersecting_pairs = 0;   ///< all pairs of intersecting faces
     std::size_t self_intersecting_within = 0;  ///< pairs inside one surface
     std::vector<std::array<std::size_t, 4>> self_intersection_examples;  ///< (s, f, s, f)
@@ -107,7 +107,8 @@ nlohmann::json to_json(const Distribution& d);
 nlohmann::json to_json(const QualityReport& r);
 
 /// One histogram as an SVG figure like the paper's (band shaded).
-std::string histogram_svg(const Distribution& d, const std::string& title,
+std::string histogram_svg(const Distribution& d,
+                          const std::string& title,
                           const std::string& xlabel);
 
 }  // namespace geomesh

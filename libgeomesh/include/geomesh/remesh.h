@@ -26,11 +26,11 @@ struct RemeshParams {
     double relaxation = 0.5;         ///< (0,1]: fraction of the way to the smoothed position
     double max_normal_change_deg = 30.0;  ///< (0,90]: largest turn of a face normal that a
                                           ///< collapse, swap or move may cause
-    bool check_intersections = true;  ///< refuse collapses that would make the surfaces
-                                      ///< intersect (triangle search tree, exact predicates)
-    double max_deviation_rel = 0.05;  ///< >= 0: a collapse may not remove a node farther than
-                                      ///< this fraction of the spacing from the new surface
-                                      ///< (keeps the Hausdorff distance small); 0 = off
+    bool check_intersections = true;      ///< refuse collapses that would make the surfaces
+                                          ///< intersect (triangle search tree, exact predicates)
+    double max_deviation_rel = 0.05;      ///< >= 0: a collapse may not remove a node farther than
+                                          ///< this fraction of the spacing from the new surface
+                                          ///< (keeps the Hausdorff distance small); 0 = off
 };
 void validate(const RemeshParams& params);
 
@@ -47,10 +47,11 @@ struct RemeshReport {
     std::size_t refused_collapses = 0;  ///< by topology, geometry or intersection checks
     std::size_t refused_by_intersection = 0;
     std::size_t feature_edges = 0, corners = 0, curves = 0;
-    double max_spacing_ratio = 1.0;  ///< largest spacing ratio between neighbours (gradation)
-    double hausdorff = 0.0;          ///< [model units] symmetric, sampled at nodes and centroids
-    double seconds_setup = 0.0, seconds_refine = 0.0, seconds_optimise = 0.0,
-           seconds_total = 0.0;
+    std::size_t below_15_at_features = 0;  ///< triangles under 15 deg with a feature node
+    std::size_t below_15_interior = 0;     ///< triangles under 15 deg away from features
+    double max_spacing_ratio = 1.0;        ///< largest spacing ratio between neighbours (gradation)
+    double hausdorff = 0.0;  ///< [model units] symmetric, sampled at nodes and centroids
+    double seconds_setup = 0.0, seconds_refine = 0.0, seconds_optimise = 0.0, seconds_total = 0.0;
     std::vector<std::string> warnings;
 };
 

@@ -31,8 +31,8 @@ struct Source {
 };
 
 struct SizingParams {
-    double spacing = 0.0;              ///< [model units] uniform spacing, > 0 unless another
-                                       ///< control is given
+    double spacing = 0.0;  ///< [model units] uniform spacing, > 0 unless another
+                           ///< control is given
     std::map<std::string, double> surface_spacing;  ///< by surface name or id: overrides
     double curvature_tolerance = 0.0;  ///< [model units] chord deviation allowed; 0 = off
     double min_spacing = 0.0;          ///< [model units] lower clamp of the curvature spacing
@@ -40,7 +40,7 @@ struct SizingParams {
     double gradation = 0.15;           ///< spacing grows at most this much per unit length
     int gradation_passes = 10;         ///< Gauss-Seidel passes of the gradation
     std::vector<Source> sources;
-    std::string background;            ///< .vtu (tets or triangles, point data "spacing")
+    std::string background;  ///< .vtu (tets or triangles, point data "spacing")
 };
 void validate(const SizingParams& params);
 
@@ -48,7 +48,8 @@ void validate(const SizingParams& params);
 const std::vector<ParamField<SizingParams>>& sizing_fields();
 nlohmann::ordered_json to_json(const SizingParams& p);
 /// Reads the sizing keys of `j` (others are left to the caller when listed in `extra`).
-void sizing_from_json(SizingParams& p, const nlohmann::json& j,
+void sizing_from_json(SizingParams& p,
+                      const nlohmann::json& j,
                       const std::vector<std::string>& extra = {});
 
 /// The field, built once per model.

@@ -187,8 +187,8 @@ std::vector<Vec3> multi_normals(const Model& model, int s, VertexHandle v) {
     // circulator's direction then does not matter).
     auto between = [&](HalfedgeHandle a, HalfedgeHandle b) {
         for (FaceHandle fa : {m.face_handle(a), m.face_handle(m.opposite_halfedge_handle(a))}) {
-            if (fa.is_valid() && (fa == m.face_handle(b) ||
-                                  fa == m.face_handle(m.opposite_halfedge_handle(b)))) {
+            if (fa.is_valid() &&
+                (fa == m.face_handle(b) || fa == m.face_handle(m.opposite_halfedge_handle(b)))) {
                 return fa;
             }
         }
@@ -256,7 +256,8 @@ std::vector<BoundaryLoop> boundary_loops(const Model& model, int s, const Featur
     std::vector<double> loop_area;
     std::vector<char> seen(m.n_halfedges(), 0);
     for (auto h0 : m.halfedges()) {
-        if (!h0.is_boundary() || seen[static_cast<std::size_t>(h0.idx())] || m.status(h0).deleted()) {
+        if (!h0.is_boundary() || seen[static_cast<std::size_t>(h0.idx())] ||
+            m.status(h0).deleted()) {
             continue;
         }
         BoundaryLoop loop;
@@ -287,7 +288,8 @@ std::vector<BoundaryLoop> boundary_loops(const Model& model, int s, const Featur
         const int c = comp[static_cast<std::size_t>(m.face_handle(inner).idx())];
         Vec3 area(0.0);
         for (HalfedgeHandle g : loop.halfedges) {
-            area += OpenMesh::cross(m.point(m.from_vertex_handle(g)), m.point(m.to_vertex_handle(g)));
+            area +=
+                OpenMesh::cross(m.point(m.from_vertex_handle(g)), m.point(m.to_vertex_handle(g)));
         }
         Vec3 normal = comp_normal[static_cast<std::size_t>(c)];
         const double nl = normal.norm();
@@ -298,7 +300,8 @@ std::vector<BoundaryLoop> boundary_loops(const Model& model, int s, const Featur
     for (int c = 0; c < n_comp; ++c) {
         int best = -1;
         for (std::size_t i = 0; i < loops.size(); ++i) {
-            if (loop_comp[i] == c && (best < 0 || loop_area[i] > loop_area[static_cast<std::size_t>(best)])) {
+            if (loop_comp[i] == c &&
+                (best < 0 || loop_area[i] > loop_area[static_cast<std::size_t>(best)])) {
                 best = static_cast<int>(i);
             }
         }
@@ -348,9 +351,8 @@ FeatureReport detect_features(Model& model, const FeatureParams& params) {
             std::uint8_t& flags = m.property(surf.prop.edge_flags, e);
             flags &= kEdgeLocked;
             auto h = m.halfedge_handle(e, 0);
-            const NodePair p =
-                NodePair::make(m.property(surf.prop.node, m.from_vertex_handle(h)),
-                               m.property(surf.prop.node, m.to_vertex_handle(h)));
+            const NodePair p = NodePair::make(m.property(surf.prop.node, m.from_vertex_handle(h)),
+                                              m.property(surf.prop.node, m.to_vertex_handle(h)));
             const bool is_shared = shared.count(p.key()) != 0;
             if (is_shared) {
                 flags |= kEdgeCurve;

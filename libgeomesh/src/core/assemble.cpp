@@ -147,9 +147,8 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
             const auto& [s1, p1, c1, r1] = corners[i];
             if (s0 == s1 && p0 == p1 && c0 == c1) {
                 (void)r0;
-                dup.add("surface '" + raw.surfaces[static_cast<std::size_t>(s1)].name +
-                            "', node " + std::to_string(r1 + 1) + " = node " +
-                            std::to_string(c1 + 1),
+                dup.add("surface '" + raw.surfaces[static_cast<std::size_t>(s1)].name + "', node " +
+                            std::to_string(r1 + 1) + " = node " + std::to_string(c1 + 1),
                         options.max_named);
             }
         }
@@ -321,8 +320,8 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
         // face its own vertices (same node ids: linked, not cracked).
         std::vector<std::size_t> still_failed;
         for (std::size_t t : failed) {
-            FaceHandle f = surf.add_face(vertex(tris[t][0]), vertex(tris[t][1]),
-                                         vertex(tris[t][2]), patch_of(t));
+            FaceHandle f = surf.add_face(vertex(tris[t][0]), vertex(tris[t][1]), vertex(tris[t][2]),
+                                         patch_of(t));
             if (!f.is_valid()) {
                 still_failed.push_back(t);
             }
@@ -397,7 +396,8 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
     report.zero_area_triangles = zero_area.count;
     report.reoriented_triangles = reoriented.count;
     report.split_vertices = split.count;
-    for (const Tally* t : {&dup, &degenerate, &duplicate, &reoriented, &split, &empty, &zero_area}) {
+    for (const Tally* t :
+         {&dup, &degenerate, &duplicate, &reoriented, &split, &empty, &zero_area}) {
         if (t->count) {
             report.warnings.push_back(raw.source + ": " + t->message());
         }

@@ -26,13 +26,13 @@ std::vector<std::string> model_violations(const Model& model, std::size_t max_me
         for (auto f : m.faces()) {
             const int sid = m.property(s.prop.surface_id, f);
             if (sid != s.id) {
-                add("surface '" + s.name + "', face " + std::to_string(f.idx()) +
-                    ": surface id " + std::to_string(sid) + " instead of " + std::to_string(s.id));
+                add("surface '" + s.name + "', face " + std::to_string(f.idx()) + ": surface id " +
+                    std::to_string(sid) + " instead of " + std::to_string(s.id));
             }
             const Patch* p = model.find_patch(m.property(s.prop.patch, f));
             if (!p || p->surface_id != s.id) {
-                add("surface '" + s.name + "', face " + std::to_string(f.idx()) +
-                    ": patch " + std::to_string(m.property(s.prop.patch, f)) +
+                add("surface '" + s.name + "', face " + std::to_string(f.idx()) + ": patch " +
+                    std::to_string(m.property(s.prop.patch, f)) +
                     " is not a patch of this surface");
             }
         }

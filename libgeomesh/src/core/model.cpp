@@ -257,8 +257,8 @@ NodeNumbering number_nodes(const Model& model) {
     for (const Surface& s : model.surfaces) {
         for (auto v : s.mesh.vertices()) {
             int node = s.mesh.property(s.prop.node, v);
-            GM_CHECK(node >= 0, "surface " + s.name + ", vertex " + std::to_string(v.idx()) +
-                                    ": no node id");
+            GM_CHECK(node >= 0,
+                     "surface " + s.name + ", vertex " + std::to_string(v.idx()) + ": no node id");
             n.node_to_index[static_cast<std::size_t>(node)] = 0;
             pos[static_cast<std::size_t>(node)] = s.mesh.point(v);
         }

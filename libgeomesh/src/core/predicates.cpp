@@ -17,14 +17,18 @@ int orientation(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
     return static_cast<int>(CGAL::orientation(P(a), P(b), P(c), P(d)));
 }
 
-bool triangles_intersect(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0,
-                         const Vec3& b1, const Vec3& b2) {
+bool triangles_intersect(const Vec3& a0,
+                         const Vec3& a1,
+                         const Vec3& a2,
+                         const Vec3& b0,
+                         const Vec3& b1,
+                         const Vec3& b2) {
     return CGAL::do_intersect(K::Triangle_3(P(a0), P(a1), P(a2)),
                               K::Triangle_3(P(b0), P(b1), P(b2)));
 }
 
-bool segment_intersects_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
-                                 const Vec3& c) {
+bool segment_intersects_triangle(
+    const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
     return CGAL::do_intersect(K::Segment_3(P(p), P(q)), K::Triangle_3(P(a), P(b), P(c)));
 }
 

@@ -61,7 +61,8 @@ BoxIndex::BoxIndex(double cell) : cell_(cell) {
 }
 
 int BoxIndex::level_of(const Box3& box) const {
-    const double extent = std::max({box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]});
+    const double extent =
+        std::max({box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]});
     int level = 0;
     double c = cell_;
     while (c < extent && level < kLevels - 1) {
@@ -144,7 +145,8 @@ void BoxIndex::remove(std::uint64_t id) {
         list.erase(std::remove_if(list.begin(), list.end(),
                                   [&](std::uint64_t x) {
                                       auto f = items_.find(x);
-                                      return f == items_.end() || f->second.level != static_cast<int>(lv);
+                                      return f == items_.end() ||
+                                             f->second.level != static_cast<int>(lv);
                                   }),
                    list.end());
     }
@@ -165,7 +167,8 @@ std::vector<std::uint64_t> BoxIndex::query(const Box3& box) const {
             // The query spans more cells than the level has items: scan its items instead.
             for (std::uint64_t id : level_items_[static_cast<std::size_t>(level)]) {
                 auto it = items_.find(id);
-                if (it != items_.end() && it->second.level == level && it->second.box.overlaps(box)) {
+                if (it != items_.end() && it->second.level == level &&
+                    it->second.box.overlaps(box)) {
                     out.push_back(id);
                 }
             }

@@ -59,8 +59,8 @@ void reindex_node_edges(Model& model, int node, const std::vector<NodePair>& sta
     }
 }
 
-void init_vertex(Surface& s, VertexHandle v, int node, double spacing, double curvature,
-                 std::uint8_t flags) {
+void init_vertex(
+    Surface& s, VertexHandle v, int node, double spacing, double curvature, std::uint8_t flags) {
     s.mesh.property(s.prop.node, v) = node;
     s.mesh.property(s.prop.spacing, v) = spacing;
     s.mesh.property(s.prop.curvature, v) = curvature;
@@ -88,11 +88,11 @@ int split_edge(Model& model, int s, EdgeHandle e, const Vec3& p) {
         const VertexHandle v = m.add_vertex(p);
         const std::uint8_t vflags =
             (eflags & (kEdgeRidge | kEdgeCurve | kEdgeBoundary)) ? kVertexRidge : 0;
-        init_vertex(surf, v, node,
-                    0.5 * (m.property(surf.prop.spacing, va) + m.property(surf.prop.spacing, vb)),
-                    0.5 * (m.property(surf.prop.curvature, va) +
-                           m.property(surf.prop.curvature, vb)),
-                    vflags);
+        init_vertex(
+            surf, v, node,
+            0.5 * (m.property(surf.prop.spacing, va) + m.property(surf.prop.spacing, vb)),
+            0.5 * (m.property(surf.prop.curvature, va) + m.property(surf.prop.curvature, vb)),
+            vflags);
         m.split_edge_copy(r.edge, v);
         // The halves keep the edge's flags; the new edges across the faces start clean.
         for (auto g : m.voh_range(v)) {
@@ -222,7 +222,8 @@ OpCheck can_flip(const Model& model, int s, EdgeHandle e) {
     }
     auto h = m.halfedge_handle(e, 0);
     const int c = vnode(surf, m.to_vertex_handle(m.next_halfedge_handle(h)));
-    const int d = vnode(surf, m.to_vertex_handle(m.next_halfedge_handle(m.opposite_halfedge_handle(h))));
+    const int d =
+        vnode(surf, m.to_vertex_handle(m.next_halfedge_handle(m.opposite_halfedge_handle(h))));
     if (c == d) {
         return {false, "opposite vertices are the same node"};
     }

@@ -3,8 +3,11 @@
 // name sanitising for formats with restricted identifiers.
 
 #include <charconv>
+#include <map>
 #include <string>
 #include <string_view>
+
+#include "text_reader.h"
 
 namespace geomesh::detail {
 
@@ -25,14 +28,36 @@ inline std::string fmt(double v) {
 inline std::string sanitize_name(std::string_view name) {
     std::string out;
     for (char c : name) {
-        const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                        c == '_' || c == '-' || c == '.';
+        const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                        (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.';
         out.push_back(ok ? c : '_');
     }
     if (out.empty()) {
         out = "unnamed";
     }
     return out;
+}
+
+/// Parses the `key=value ... name=<rest of line>` text of a `geomesh` comment line (the exact
+/// names, ids and kinds that .inp, .obj and .vtu carry in comments). `name` may contain spaces.
+inline std::map<std::string, std::string> parse_meta_comment(std::string_view text) {
+    std::map<std::string, std::string> kv;
+    const std::size_t name_pos = text.find(" name=");
+    std::string_view head = text;
+    if (name_pos != std::string_view::npos) {
+        kv["name"] = std::string(text.substr(name_pos + 6));
+        head = text.substr(0, name_pos);
+    } else if (text.rfind("name=", 0) == 0) {
+        kv["name"] = std::string(text.substr(5));
+        head = {};
+    }
+    for (std::string_view tok : split(head)) {
+        const std::size_t eq = tok.find('=');
+        if (eq != std::string_view::npos) {
+            kv[std::string(tok.substr(0, eq))] = std::string(tok.substr(eq + 1));
+        }
+    }
+    return kv;
 }
 
 }  // namespace geomesh::detail

@@ -53,27 +53,9 @@ Keyword parse_keyword(std::string_view line) {
     return k;
 }
 
-// `** geomesh <what> key=value ... name=<rest of line>`
-std::map<std::string, std::string> parse_meta_comment(std::string_view text) {
-    std::map<std::string, std::string> kv;
-    std::size_t name_pos = text.find(" name=");
-    std::string_view head = text;
-    if (name_pos != std::string_view::npos) {
-        kv["name"] = std::string(text.substr(name_pos + 6));
-        head = text.substr(0, name_pos);
-    }
-    for (std::string_view tok : detail::split(head)) {
-        const std::size_t eq = tok.find('=');
-        if (eq != std::string_view::npos) {
-            kv[std::string(tok.substr(0, eq))] = std::string(tok.substr(eq + 1));
-        }
-    }
-    return kv;
-}
-
 int triangle_type(const std::string& type) {
-    static const char* kTri[] = {"S3", "S3R", "STRI3", "R3D3", "SFM3D3", "CPS3", "CPE3", "M3D3",
-                                 "DS3", "SFM3D3R", "STRI35"};
+    static const char* kTri[] = {"S3",   "S3R",  "STRI3", "R3D3",    "SFM3D3", "CPS3",
+                                 "CPE3", "M3D3", "DS3",   "SFM3D3R", "STRI35"};
     for (const char* t : kTri) {
         if (type == t) {
             return 3;
@@ -94,8 +76,8 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
     LineReader r(in, source);
     std::unordered_map<long long, int> node_index;
     std::unordered_map<long long, std::pair<int, std::size_t>> tri_of;  // id -> surface, tri
-    std::unordered_map<long long, std::size_t> tet_of;                   // id -> tet
-    std::map<std::string, int> surface_of;                               // ELSET name -> surface
+    std::unordered_map<long long, std::size_t> tet_of;                  // id -> tet
+    std::map<std::string, int> surface_of;                              // ELSET name -> surface
     std::map<std::string, std::map<std::string, std::string>> surface_meta;  // by elset
     std::map<std::string, std::map<std::string, std::string>> region_meta;   // by surface name
     std::map<std::string, int> region_of_elset;  // C3D4 ELSET -> region id
@@ -154,14 +136,14 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
         if (l.rfind("**", 0) == 0) {
             std::string_view c = detail::trim(l.substr(2));
             if (c.rfind("geomesh surface ", 0) == 0) {
-                next_surface_meta = parse_meta_comment(c.substr(16));
+                next_surface_meta = detail::parse_meta_comment(c.substr(16));
             } else if (c.rfind("geomesh region ", 0) == 0) {
-                auto kv = parse_meta_comment(c.substr(15));
+                auto kv = detail::parse_meta_comment(c.substr(15));
                 if (kv.count("set")) {
                     region_meta[detail::to_upper(kv["set"])] = kv;
                 }
             } else if (c.rfind("geomesh model ", 0) == 0) {
-                auto kv = parse_meta_comment(c.substr(14));
+                auto kv = detail::parse_meta_comment(c.substr(14));
                 raw.meta.name = kv["name"];
                 if (kv.count("units")) raw.meta.units = kv["units"];
                 if (kv.count("zpositive")) raw.meta.z_positive_down = kv["zpositive"] == "depth";
@@ -203,7 +185,8 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
                         if (meta.count("name")) s.name = meta["name"];
                         if (meta.count("kind")) s.kind = surface_kind_from_string(meta["kind"]);
                         if (meta.count("id")) {
-                            s.id = static_cast<int>(detail::parse_int(meta["id"], r, "surface id", 0, 1 << 30));
+                            s.id = static_cast<int>(
+                                detail::parse_int(meta["id"], r, "surface id", 0, 1 << 30));
                         }
                         it = surface_of.emplace(key, static_cast<int>(raw.surfaces.size())).first;
                         raw.surfaces.push_back(std::move(s));
@@ -213,7 +196,8 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
                     const std::string key = detail::to_upper(set);
                     auto it = region_of_elset.find(key);
                     if (it == region_of_elset.end()) {
-                        it = region_of_elset.emplace(key, static_cast<int>(region_of_elset.size())).first;
+                        it = region_of_elset.emplace(key, static_cast<int>(region_of_elset.size()))
+                                 .first;
                     }
                     tet_region = it->second;
                 }
@@ -306,7 +290,8 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
                     }
                 } else {
                     for (std::string_view t : tok) {
-                        if (!t.empty() && (std::isalpha(static_cast<unsigned char>(t[0])) || t[0] == '_')) {
+                        if (!t.empty() &&
+                            (std::isalpha(static_cast<unsigned char>(t[0])) || t[0] == '_')) {
                             // a set of sets: include its members
                             auto it = elsets.find(detail::to_upper(t));
                             if (it == elsets.end()) {
@@ -471,14 +456,16 @@ void write_inp(const Model& model, std::ostream& out) {
             for (std::size_t t : tets) {
                 buf += std::to_string(++eid);
                 for (int k = 0; k < 4; ++k) {
-                    buf += ", " + std::to_string(base + model.volume.tets[t][static_cast<std::size_t>(k)] + 1);
+                    buf += ", " + std::to_string(
+                                      base + model.volume.tets[t][static_cast<std::size_t>(k)] + 1);
                 }
                 buf += '\n';
                 if (buf.size() > (1 << 20)) flush();
             }
         }
     }
-    const bool write_patches = !model.regions.empty() || model.patches.size() > model.surfaces.size();
+    const bool write_patches =
+        !model.regions.empty() || model.patches.size() > model.surfaces.size();
     if (write_patches) {
         for (const auto& [pid, elems] : patch_elements) {
             buf += "*ELSET, ELSET=PATCH_" + std::to_string(pid) + "\n";
@@ -497,7 +484,8 @@ void write_inp(const Model& model, std::ostream& out) {
         buf += "*SURFACE, NAME=" + set + ", TYPE=ELEMENT\n";
         for (const RegionSide& side : reg.sides) {
             if (patch_elements.count(side.patch)) {
-                buf += "PATCH_" + std::to_string(side.patch) + (side.front ? ", SPOS\n" : ", SNEG\n");
+                buf +=
+                    "PATCH_" + std::to_string(side.patch) + (side.front ? ", SPOS\n" : ", SNEG\n");
             }
         }
     }

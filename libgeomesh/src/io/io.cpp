@@ -3,10 +3,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -71,14 +71,28 @@ namespace {
 RawModel parse_stream(std::istream& in, Format format, const std::string& source) {
     RawModel raw;
     switch (format) {
-        case Format::inp: raw = parse_inp(in, source); break;
-        case Format::obj: raw = parse_obj(in, source); break;
-        case Format::off: raw = parse_off(in, source); break;
-        case Format::stl: raw = parse_stl(in, source); break;
-        case Format::ply: raw = parse_ply(in, source); break;
+        case Format::inp:
+            raw = parse_inp(in, source);
+            break;
+        case Format::obj:
+            raw = parse_obj(in, source);
+            break;
+        case Format::off:
+            raw = parse_off(in, source);
+            break;
+        case Format::stl:
+            raw = parse_stl(in, source);
+            break;
+        case Format::ply:
+            raw = parse_ply(in, source);
+            break;
         case Format::ts:
-        case Format::ml: raw = parse_gocad(in, source); break;
-        case Format::gri: raw = parse_irap(in, source); break;
+        case Format::ml:
+            raw = parse_gocad(in, source);
+            break;
+        case Format::gri:
+            raw = parse_irap(in, source);
+            break;
         case Format::vtu:
         case Format::msh:
             throw InvalidInput("geomesh writes ." + std::string(to_string(format)) +
@@ -90,7 +104,9 @@ RawModel parse_stream(std::istream& in, Format format, const std::string& source
     return raw;
 }
 
-Model assemble_with_report(RawModel raw, Format format, const ReadOptions& options,
+Model assemble_with_report(RawModel raw,
+                           Format format,
+                           const ReadOptions& options,
                            ReadReport* report) {
     ReadReport rep;
     rep.format = format;
@@ -102,8 +118,11 @@ Model assemble_with_report(RawModel raw, Format format, const ReadOptions& optio
 }
 }  // namespace
 
-Model read_model(std::istream& in, Format format, const std::string& source,
-                 const ReadOptions& options, ReadReport* report) {
+Model read_model(std::istream& in,
+                 Format format,
+                 const std::string& source,
+                 const ReadOptions& options,
+                 ReadReport* report) {
     return assemble_with_report(parse_stream(in, format, source), format, options, report);
 }
 
@@ -128,7 +147,8 @@ RawModel parse_file(const std::string& path, const std::optional<Format>& format
 
 Model read_model(const std::string& path, const ReadOptions& options, ReadReport* report) {
     RawModel raw = parse_file(path, options.format);
-    const Format format = options.format ? *options.format : (path == "-" ? Format::inp : format_from_path(path));
+    const Format format =
+        options.format ? *options.format : (path == "-" ? Format::inp : format_from_path(path));
     return assemble_with_report(std::move(raw), format, options, report);
 }
 
@@ -174,7 +194,8 @@ void append_raw(RawModel& a, RawModel b) {
     if (a.meta.name.empty()) a.meta = b.meta;
 }
 
-Model read_models(const std::vector<std::string>& paths, const ReadOptions& options,
+Model read_models(const std::vector<std::string>& paths,
+                  const ReadOptions& options,
                   ReadReport* report) {
     if (paths.empty()) {
         throw InvalidInput("no input file");
@@ -200,22 +221,45 @@ Model read_models(const std::vector<std::string>& paths, const ReadOptions& opti
             append_raw(all, std::move(raw));
         }
     }
-    return assemble_with_report(std::move(all), options.format ? *options.format : format_from_path(paths.front()), options, report);
+    return assemble_with_report(std::move(all),
+                                options.format ? *options.format : format_from_path(paths.front()),
+                                options, report);
 }
 
-void write_model(const Model& model, std::ostream& out, Format format, const WriteOptions& options) {
+void write_model(const Model& model,
+                 std::ostream& out,
+                 Format format,
+                 const WriteOptions& options) {
     switch (format) {
-        case Format::inp: write_inp(model, out); break;
-        case Format::obj: write_obj(model, out); break;
-        case Format::off: write_off(model, out); break;
-        case Format::stl: write_stl(model, out, options.binary); break;
-        case Format::ply: write_ply(model, out, options.binary); break;
-        case Format::ts: write_ts(model, out); break;
-        case Format::ml: write_ml(model, out); break;
+        case Format::inp:
+            write_inp(model, out);
+            break;
+        case Format::obj:
+            write_obj(model, out);
+            break;
+        case Format::off:
+            write_off(model, out);
+            break;
+        case Format::stl:
+            write_stl(model, out, options.binary);
+            break;
+        case Format::ply:
+            write_ply(model, out, options.binary);
+            break;
+        case Format::ts:
+            write_ts(model, out);
+            break;
+        case Format::ml:
+            write_ml(model, out);
+            break;
         case Format::gri:
             throw InvalidInput("geomesh reads Irap .gri grids but does not write them");
-        case Format::vtu: write_vtu(model, out); break;
-        case Format::msh: write_msh(model, out); break;
+        case Format::vtu:
+            write_vtu(model, out);
+            break;
+        case Format::msh:
+            write_msh(model, out);
+            break;
     }
 }
 
@@ -234,8 +278,9 @@ void write_model(const Model& model, const std::string& path, const WriteOptions
     const Format format = options.format ? *options.format : format_from_path(path);
     // Write next to the target, then rename: no partial output is ever visible.
     const std::filesystem::path target(path);
-    std::string tmpl = (target.has_parent_path() ? target.parent_path().string() + "/" : std::string()) +
-                       "." + target.filename().string() + ".tmp.XXXXXX";
+    std::string tmpl =
+        (target.has_parent_path() ? target.parent_path().string() + "/" : std::string()) + "." +
+        target.filename().string() + ".tmp.XXXXXX";
     std::vector<char> name(tmpl.begin(), tmpl.end());
     name.push_back('\0');
     const int fd = ::mkstemp(name.data());

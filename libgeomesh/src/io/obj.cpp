@@ -11,25 +11,6 @@
 
 namespace geomesh {
 
-namespace {
-std::map<std::string, std::string> parse_kv(std::string_view text) {
-    std::map<std::string, std::string> kv;
-    std::size_t name_pos = text.find(" name=");
-    std::string_view head = text;
-    if (name_pos != std::string_view::npos) {
-        kv["name"] = std::string(text.substr(name_pos + 6));
-        head = text.substr(0, name_pos);
-    }
-    for (std::string_view tok : detail::split(head)) {
-        const std::size_t eq = tok.find('=');
-        if (eq != std::string_view::npos) {
-            kv[std::string(tok.substr(0, eq))] = std::string(tok.substr(eq + 1));
-        }
-    }
-    return kv;
-}
-}  // namespace
-
 RawModel parse_obj(std::istream& in, const std::string& source) {
     RawModel raw;
     raw.source = source;
@@ -72,23 +53,25 @@ RawModel parse_obj(std::istream& in, const std::string& source) {
         if (l[0] == '#') {
             std::string_view c = detail::trim(l.substr(1));
             if (c.rfind("geomesh surface ", 0) == 0) {
-                pending_meta = parse_kv(c.substr(16));
+                pending_meta = detail::parse_meta_comment(c.substr(16));
             } else if (c.rfind("geomesh patch ", 0) == 0) {
-                auto kv = parse_kv(c.substr(14));
-                const int id = static_cast<int>(detail::parse_int(kv["id"], r, "patch id", 0, 1 << 30));
-                auto [it, inserted] = patch_index.try_emplace(id, static_cast<int>(raw.patches.size()));
+                auto kv = detail::parse_meta_comment(c.substr(14));
+                const int id =
+                    static_cast<int>(detail::parse_int(kv["id"], r, "patch id", 0, 1 << 30));
+                auto [it, inserted] =
+                    patch_index.try_emplace(id, static_cast<int>(raw.patches.size()));
                 if (inserted) {
                     raw.patches.push_back(RawPatch{id, kv.count("name") ? kv["name"] : ""});
                 }
                 cur_patch = it->second;
             } else if (c.rfind("geomesh model ", 0) == 0) {
-                auto kv = parse_kv(c.substr(14));
+                auto kv = detail::parse_meta_comment(c.substr(14));
                 raw.meta.name = kv["name"];
                 if (kv.count("units")) raw.meta.units = kv["units"];
                 if (kv.count("zpositive")) raw.meta.z_positive_down = kv["zpositive"] == "depth";
                 if (kv.count("crs")) raw.meta.crs = kv["crs"] == "-" ? "" : kv["crs"];
             } else if (c.rfind("geomesh region ", 0) == 0) {
-                auto kv = parse_kv(c.substr(15));
+                auto kv = detail::parse_meta_comment(c.substr(15));
                 Region reg;
                 reg.id = static_cast<int>(detail::parse_int(kv["id"], r, "region id", 0, 1 << 30));
                 reg.name = kv["name"];
@@ -99,8 +82,8 @@ RawModel parse_obj(std::istream& in, const std::string& source) {
                     if (t.size() < 2 || (t[0] != 'f' && t[0] != 'b')) {
                         r.fail("bad region side '" + std::string(t) + "'");
                     }
-                    const int pid = static_cast<int>(
-                        detail::parse_int(t.substr(1), r, "patch id", 0, 1 << 30));
+                    const int pid =
+                        static_cast<int>(detail::parse_int(t.substr(1), r, "patch id", 0, 1 << 30));
                     auto it = patch_index.find(pid);
                     if (it == patch_index.end()) {
                         r.fail("region names unknown patch " + std::to_string(pid));

@@ -93,7 +93,8 @@ RawModel parse_off(std::istream& in, const std::string& source) {
     RawSurface s;
     s.name = "surface";
     for (long long i = 0; i < nf; ++i) {
-        const long long n = detail::parse_int(t.need("face size"), t.reader(), "face size", 3, 1000);
+        const long long n =
+            detail::parse_int(t.need("face size"), t.reader(), "face size", 3, 1000);
         std::vector<int> idx;
         for (long long k = 0; k < n; ++k) {
             idx.push_back(static_cast<int>(
@@ -243,12 +244,14 @@ void write_stl(const Model& model, std::ostream& out, bool binary) {
             for (auto f : s.mesh.faces()) {
                 std::array<Vec3, 3> p;
                 int k = 0;
-                for (auto v : s.mesh.fv_range(f)) p[static_cast<std::size_t>(k++)] = s.mesh.point(v);
+                for (auto v : s.mesh.fv_range(f))
+                    p[static_cast<std::size_t>(k++)] = s.mesh.point(v);
                 float rec[12];
                 Vec3 nn = normal(p[0], p[1], p[2]);
                 for (int i = 0; i < 3; ++i) rec[i] = static_cast<float>(nn[i]);
                 for (int c = 0; c < 3; ++c)
-                    for (int i = 0; i < 3; ++i) rec[3 + 3 * c + i] = static_cast<float>(p[static_cast<std::size_t>(c)][i]);
+                    for (int i = 0; i < 3; ++i)
+                        rec[3 + 3 * c + i] = static_cast<float>(p[static_cast<std::size_t>(c)][i]);
                 out.write(reinterpret_cast<const char*>(rec), 48);
                 const std::uint16_t attr = static_cast<std::uint16_t>(s.id & 0xffff);
                 out.write(reinterpret_cast<const char*>(&attr), 2);
@@ -348,15 +351,20 @@ RawModel parse_ply(std::istream& in, const std::string& source) {
         if (tok.empty()) continue;
         if (tok[0] == "format") {
             if (tok.size() < 2) r.fail("bad format line");
-            if (tok[1] == "ascii") enc = Enc::ascii;
-            else if (tok[1] == "binary_little_endian") enc = Enc::le;
-            else if (tok[1] == "binary_big_endian") enc = Enc::be;
-            else r.fail("unknown PLY format '" + std::string(tok[1]) + "'");
+            if (tok[1] == "ascii")
+                enc = Enc::ascii;
+            else if (tok[1] == "binary_little_endian")
+                enc = Enc::le;
+            else if (tok[1] == "binary_big_endian")
+                enc = Enc::be;
+            else
+                r.fail("unknown PLY format '" + std::string(tok[1]) + "'");
         } else if (tok[0] == "element") {
             if (tok.size() != 3) r.fail("bad element line");
-            elements.push_back(PlyElement{std::string(tok[1]),
-                                          detail::parse_int(tok[2], r, "element count", 0, 1LL << 40),
-                                          {}});
+            elements.push_back(
+                PlyElement{std::string(tok[1]),
+                           detail::parse_int(tok[2], r, "element count", 0, 1LL << 40),
+                           {}});
         } else if (tok[0] == "property") {
             if (elements.empty()) r.fail("property before any element");
             PlyProperty p;
@@ -403,24 +411,56 @@ RawModel parse_ply(std::istream& in, const std::string& source) {
         const bool swap = (enc == Enc::be) != (std::endian::native == std::endian::big);
         if (swap) std::reverse(b, b + n);
         switch (t) {
-            case PlyType::i8: { std::int8_t v; std::memcpy(&v, b, 1); return v; }
-            case PlyType::u8: return b[0];
-            case PlyType::i16: { std::int16_t v; std::memcpy(&v, b, 2); return v; }
-            case PlyType::u16: { std::uint16_t v; std::memcpy(&v, b, 2); return v; }
-            case PlyType::i32: { std::int32_t v; std::memcpy(&v, b, 4); return v; }
-            case PlyType::u32: { std::uint32_t v; std::memcpy(&v, b, 4); return v; }
-            case PlyType::f32: { float v; std::memcpy(&v, b, 4); return v; }
-            case PlyType::f64: { double v; std::memcpy(&v, b, 8); return v; }
+            case PlyType::i8: {
+                std::int8_t v;
+                std::memcpy(&v, b, 1);
+                return v;
+            }
+            case PlyType::u8:
+                return b[0];
+            case PlyType::i16: {
+                std::int16_t v;
+                std::memcpy(&v, b, 2);
+                return v;
+            }
+            case PlyType::u16: {
+                std::uint16_t v;
+                std::memcpy(&v, b, 2);
+                return v;
+            }
+            case PlyType::i32: {
+                std::int32_t v;
+                std::memcpy(&v, b, 4);
+                return v;
+            }
+            case PlyType::u32: {
+                std::uint32_t v;
+                std::memcpy(&v, b, 4);
+                return v;
+            }
+            case PlyType::f32: {
+                float v;
+                std::memcpy(&v, b, 4);
+                return v;
+            }
+            case PlyType::f64: {
+                double v;
+                std::memcpy(&v, b, 8);
+                return v;
+            }
         }
         return 0.0;
     };
     std::map<int, int> surface_of_id;
     for (const PlyElement& el : elements) {
         if (enc != Enc::ascii) {
-            // Each element needs at least one byte per property: refuse counts the file cannot hold.
+            // Each element needs at least one byte per property: refuse counts the file cannot
+            // hold.
             std::size_t min_bytes = 0;
-            for (const PlyProperty& p : el.props) min_bytes += p.is_list ? ply_size(p.count_type) : ply_size(p.type);
-            if (min_bytes && static_cast<unsigned long long>(el.count) > (data.size() - pos) / min_bytes + 1) {
+            for (const PlyProperty& p : el.props)
+                min_bytes += p.is_list ? ply_size(p.count_type) : ply_size(p.type);
+            if (min_bytes &&
+                static_cast<unsigned long long>(el.count) > (data.size() - pos) / min_bytes + 1) {
                 throw IoError(source + ": PLY header announces " + std::to_string(el.count) + " " +
                               el.name + " elements, more than the file holds");
             }
@@ -435,11 +475,12 @@ RawModel parse_ply(std::istream& in, const std::string& source) {
                     if (n < 0 || n > 1000) throw IoError(source + ": bad PLY list length");
                     for (int k = 0; k < static_cast<int>(n); ++k) {
                         const double v = read_value(pr.type);
-                        if (el.name == "face" && (pr.name == "vertex_indices" || pr.name == "vertex_index")) {
+                        if (el.name == "face" &&
+                            (pr.name == "vertex_indices" || pr.name == "vertex_index")) {
                             if (v < 0 || v >= static_cast<double>(raw.points.size())) {
-                                throw IoError(source + ": face " + std::to_string(i + 1) +
-                                              ": vertex index " + std::to_string(static_cast<long long>(v)) +
-                                              " out of range");
+                                throw IoError(
+                                    source + ": face " + std::to_string(i + 1) + ": vertex index " +
+                                    std::to_string(static_cast<long long>(v)) + " out of range");
                             }
                             idx.push_back(static_cast<int>(v));
                         }
@@ -447,7 +488,9 @@ RawModel parse_ply(std::istream& in, const std::string& source) {
                 } else {
                     const double v = read_value(pr.type);
                     if (el.name == "vertex") {
-                        if (!std::isfinite(v)) throw IoError(source + ": vertex " + std::to_string(i + 1) + ": non-finite value");
+                        if (!std::isfinite(v))
+                            throw IoError(source + ": vertex " + std::to_string(i + 1) +
+                                          ": non-finite value");
                         if (pr.name == "x") p[0] = v;
                         if (pr.name == "y") p[1] = v;
                         if (pr.name == "z") p[2] = v;
@@ -459,8 +502,11 @@ RawModel parse_ply(std::istream& in, const std::string& source) {
             if (el.name == "vertex") {
                 raw.points.push_back(p);
             } else if (el.name == "face") {
-                if (idx.size() < 3) throw IoError(source + ": face " + std::to_string(i + 1) + " has fewer than 3 vertices");
-                auto [it, inserted] = surface_of_id.try_emplace(sid, static_cast<int>(raw.surfaces.size()));
+                if (idx.size() < 3)
+                    throw IoError(source + ": face " + std::to_string(i + 1) +
+                                  " has fewer than 3 vertices");
+                auto [it, inserted] =
+                    surface_of_id.try_emplace(sid, static_cast<int>(raw.surfaces.size()));
                 if (inserted) {
                     RawSurface s;
                     s.id = sid;
@@ -496,7 +542,9 @@ void write_ply(const Model& model, std::ostream& out, bool binary) {
     };
     for (const Vec3& p : nodes.points) {
         if (binary) {
-            put(p[0]); put(p[1]); put(p[2]);
+            put(p[0]);
+            put(p[1]);
+            put(p[2]);
         } else {
             put_point(buf, p);
             buf += '\n';
@@ -507,11 +555,13 @@ void write_ply(const Model& model, std::ostream& out, bool binary) {
         for (auto f : s.mesh.faces()) {
             if (binary) {
                 put(static_cast<std::uint8_t>(3));
-                for (auto v : s.mesh.fv_range(f)) put(static_cast<std::int32_t>(nodes.index(model, static_cast<int>(si), v)));
+                for (auto v : s.mesh.fv_range(f))
+                    put(static_cast<std::int32_t>(nodes.index(model, static_cast<int>(si), v)));
                 put(static_cast<std::int32_t>(s.id));
             } else {
                 buf += '3';
-                for (auto v : s.mesh.fv_range(f)) buf += ' ' + std::to_string(nodes.index(model, static_cast<int>(si), v));
+                for (auto v : s.mesh.fv_range(f))
+                    buf += ' ' + std::to_string(nodes.index(model, static_cast<int>(si), v));
                 buf += ' ' + std::to_string(s.id) + '\n';
             }
         }

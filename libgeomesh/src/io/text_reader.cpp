@@ -109,8 +109,8 @@ double parse_double(std::string_view token, const LineReader& r, const char* wha
     return v;
 }
 
-long long parse_int(std::string_view token, const LineReader& r, const char* what, long long lo,
-                    long long hi) {
+long long parse_int(
+    std::string_view token, const LineReader& r, const char* what, long long lo, long long hi) {
     long long v = 0;
     const char* b = token.data();
     const char* e = b + token.size();

@@ -37,8 +37,11 @@ std::string to_upper(std::string_view s);
 /// Parses a finite double; fails naming `what`.
 double parse_double(std::string_view token, const LineReader& r, const char* what);
 /// Parses an integer in [lo, hi]; fails naming `what`.
-long long parse_int(std::string_view token, const LineReader& r, const char* what,
-                    long long lo = -(1LL << 62), long long hi = (1LL << 62));
+long long parse_int(std::string_view token,
+                    const LineReader& r,
+                    const char* what,
+                    long long lo = -(1LL << 62),
+                    long long hi = (1LL << 62));
 
 /// A count read from a header, capped for reservation: returns min(n, cap).
 inline std::size_t reserve_hint(long long n, std::size_t cap = 1u << 20) {

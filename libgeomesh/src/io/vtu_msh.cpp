@@ -2,14 +2,13 @@
 // cell data) and Gmsh .msh 4.1 ASCII (one discrete surface entity per surface and one volume per
 // region, with physical groups carrying the names).
 
-#include <map>
 #include <algorithm>
+#include <map>
 #include <set>
-
-#include "geomesh/core/spatial_index.h"
 
 #include "format_util.h"
 #include "geomesh/core/error.h"
+#include "geomesh/core/spatial_index.h"
 #include "geomesh/io/io.h"
 
 namespace geomesh {
@@ -19,11 +18,20 @@ std::string xml_escape(std::string_view s) {
     std::string out;
     for (char c : s) {
         switch (c) {
-            case '&': out += "&amp;"; break;
-            case '<': out += "&lt;"; break;
-            case '>': out += "&gt;"; break;
-            case '"': out += "&quot;"; break;
-            default: out += c;
+            case '&':
+                out += "&amp;";
+                break;
+            case '<':
+                out += "&lt;";
+                break;
+            case '>':
+                out += "&gt;";
+                break;
+            case '"':
+                out += "&quot;";
+                break;
+            default:
+                out += c;
         }
     }
     return out;
@@ -81,26 +89,35 @@ void write_vtu(const Model& model, std::ostream& out) {
             const Surface& s = model.surfaces[si];
             for (auto f : s.mesh.faces()) b += std::to_string(tri_value(s, f)) + '\n';
         }
-        for (std::size_t t = 0; t < model.volume.tets.size(); ++t) b += std::to_string(tet_value(t)) + '\n';
+        for (std::size_t t = 0; t < model.volume.tets.size(); ++t)
+            b += std::to_string(tet_value(t)) + '\n';
         b += "</DataArray>\n";
     };
-    cell_array("surface_id", [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.surface_id, f); },
-               [](std::size_t) { return -1; });
-    cell_array("patch", [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.patch, f); },
-               [](std::size_t) { return -1; });
-    cell_array("region_front", [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.region, f)[0]; },
-               [&](std::size_t t) { return model.volume.tet_region[t]; });
-    cell_array("region_back", [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.region, f)[1]; },
-               [&](std::size_t t) { return model.volume.tet_region[t]; });
+    cell_array(
+        "surface_id",
+        [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.surface_id, f); },
+        [](std::size_t) { return -1; });
+    cell_array(
+        "patch", [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.patch, f); },
+        [](std::size_t) { return -1; });
+    cell_array(
+        "region_front",
+        [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.region, f)[0]; },
+        [&](std::size_t t) { return model.volume.tet_region[t]; });
+    cell_array(
+        "region_back",
+        [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.region, f)[1]; },
+        [&](std::size_t t) { return model.volume.tet_region[t]; });
     b += "</CellData>\n</Piece>\n</UnstructuredGrid>\n";
     // Names, for ParaView users and for lossless round trips through other tools.
     b += "<!-- geomesh model name=" + xml_escape(model.meta.name) + " -->\n";
     for (const Surface& s : model.surfaces) {
-        b += "<!-- geomesh surface id=" + std::to_string(s.id) + " kind=" +
-             std::string(to_string(s.kind)) + " name=" + xml_escape(s.name) + " -->\n";
+        b += "<!-- geomesh surface id=" + std::to_string(s.id) +
+             " kind=" + std::string(to_string(s.kind)) + " name=" + xml_escape(s.name) + " -->\n";
     }
     for (const Region& r : model.regions) {
-        b += "<!-- geomesh region id=" + std::to_string(r.id) + " name=" + xml_escape(r.name) + " -->\n";
+        b += "<!-- geomesh region id=" + std::to_string(r.id) + " name=" + xml_escape(r.name) +
+             " -->\n";
     }
     b += "</VTKFile>\n";
     out.write(b.data(), static_cast<std::streamsize>(b.size()));
@@ -131,20 +148,28 @@ void write_msh(const Model& model, std::ostream& out) {
     // Entities with bounding boxes.
     auto box_text = [](const Box3& bx) {
         std::string t;
-        for (int k = 0; k < 3; ++k) { detail::append_double(t, bx.lo[k]); t += ' '; }
-        for (int k = 0; k < 3; ++k) { detail::append_double(t, bx.hi[k]); t += ' '; }
+        for (int k = 0; k < 3; ++k) {
+            detail::append_double(t, bx.lo[k]);
+            t += ' ';
+        }
+        for (int k = 0; k < 3; ++k) {
+            detail::append_double(t, bx.hi[k]);
+            t += ' ';
+        }
         return t;
     };
     std::vector<std::size_t> surf_list;
     for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
         if (model.surfaces[si].mesh.n_faces()) surf_list.push_back(si);
     }
-    b += "$Entities\n0 0 " + std::to_string(surf_list.size()) + " " + std::to_string(tet_regions.size()) + "\n";
+    b += "$Entities\n0 0 " + std::to_string(surf_list.size()) + " " +
+         std::to_string(tet_regions.size()) + "\n";
     for (std::size_t si : surf_list) {
         const Surface& s = model.surfaces[si];
         Box3 bx;
         for (auto v : s.mesh.vertices()) bx.extend(s.mesh.point(v));
-        b += std::to_string(s.id + 1) + " " + box_text(bx) + "1 " + std::to_string(s.id + 1) + " 0\n";
+        b += std::to_string(s.id + 1) + " " + box_text(bx) + "1 " + std::to_string(s.id + 1) +
+             " 0\n";
     }
     Box3 vbox;
     for (const Vec3& p : model.volume.points) vbox.extend(p);
@@ -179,18 +204,28 @@ void write_msh(const Model& model, std::ostream& out) {
     }
     const std::size_t n_nodes = nodes.points.size() + model.volume.points.size();
     std::size_t n_blocks = 0;
-    for (auto& [si, list] : block) { std::sort(list.begin(), list.end()); ++n_blocks; }
-    for (auto& [r, list] : vblock) { std::sort(list.begin(), list.end()); ++n_blocks; }
+    for (auto& [si, list] : block) {
+        std::sort(list.begin(), list.end());
+        ++n_blocks;
+    }
+    for (auto& [r, list] : vblock) {
+        std::sort(list.begin(), list.end());
+        ++n_blocks;
+    }
     b += "$Nodes\n" + std::to_string(n_blocks) + " " + std::to_string(n_nodes) + " 1 " +
          std::to_string(n_nodes) + "\n";
     for (const auto& [si, list] : block) {
-        b += "2 " + std::to_string(model.surfaces[si].id + 1) + " 0 " + std::to_string(list.size()) + "\n";
+        b += "2 " + std::to_string(model.surfaces[si].id + 1) + " 0 " +
+             std::to_string(list.size()) + "\n";
         for (int i : list) b += std::to_string(i + 1) + '\n';
         for (int i : list) {
             const Vec3& p = nodes.points[static_cast<std::size_t>(i)];
-            detail::append_double(b, p[0]); b += ' ';
-            detail::append_double(b, p[1]); b += ' ';
-            detail::append_double(b, p[2]); b += '\n';
+            detail::append_double(b, p[0]);
+            b += ' ';
+            detail::append_double(b, p[1]);
+            b += ' ';
+            detail::append_double(b, p[2]);
+            b += '\n';
         }
     }
     const std::size_t vbase = nodes.points.size();
@@ -199,16 +234,20 @@ void write_msh(const Model& model, std::ostream& out) {
         for (int i : list) b += std::to_string(vbase + static_cast<std::size_t>(i) + 1) + '\n';
         for (int i : list) {
             const Vec3& p = model.volume.points[static_cast<std::size_t>(i)];
-            detail::append_double(b, p[0]); b += ' ';
-            detail::append_double(b, p[1]); b += ' ';
-            detail::append_double(b, p[2]); b += '\n';
+            detail::append_double(b, p[0]);
+            b += ' ';
+            detail::append_double(b, p[1]);
+            b += ' ';
+            detail::append_double(b, p[2]);
+            b += '\n';
         }
     }
     b += "$EndNodes\n";
 
     const std::size_t n_elem = model.face_count() + model.volume.tets.size();
     std::map<int, std::vector<std::size_t>> tets_by_region;
-    for (std::size_t t = 0; t < model.volume.tets.size(); ++t) tets_by_region[model.volume.tet_region[t]].push_back(t);
+    for (std::size_t t = 0; t < model.volume.tets.size(); ++t)
+        tets_by_region[model.volume.tet_region[t]].push_back(t);
     b += "$Elements\n" + std::to_string(surf_list.size() + tets_by_region.size()) + " " +
          std::to_string(n_elem) + " 1 " + std::to_string(n_elem) + "\n";
     std::size_t eid = 0;
@@ -217,7 +256,8 @@ void write_msh(const Model& model, std::ostream& out) {
         b += "2 " + std::to_string(s.id + 1) + " 2 " + std::to_string(s.mesh.n_faces()) + "\n";
         for (auto f : s.mesh.faces()) {
             b += std::to_string(++eid);
-            for (auto v : s.mesh.fv_range(f)) b += ' ' + std::to_string(nodes.index(model, static_cast<int>(si), v) + 1);
+            for (auto v : s.mesh.fv_range(f))
+                b += ' ' + std::to_string(nodes.index(model, static_cast<int>(si), v) + 1);
             b += '\n';
         }
     }
@@ -225,7 +265,8 @@ void write_msh(const Model& model, std::ostream& out) {
         b += "3 " + std::to_string(r + 1) + " 4 " + std::to_string(list.size()) + "\n";
         for (std::size_t t : list) {
             b += std::to_string(++eid);
-            for (int k : model.volume.tets[t]) b += ' ' + std::to_string(vbase + static_cast<std::size_t>(k) + 1);
+            for (int k : model.volume.tets[t])
+                b += ' ' + std::to_string(vbase + static_cast<std::size_t>(k) + 1);
             b += '\n';
         }
     }

@@ -1,7 +1,5 @@
 #pragma once
-// Internal helpers shared by the quality sources. The exact predicates are implemented with
-// CGAL's Exact_predicates_inexact_constructions_kernel in self_intersection.cpp, so that CGAL
-// headers stay in one translation unit.
+// Internal helpers shared by the quality sources (exact predicates: geomesh/core/predicates.h).
 
 #include <cstddef>
 #include <cstdint>
@@ -10,9 +8,6 @@
 #include "geomesh/core/model.h"
 
 namespace geomesh::detail {
-
-/// True when the three points are collinear (zero area), decided exactly.
-bool is_degenerate(const Vec3& a, const Vec3& b, const Vec3& c);
 
 /// A compact model-wide numbering of nodes: vertices with the same `v:node` id get the same key;
 /// vertices without a node id (negative) get a key of their own. Keys are 0 .. count-1.

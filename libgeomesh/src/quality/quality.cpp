@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "geomesh/core/error.h"
+#include "geomesh/core/predicates.h"
 #include "predicates.h"
 
 namespace geomesh {
@@ -437,7 +438,7 @@ QualityReport measure_quality(const Model& model, const QualityParams& params) {
             const Vec3& p0 = mesh.point(mesh.to_vertex_handle(h0));
             const Vec3& p1 = mesh.point(mesh.to_vertex_handle(h1));
             const Vec3& p2 = mesh.point(mesh.to_vertex_handle(mesh.next_halfedge_handle(h1)));
-            if (detail::is_degenerate(p0, p1, p2)) {
+            if (collinear(p0, p1, p2)) {
                 ++q.degenerate;
             }
             // Degenerate triangles stay in the distribution (min angle 0): they are the worst

@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "geomesh/core/predicates.h"
 #include "geomesh/quality.h"
 #include "predicates.h"
 
@@ -29,10 +30,6 @@ using Segment = Kernel::Segment_3;
 using Triangle = Kernel::Triangle_3;
 
 Point to_point(const Vec3& p) { return Point(p[0], p[1], p[2]); }
-
-bool is_finite(const Vec3& p) {
-    return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
-}
 
 struct FaceRecord {
     std::array<Point, 3> p;
@@ -109,22 +106,10 @@ bool faces_intersect(const FaceRecord& a, const FaceRecord& b) {
 
 }  // namespace
 
-namespace detail {
-
-bool is_degenerate(const Vec3& a, const Vec3& b, const Vec3& c) {
-    // Non-finite coordinates make the exact predicates meaningless; such a triangle has no usable
-    // area either, so it is reported as degenerate rather than failing the whole measurement.
-    if (!is_finite(a) || !is_finite(b) || !is_finite(c)) {
-        return true;
-    }
-    return CGAL::collinear(to_point(a), to_point(b), to_point(c));
-}
-
-}  // namespace detail
-
 std::size_t count_self_intersections(const Model& model,
                                      std::vector<std::array<std::size_t, 4>>* examples,
-                                     std::size_t max_examples, std::size_t* within_surfaces,
+                                     std::size_t max_examples,
+                                     std::size_t* within_surfaces,
                                      std::vector<std::size_t>* per_surface) {
     const detail::NodeKeys keys = detail::node_keys(model);
 
@@ -145,7 +130,7 @@ std::size_t count_self_intersections(const Model& model,
             const std::array<Vec3, 3> p = {mesh.point(v[0]), mesh.point(v[1]), mesh.point(v[2])};
             // Degenerate faces violate the preconditions of CGAL's triangle predicates; they are
             // counted separately (SurfaceQuality::degenerate), not as intersections.
-            if (detail::is_degenerate(p[0], p[1], p[2])) {
+            if (collinear(p[0], p[1], p[2])) {
                 continue;
             }
             FaceRecord rec;
@@ -206,8 +191,8 @@ std::size_t count_self_intersections(const Model& model,
         }
     }
     if (within_surfaces != nullptr) {
-        *within_surfaces = static_cast<std::size_t>(
-            std::count_if(pairs.begin(), pairs.end(), [&](const auto& pr) {
+        *within_surfaces =
+            static_cast<std::size_t>(std::count_if(pairs.begin(), pairs.end(), [&](const auto& pr) {
                 return faces[pr.first].surface == faces[pr.second].surface;
             }));
     }

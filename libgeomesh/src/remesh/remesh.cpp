@@ -104,7 +104,7 @@ using Triangle = K::Triangle_3;
 using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
 
-constexpr double kHi = std::numbers::sqrt2;      // split above
+constexpr double kHi = std::numbers::sqrt2;        // split above
 constexpr double kLo = 1.0 / std::numbers::sqrt2;  // collapse below
 constexpr std::uint8_t kFeature = kEdgeRidge | kEdgeCurve | kEdgeBoundary;
 constexpr unsigned kMaxValence = 16;  // of a node made by a collapse
@@ -179,8 +179,8 @@ bool clearly_separated(const Vec3* a, int na, const Vec3* b, int nb) {
     double scale2 = 0.0;
     for (int i = 0; i < ka; ++i) scale2 = std::max(scale2, ea[i].sqrnorm());
     for (int j = 0; j < kb; ++j) scale2 = std::max(scale2, eb[j].sqrnorm());
-    const double ref = std::max({std::abs(a[0][0]), std::abs(a[0][1]), std::abs(a[0][2])}) +
-                       std::sqrt(scale2);
+    const double ref =
+        std::max({std::abs(a[0][0]), std::abs(a[0][1]), std::abs(a[0][2])}) + std::sqrt(scale2);
     const double margin = 1e-9 * ref;
     // Separated along `ax` (not normalised): the gap between the projections exceeds the margin.
     auto separates = [&](const Vec3& ax) {
@@ -322,8 +322,9 @@ std::map<std::uint64_t, int> assign_curves(Model& m, std::size_t* n_curves) {
         for (auto e : s.mesh.edges()) {
             if (!(s.mesh.property(s.prop.edge_flags, e) & kFeature)) continue;
             auto h = s.mesh.halfedge_handle(e, 0);
-            const NodePair p = NodePair::make(s.mesh.property(s.prop.node, s.mesh.from_vertex_handle(h)),
-                                              s.mesh.property(s.prop.node, s.mesh.to_vertex_handle(h)));
+            const NodePair p =
+                NodePair::make(s.mesh.property(s.prop.node, s.mesh.from_vertex_handle(h)),
+                               s.mesh.property(s.prop.node, s.mesh.to_vertex_handle(h)));
             if (curve_of.emplace(p.key(), 0).second) {
                 at_node[p.a].push_back(p.key());
                 at_node[p.b].push_back(p.key());
@@ -368,8 +369,9 @@ std::map<std::uint64_t, int> assign_curves(Model& m, std::size_t* n_curves) {
     for (Surface& s : m.surfaces) {
         for (auto e : s.mesh.edges()) {
             auto h = s.mesh.halfedge_handle(e, 0);
-            const NodePair p = NodePair::make(s.mesh.property(s.prop.node, s.mesh.from_vertex_handle(h)),
-                                              s.mesh.property(s.prop.node, s.mesh.to_vertex_handle(h)));
+            const NodePair p =
+                NodePair::make(s.mesh.property(s.prop.node, s.mesh.from_vertex_handle(h)),
+                               s.mesh.property(s.prop.node, s.mesh.to_vertex_handle(h)));
             auto it = curve_of.find(p.key());
             s.mesh.property(s.prop.curve, e) = it == curve_of.end() ? 0 : it->second;
         }
@@ -385,7 +387,12 @@ std::map<std::uint64_t, int> assign_curves(Model& m, std::size_t* n_curves) {
 class Remesher {
 public:
     Remesher(Model& m, const RemeshParams& p, RemeshReport& rep, const ProgressFn& progress)
-        : m_(m), p_(p), rep_(rep), progress_(progress), field_(p.sizing, m), cos_normal_(std::cos(p.max_normal_change_deg * std::numbers::pi / 180.0)) {}
+        : m_(m),
+          p_(p),
+          rep_(rep),
+          progress_(progress),
+          field_(p.sizing, m),
+          cos_normal_(std::cos(p.max_normal_change_deg * std::numbers::pi / 180.0)) {}
 
     void run() {
         const auto t0 = std::chrono::steady_clock::now();
@@ -419,7 +426,9 @@ public:
                 min_l = std::min(min_l, l);
             });
             // Algorithm 3, line 5.
-            n_iter = static_cast<int>(std::max(max_l / kHi, std::isfinite(min_l) ? min_l * kHi : 0.0)) + 1;
+            n_iter =
+                static_cast<int>(std::max(max_l / kHi, std::isfinite(min_l) ? min_l * kHi : 0.0)) +
+                1;
             n_iter = std::clamp(n_iter, 3, 30);
         }
         rep_.seconds_setup = seconds_since(t0);
@@ -461,7 +470,9 @@ private:
     // -- helpers ---------------------------------------------------------------------------
     Surface& S(int s) { return m_.surfaces[static_cast<std::size_t>(s)]; }
     int node(int s, VertexHandle v) { return S(s).mesh.property(S(s).prop.node, v); }
-    std::uint8_t vflags(int s, VertexHandle v) { return S(s).mesh.property(S(s).prop.vertex_flags, v); }
+    std::uint8_t vflags(int s, VertexHandle v) {
+        return S(s).mesh.property(S(s).prop.vertex_flags, v);
+    }
     bool is_corner(int s, VertexHandle v) { return vflags(s, v) & (kVertexCorner | kVertexLocked); }
     bool is_feature_vertex(int s, VertexHandle v) {
         // A node linked to another surface lies on a shared curve even when this surface's
@@ -469,12 +480,15 @@ private:
         return (vflags(s, v) & kVertexRidge) || m_.links.is_linked(node(s, v));
     }
     int curve(int s, EdgeHandle e) { return S(s).mesh.property(S(s).prop.curve, e); }
-    bool is_feature_edge(int s, EdgeHandle e) { return S(s).mesh.property(S(s).prop.edge_flags, e) & kFeature; }
+    bool is_feature_edge(int s, EdgeHandle e) {
+        return S(s).mesh.property(S(s).prop.edge_flags, e) & kFeature;
+    }
 
     template <class F>
     void for_each_edge(F f) {
         for (std::size_t si = 0; si < m_.surfaces.size(); ++si) {
-            for (auto e : S(static_cast<int>(si)).mesh.edges()) f(static_cast<int>(si), EdgeHandle(e));
+            for (auto e : S(static_cast<int>(si)).mesh.edges())
+                f(static_cast<int>(si), EdgeHandle(e));
         }
     }
 
@@ -538,7 +552,8 @@ private:
         rebuild_index();
     }
 
-    Vec3 project(int s, VertexHandle v_or_invalid, EdgeHandle on_edge, const Vec3& p, double radius) {
+    Vec3 project(
+        int s, VertexHandle v_or_invalid, EdgeHandle on_edge, const Vec3& p, double radius) {
         // On a feature edge (or at a feature vertex): onto the reference curve; else the surface.
         int c = 0;
         if (on_edge.is_valid()) {
@@ -577,7 +592,8 @@ private:
                 continue;
             }
             auto h = mesh.halfedge_handle(e, 0);
-            const Vec3 a = mesh.point(mesh.from_vertex_handle(h)), b = mesh.point(mesh.to_vertex_handle(h));
+            const Vec3 a = mesh.point(mesh.from_vertex_handle(h)),
+                       b = mesh.point(mesh.to_vertex_handle(h));
             const Vec3 mid = 0.5 * (a + b);
             Vec3 p = project(s, VertexHandle(), e, mid, 0.5 * (a - b).norm());
             if ((p - mid).norm() > 0.25 * (a - b).norm()) p = mid;  // projection went astray
@@ -649,7 +665,9 @@ private:
             for (int i = 0; i < 3; ++i) {
                 if (nn[static_cast<std::size_t>(i)] == b) {
                     for (int j = 0; j < 3; ++j) {
-                        if (j != i && (q[static_cast<std::size_t>(j)] - pos).norm() > kHi * h_target) return -1.0;
+                        if (j != i &&
+                            (q[static_cast<std::size_t>(j)] - pos).norm() > kHi * h_target)
+                            return -1.0;
                     }
                 }
             }
@@ -674,7 +692,8 @@ private:
                 if (best > tol) return -1.0;
             }
         }
-        if (p_.check_intersections && intersects(new_tris, new_nodes, new_surface, old_tris, a, b)) {
+        if (p_.check_intersections &&
+            intersects(new_tris, new_nodes, new_surface, old_tris, a, b)) {
             ++rep_.refused_by_intersection;
             return -1.0;
         }
@@ -685,12 +704,17 @@ private:
     // of the changed neighbourhood.
     // Faces of other surfaces that the old neighbourhood already crossed (surfaces that cross
     // before gm-intersect) do not count: only intersections the collapse would create.
-    bool intersects(const std::vector<std::array<Vec3, 3>>& tris, const std::vector<std::array<int, 3>>& nodes,
-                    const std::vector<int>& surface, const std::vector<std::array<Vec3, 3>>& old_tris,
-                    int a, int b, bool skip_adjacent = false) {
+    bool intersects(const std::vector<std::array<Vec3, 3>>& tris,
+                    const std::vector<std::array<int, 3>>& nodes,
+                    const std::vector<int>& surface,
+                    const std::vector<std::array<Vec3, 3>>& old_tris,
+                    int a,
+                    int b,
+                    bool skip_adjacent = false) {
         auto crossed_before = [&](const std::array<Vec3, 3>& o) {
             for (const auto& t : old_tris) {
-                if (!collinear(t[0], t[1], t[2]) && triangles_intersect(t[0], t[1], t[2], o[0], o[1], o[2])) {
+                if (!collinear(t[0], t[1], t[2]) &&
+                    triangles_intersect(t[0], t[1], t[2], o[0], o[1], o[2])) {
                     return true;
                 }
             }
@@ -717,7 +741,8 @@ private:
                 on[static_cast<std::size_t>(k)] = node(s, v);
                 o[static_cast<std::size_t>(k)] = mesh.point(v);
                 obox.extend(o[static_cast<std::size_t>(k)]);
-                around = around || on[static_cast<std::size_t>(k)] == a || on[static_cast<std::size_t>(k)] == b;
+                around = around || on[static_cast<std::size_t>(k)] == a ||
+                         on[static_cast<std::size_t>(k)] == b;
                 ++k;
             }
             if (around) continue;  // a face being changed: checked as a new triangle
@@ -726,7 +751,8 @@ private:
                 int shared = 0, si = -1, sj = -1;
                 for (int i = 0; i < 3; ++i) {
                     for (int j = 0; j < 3; ++j) {
-                        if (nodes[t][static_cast<std::size_t>(i)] == on[static_cast<std::size_t>(j)]) {
+                        if (nodes[t][static_cast<std::size_t>(i)] ==
+                            on[static_cast<std::size_t>(j)]) {
                             ++shared;
                             si = i;
                             sj = j;
@@ -739,7 +765,8 @@ private:
                 // normal-change limit already refuses.
                 if (skip_adjacent && shared == 1 && s == surface[t]) continue;
                 auto degenerate = [&]() {
-                    return collinear(o[0], o[1], o[2]) || collinear(tris[t][0], tris[t][1], tris[t][2]);
+                    return collinear(o[0], o[1], o[2]) ||
+                           collinear(tris[t][0], tris[t][1], tris[t][2]);
                 };
                 if (shared == 0) {
                     if (clearly_separated(tris[t].data(), 3, o.data(), 3) || degenerate()) continue;
@@ -799,7 +826,8 @@ private:
             } else {
                 cand.push_back({h0, pb});
                 cand.push_back({h1, pa});
-                cand.push_back({h0, ref_->onto_curve(curve(s, e), 0.5 * (pa + pb), (pa - pb).norm())});
+                cand.push_back(
+                    {h0, ref_->onto_curve(curve(s, e), 0.5 * (pa + pb), (pa - pb).norm())});
             }
         }
         const double h_target = 0.5 * (spacing(s, va) + spacing(s, vb));
@@ -809,7 +837,8 @@ private:
             if (!can_collapse(m_, s, cand[i].h)) continue;
             // Bound the valence of the merged node: huge fans make bad triangles and make every
             // later check on them slow.
-            const VertexHandle vf = mesh.from_vertex_handle(cand[i].h), vt = mesh.to_vertex_handle(cand[i].h);
+            const VertexHandle vf = mesh.from_vertex_handle(cand[i].h),
+                               vt = mesh.to_vertex_handle(cand[i].h);
             if (mesh.valence(vf) + mesh.valence(vt) > kMaxValence + 3 &&
                 mesh.valence(vf) + mesh.valence(vt) - 3 > mesh.valence(vt)) {
                 continue;
@@ -870,9 +899,12 @@ private:
                 auto h = mesh.halfedge_handle(e, 0);
                 const VertexHandle a = mesh.from_vertex_handle(h), b = mesh.to_vertex_handle(h);
                 const VertexHandle c = mesh.to_vertex_handle(mesh.next_halfedge_handle(h));
-                const VertexHandle d = mesh.to_vertex_handle(mesh.next_halfedge_handle(mesh.opposite_halfedge_handle(h)));
-                const Vec3 pa = mesh.point(a), pb = mesh.point(b), pc = mesh.point(c), pd = mesh.point(d);
-                // Before: (a, b, c) and (b, a, d); after: (c, d, b)... oriented as (a, d, c), (b, c, d).
+                const VertexHandle d = mesh.to_vertex_handle(
+                    mesh.next_halfedge_handle(mesh.opposite_halfedge_handle(h)));
+                const Vec3 pa = mesh.point(a), pb = mesh.point(b), pc = mesh.point(c),
+                           pd = mesh.point(d);
+                // Before: (a, b, c) and (b, a, d); after: (c, d, b)... oriented as (a, d, c), (b,
+                // c, d).
                 const Vec3 n0 = unit_normal(pa, pb, pc), n1 = unit_normal(pb, pa, pd);
                 const Vec3 m0 = unit_normal(pa, pd, pc), m1 = unit_normal(pb, pc, pd);
                 if (m0.sqrnorm() == 0.0 || m1.sqrnorm() == 0.0) continue;
@@ -880,19 +912,22 @@ private:
                 // and must not turn away from it.
                 const double flat_old = OpenMesh::dot(n0, n1), flat_new = OpenMesh::dot(m0, m1);
                 const Vec3 navg = (n0 + n1).normalized();
-                if (OpenMesh::dot(m0, navg) < cos_normal_ || OpenMesh::dot(m1, navg) < cos_normal_) continue;
+                if (OpenMesh::dot(m0, navg) < cos_normal_ || OpenMesh::dot(m1, navg) < cos_normal_)
+                    continue;
                 if (flat_new < std::min(flat_old, 0.985)) continue;  // ~10 degrees
                 const double q_old = std::min(min_angle_deg(pa, pb, pc), min_angle_deg(pb, pa, pd));
                 const double q_new = std::min(min_angle_deg(pa, pd, pc), min_angle_deg(pb, pc, pd));
                 bool do_flip = q_new > q_old + 1e-6 && !valence;
                 if (valence) {
                     auto dev = [&](VertexHandle v, int delta) {
-                        const int d0 = static_cast<int>(mesh.valence(v)) + delta - valence_target(s, v);
+                        const int d0 =
+                            static_cast<int>(mesh.valence(v)) + delta - valence_target(s, v);
                         return d0 * d0;
                     };
                     const int before = dev(a, 0) + dev(b, 0) + dev(c, 0) + dev(d, 0);
                     const int after = dev(a, -1) + dev(b, -1) + dev(c, 1) + dev(d, 1);
-                    do_flip = (after < before && q_new >= 0.9 * q_old) || (after <= before && q_new > q_old + 1e-6);
+                    do_flip = (after < before && q_new >= 0.9 * q_old) ||
+                              (after <= before && q_new > q_old + 1e-6);
                 }
                 if (!do_flip) continue;
                 flip_edge(m_, s, e);
@@ -936,7 +971,8 @@ private:
                     double area = 0.0;
                     for (auto f : mesh.vf_range(v)) {
                         auto it = mesh.cfv_iter(f);
-                        const Vec3 a = mesh.point(*it), b = mesh.point(*++it), cc = mesh.point(*++it);
+                        const Vec3 a = mesh.point(*it), b = mesh.point(*++it),
+                                   cc = mesh.point(*++it);
                         const Vec3 cr = OpenMesh::cross(b - a, cc - a);
                         const double w = cr.norm();
                         acc += w * (a + b + cc) / 3.0;
@@ -978,12 +1014,15 @@ private:
                     ++k;
                 }
                 const Vec3 no = unit_normal(o[0], o[1], o[2]), nn = unit_normal(n[0], n[1], n[2]);
-                if (nn.sqrnorm() == 0.0 || (no.sqrnorm() > 0.0 && OpenMesh::dot(no, nn) < cos_normal_)) return false;
+                if (nn.sqrnorm() == 0.0 ||
+                    (no.sqrnorm() > 0.0 && OpenMesh::dot(no, nn) < cos_normal_))
+                    return false;
                 before = std::min(before, min_angle_deg(o[0], o[1], o[2]));
                 after = std::min(after, min_angle_deg(n[0], n[1], n[2]));
                 std::array<int, 3> nn_ids;
                 k = 0;
-                for (auto w : mesh.fv_range(f)) nn_ids[static_cast<std::size_t>(k++)] = node(r.surface, w);
+                for (auto w : mesh.fv_range(f))
+                    nn_ids[static_cast<std::size_t>(k++)] = node(r.surface, w);
                 old_tris.push_back(o);
                 new_tris.push_back(n);
                 new_nodes.push_back(nn_ids);
@@ -1011,7 +1050,8 @@ private:
 
 namespace {
 // Largest distance from the nodes and face centroids of `from` to the triangles of `to`.
-double one_way_distance(const std::vector<const Surface*>& from, const std::vector<const Surface*>& to) {
+double one_way_distance(const std::vector<const Surface*>& from,
+                        const std::vector<const Surface*>& to) {
     std::vector<Triangle> tris;
     for (const Surface* s : to) {
         for (auto f : s->mesh.faces()) {
@@ -1025,8 +1065,10 @@ double one_way_distance(const std::vector<const Surface*>& from, const std::vect
     tree.accelerate_distance_queries();
     double d = 0.0;
     for (const Surface* s : from) {
-        for (auto v : s->mesh.vertices()) d = std::max(d, tree.squared_distance(P(s->mesh.point(v))));
-        for (auto f : s->mesh.faces()) d = std::max(d, tree.squared_distance(P(s->mesh.calc_face_centroid(f))));
+        for (auto v : s->mesh.vertices())
+            d = std::max(d, tree.squared_distance(P(s->mesh.point(v))));
+        for (auto f : s->mesh.faces())
+            d = std::max(d, tree.squared_distance(P(s->mesh.calc_face_centroid(f))));
     }
     return std::sqrt(d);
 }
@@ -1068,6 +1110,25 @@ RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& 
     model.garbage_collection();
     GM_EXPENSIVE_CHECK(model_violations(model).empty());
     rep.output_triangles = model.face_count();
+    // Triangles below 15 degrees: forced by a boundary, ridge or corner (a node of the face lies
+    // on one), or in the interior where nothing forces them.
+    for (const Surface& s : model.surfaces) {
+        for (auto f : s.mesh.faces()) {
+            std::array<Vec3, 3> p;
+            bool at_feature = false;
+            int k = 0;
+            for (auto v : s.mesh.fv_range(f)) {
+                p[static_cast<std::size_t>(k++)] = s.mesh.point(v);
+                at_feature =
+                    at_feature ||
+                    (s.mesh.property(s.prop.vertex_flags, v) & (kVertexCorner | kVertexRidge)) ||
+                    model.links.is_linked(s.mesh.property(s.prop.node, v));
+            }
+            if (min_angle_deg(p[0], p[1], p[2]) < 15.0) {
+                ++(at_feature ? rep.below_15_at_features : rep.below_15_interior);
+            }
+        }
+    }
     rep.seconds_total = seconds_since(t0);
     rep.hausdorff = hausdorff_distance(input, model);
     return rep;

@@ -107,7 +107,7 @@ nlohmann::ordered_json to_json(const SizingParams& p) {
     nlohmann::ordered_json sources = nlohmann::ordered_json::array();
     for (const Source& s : p.sources) {
         nlohmann::ordered_json o;
-        o["type"] = s.type == Source::Type::line ? "line"
+        o["type"] = s.type == Source::Type::line     ? "line"
                     : s.type == Source::Type::sphere ? "sphere"
                                                      : "point";
         o["a"] = {s.a[0], s.a[1], s.a[2]};
@@ -121,7 +121,8 @@ nlohmann::ordered_json to_json(const SizingParams& p) {
     return j;
 }
 
-void sizing_from_json(SizingParams& p, const nlohmann::json& j,
+void sizing_from_json(SizingParams& p,
+                      const nlohmann::json& j,
                       const std::vector<std::string>& extra) {
     std::vector<std::string> skip = extra;
     skip.push_back("surface_spacing");
@@ -129,9 +130,11 @@ void sizing_from_json(SizingParams& p, const nlohmann::json& j,
     params_from_json(p, sizing_fields(), j, skip);
     if (j.contains("surface_spacing")) {
         const auto& ss = j["surface_spacing"];
-        if (!ss.is_object()) throw InvalidInput("surface_spacing must be an object {name: spacing}");
+        if (!ss.is_object())
+            throw InvalidInput("surface_spacing must be an object {name: spacing}");
         for (auto it = ss.begin(); it != ss.end(); ++it) {
-            if (!it.value().is_number()) throw InvalidInput("surface_spacing values must be numbers");
+            if (!it.value().is_number())
+                throw InvalidInput("surface_spacing values must be numbers");
             p.surface_spacing[it.key()] = it.value().get<double>();
         }
     }
@@ -142,19 +145,30 @@ void sizing_from_json(SizingParams& p, const nlohmann::json& j,
             if (!o.is_object()) throw InvalidInput("each source must be an object");
             Source s;
             const std::string type = o.value("type", "point");
-            if (type == "point") s.type = Source::Type::point;
-            else if (type == "line") s.type = Source::Type::line;
-            else if (type == "sphere") s.type = Source::Type::sphere;
-            else throw InvalidInput("unknown source type '" + type + "' (point, line, sphere)");
+            if (type == "point")
+                s.type = Source::Type::point;
+            else if (type == "line")
+                s.type = Source::Type::line;
+            else if (type == "sphere")
+                s.type = Source::Type::sphere;
+            else
+                throw InvalidInput("unknown source type '" + type + "' (point, line, sphere)");
             for (auto it = o.begin(); it != o.end(); ++it) {
                 const std::string& k = it.key();
-                if (k == "type") continue;
-                else if (k == "a" || k == "center" || k == "point") s.a = vec_from_json(it.value(), "a");
-                else if (k == "b") s.b = vec_from_json(it.value(), "b");
-                else if (k == "spacing") s.spacing = it.value().get<double>();
-                else if (k == "inner_radius") s.inner_radius = it.value().get<double>();
-                else if (k == "outer_radius") s.outer_radius = it.value().get<double>();
-                else throw InvalidInput("unknown source key '" + k + "'");
+                if (k == "type")
+                    continue;
+                else if (k == "a" || k == "center" || k == "point")
+                    s.a = vec_from_json(it.value(), "a");
+                else if (k == "b")
+                    s.b = vec_from_json(it.value(), "b");
+                else if (k == "spacing")
+                    s.spacing = it.value().get<double>();
+                else if (k == "inner_radius")
+                    s.inner_radius = it.value().get<double>();
+                else if (k == "outer_radius")
+                    s.outer_radius = it.value().get<double>();
+                else
+                    throw InvalidInput("unknown source key '" + k + "'");
             }
             p.sources.push_back(s);
         }
@@ -223,7 +237,8 @@ std::unique_ptr<Background> read_background(const std::string& path) {
     auto bg = std::make_unique<Background>();
     const auto xyz = numbers<double>(xml_array(text, "Points", path), path, "Points");
     if (xyz.size() % 3 != 0) throw IoError(path + ": point coordinates not a multiple of 3");
-    for (std::size_t i = 0; i + 2 < xyz.size(); i += 3) bg->points.emplace_back(xyz[i], xyz[i + 1], xyz[i + 2]);
+    for (std::size_t i = 0; i + 2 < xyz.size(); i += 3)
+        bg->points.emplace_back(xyz[i], xyz[i + 1], xyz[i + 2]);
     bg->spacing = numbers<double>(xml_array(text, "spacing", path), path, "spacing");
     if (bg->spacing.size() != bg->points.size()) {
         throw IoError(path + ": " + std::to_string(bg->spacing.size()) + " spacing values for " +
@@ -232,7 +247,8 @@ std::unique_ptr<Background> read_background(const std::string& path) {
     for (double h : bg->spacing) {
         if (!(h > 0.0) || !std::isfinite(h)) throw IoError(path + ": spacing values must be > 0");
     }
-    const auto conn = numbers<long long>(xml_array(text, "connectivity", path), path, "connectivity");
+    const auto conn =
+        numbers<long long>(xml_array(text, "connectivity", path), path, "connectivity");
     const auto offs = numbers<long long>(xml_array(text, "offsets", path), path, "offsets");
     long long start = 0;
     for (long long end : offs) {
@@ -253,19 +269,24 @@ std::unique_ptr<Background> read_background(const std::string& path) {
     }
     if (bg->cells.empty()) throw IoError(path + ": background mesh has no cells");
     double total = 0.0;
-    for (const auto& c : bg->cells) total += (bg->points[static_cast<std::size_t>(c[0])] - bg->points[static_cast<std::size_t>(c[1])]).norm();
-    bg->index = std::make_unique<BoxIndex>(std::max(1e-9, 2.0 * total / static_cast<double>(bg->cells.size())));
+    for (const auto& c : bg->cells)
+        total += (bg->points[static_cast<std::size_t>(c[0])] -
+                  bg->points[static_cast<std::size_t>(c[1])])
+                     .norm();
+    bg->index = std::make_unique<BoxIndex>(
+        std::max(1e-9, 2.0 * total / static_cast<double>(bg->cells.size())));
     for (std::size_t i = 0; i < bg->cells.size(); ++i) {
         Box3 b;
-        for (int k : bg->cells[i]) if (k >= 0) b.extend(bg->points[static_cast<std::size_t>(k)]);
+        for (int k : bg->cells[i])
+            if (k >= 0) b.extend(bg->points[static_cast<std::size_t>(k)]);
         bg->index->insert(i, b);
     }
     return bg;
 }
 
 // Barycentric coordinates of p in tet (a,b,c,d).
-bool tet_bary(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d,
-              double w[4]) {
+bool tet_bary(
+    const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, double w[4]) {
     Eigen::Matrix3d m;
     m << (b - a)[0], (c - a)[0], (d - a)[0], (b - a)[1], (c - a)[1], (d - a)[1], (b - a)[2],
         (c - a)[2], (d - a)[2];
@@ -288,10 +309,13 @@ double Background::at(const Vec3& p) const {
         const auto& c = cells[id];
         if (c[3] >= 0) {
             double w[4];
-            if (tet_bary(p, points[static_cast<std::size_t>(c[0])], points[static_cast<std::size_t>(c[1])],
-                         points[static_cast<std::size_t>(c[2])], points[static_cast<std::size_t>(c[3])], w)) {
+            if (tet_bary(p, points[static_cast<std::size_t>(c[0])],
+                         points[static_cast<std::size_t>(c[1])],
+                         points[static_cast<std::size_t>(c[2])],
+                         points[static_cast<std::size_t>(c[3])], w)) {
                 double h = 0.0;
-                for (int k = 0; k < 4; ++k) h += w[k] * spacing[static_cast<std::size_t>(c[static_cast<std::size_t>(k)])];
+                for (int k = 0; k < 4; ++k)
+                    h += w[k] * spacing[static_cast<std::size_t>(c[static_cast<std::size_t>(k)])];
                 return h;
             }
         }
@@ -347,7 +371,8 @@ SizingField::SizingField(const SizingParams& params, const Model& model)
     }
     for (const auto& [name, h] : params.surface_spacing) {
         if (!known.count(name)) {
-            throw InvalidInput("surface_spacing names '" + name + "', which is not a surface of the model");
+            throw InvalidInput("surface_spacing names '" + name +
+                               "', which is not a surface of the model");
         }
     }
     if (!params.background.empty()) {
@@ -452,7 +477,8 @@ void compute_curvature(Model& model, int s) {
             m.property(surf.prop.curvature, v) = 0.0;
             continue;
         }
-        Vec3 t1 = std::abs(n[0]) < 0.9 ? OpenMesh::cross(n, Vec3(1, 0, 0)) : OpenMesh::cross(n, Vec3(0, 1, 0));
+        Vec3 t1 = std::abs(n[0]) < 0.9 ? OpenMesh::cross(n, Vec3(1, 0, 0))
+                                       : OpenMesh::cross(n, Vec3(0, 1, 0));
         t1.normalize();
         const Vec3 t2 = OpenMesh::cross(n, t1);
         double scale = 0.0;
@@ -465,7 +491,8 @@ void compute_curvature(Model& model, int s) {
         Eigen::VectorXd b(static_cast<Eigen::Index>(ring.size()));
         for (std::size_t i = 0; i < ring.size(); ++i) {
             const Vec3 d = (m.point(ring[i]) - m.point(v)) / scale;  // scaled for conditioning
-            const double x = OpenMesh::dot(d, t1), y = OpenMesh::dot(d, t2), z = OpenMesh::dot(d, n);
+            const double x = OpenMesh::dot(d, t1), y = OpenMesh::dot(d, t2),
+                         z = OpenMesh::dot(d, n);
             const auto r = static_cast<Eigen::Index>(i);
             A(r, 0) = x * x;
             A(r, 1) = x * y;
@@ -493,8 +520,8 @@ double assign_spacing(Model& model, const SizingField& field, double gradation, 
     for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
         Surface& s = model.surfaces[si];
         for (auto v : s.mesh.vertices()) {
-            s.mesh.property(s.prop.spacing, v) =
-                field.at(static_cast<int>(si), s.mesh.point(v), s.mesh.property(s.prop.curvature, v));
+            s.mesh.property(s.prop.spacing, v) = field.at(static_cast<int>(si), s.mesh.point(v),
+                                                          s.mesh.property(s.prop.curvature, v));
         }
     }
     auto unify_nodes = [&]() {

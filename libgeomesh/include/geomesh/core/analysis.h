@@ -22,17 +22,18 @@ void validate(const FeatureParams& params);
 
 /// One closed loop of open edges of a surface, split into segments at corner nodes.
 struct BoundaryLoop {
-    int surface = -1;                          ///< index into Model::surfaces
-    std::vector<HalfedgeHandle> halfedges;     ///< boundary halfedges in order (face-less side)
-    std::vector<std::size_t> corners;          ///< positions in `halfedges` whose from-vertex is a
-                                               ///< corner
-    double length = 0.0;                       ///< [model units]
+    int surface = -1;                       ///< index into Model::surfaces
+    std::vector<HalfedgeHandle> halfedges;  ///< boundary halfedges in order (face-less side)
+    std::vector<std::size_t> corners;       ///< positions in `halfedges` whose from-vertex is a
+                                            ///< corner
+    double length = 0.0;                    ///< [model units]
     bool is_external = false;  ///< outer boundary of its connected component, else an internal hole
 };
 
 /// Boundary loops of surface `s`, in a deterministic order; each connected component's loop of
 /// largest projected area (on the component's mean plane) is the external one.
-std::vector<BoundaryLoop> boundary_loops(const Model& model, int s,
+std::vector<BoundaryLoop> boundary_loops(const Model& model,
+                                         int s,
                                          const FeatureParams& params = {});
 
 /// Segments of a loop: runs of halfedges between consecutive corners (the whole loop when it
@@ -67,9 +68,9 @@ std::vector<Vec3> multi_normals(const Model& model, int s, VertexHandle v);
 /// Orientation check of one surface's triangles given as index triples (before they become an
 /// OpenMesh mesh, which can only hold consistent ones).
 struct OrientationResult {
-    std::size_t components = 0;     ///< connected components (through shared edges)
-    std::size_t flipped = 0;        ///< triangles reversed to agree with their component
-    std::size_t non_orientable = 0; ///< components that cannot be oriented (e.g. Moebius)
+    std::size_t components = 0;      ///< connected components (through shared edges)
+    std::size_t flipped = 0;         ///< triangles reversed to agree with their component
+    std::size_t non_orientable = 0;  ///< components that cannot be oriented (e.g. Moebius)
 };
 /// Orients `triangles` consistently per edge-connected component (the majority orientation of
 /// each component is kept), visiting neighbours as in sec. 3.2. Edges with more than two

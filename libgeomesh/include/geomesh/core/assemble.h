@@ -22,8 +22,8 @@ struct RawSurface {
     int id = -1;  ///< surface id from the file; -1 = assign
     std::map<std::string, std::string> info;
     std::vector<std::array<int, 3>> triangles;
-    std::vector<int> triangle_patch;  ///< per triangle: index into RawModel::patches
-    std::vector<std::size_t> triangle_line;  ///< per triangle: source line (0 = unknown)
+    std::vector<int> triangle_patch;           ///< per triangle: index into RawModel::patches
+    std::vector<std::size_t> triangle_line;    ///< per triangle: source line (0 = unknown)
     std::vector<std::string> attribute_names;  ///< per-vertex attributes, values in RawModel
 };
 
@@ -58,14 +58,14 @@ struct AssembleOptions {
 
 /// What assemble() repaired.
 struct AssembleReport {
-    std::size_t welded_vertices = 0;      ///< coincident vertices merged (structural, no warning)
-    std::size_t duplicate_nodes = 0;      ///< coincident distinct nodes in one patch (a defect)
-    std::size_t degenerate_triangles = 0; ///< repeated-vertex triangles removed
-    std::size_t zero_area_triangles = 0;  ///< collinear triangles kept (gm-remesh repairs them)
-    std::size_t duplicate_triangles = 0;  ///< triangles with the vertex set of another, removed
-    std::size_t reoriented_triangles = 0; ///< flipped to agree with their neighbours
-    std::size_t split_vertices = 0;       ///< kept apart (linked) to stay manifold
-    std::size_t unused_points = 0;        ///< points no triangle uses (dropped)
+    std::size_t welded_vertices = 0;       ///< coincident vertices merged (structural, no warning)
+    std::size_t duplicate_nodes = 0;       ///< coincident distinct nodes in one patch (a defect)
+    std::size_t degenerate_triangles = 0;  ///< repeated-vertex triangles removed
+    std::size_t zero_area_triangles = 0;   ///< collinear triangles kept (gm-remesh repairs them)
+    std::size_t duplicate_triangles = 0;   ///< triangles with the vertex set of another, removed
+    std::size_t reoriented_triangles = 0;  ///< flipped to agree with their neighbours
+    std::size_t split_vertices = 0;        ///< kept apart (linked) to stay manifold
+    std::size_t unused_points = 0;         ///< points no triangle uses (dropped)
     std::vector<std::string> warnings;
 };
 

@@ -39,7 +39,10 @@ public:
 };
 
 namespace detail {
-[[noreturn]] void assertion_failed(const char* expr, const char* file, int line, const std::string& msg);
+[[noreturn]] void assertion_failed(const char* expr,
+                                   const char* file,
+                                   int line,
+                                   const std::string& msg);
 }  // namespace detail
 
 }  // namespace geomesh

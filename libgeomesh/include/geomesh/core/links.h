@@ -47,7 +47,7 @@ struct Curve {
     std::vector<int> nodes;     ///< node ids in order; first == last when closed
     std::vector<int> surfaces;  ///< surface indices that hold every edge of the curve (sorted)
     bool closed = false;
-    int fan = 0;                ///< number of faces around each edge of the curve
+    int fan = 0;  ///< number of faces around each edge of the curve
 };
 
 class LinkLayer {

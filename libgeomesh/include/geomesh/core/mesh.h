@@ -28,9 +28,9 @@ using HalfedgeHandle = OpenMesh::HalfedgeHandle;
 
 /// Bits of the `e:flags` edge property.
 enum EdgeFlag : std::uint8_t {
-    kEdgeRidge = 1u << 0,     ///< dihedral angle beyond the ridge threshold, or an intersection curve
-    kEdgeCurve = 1u << 1,     ///< lies on a curve shared with another surface (link layer)
-    kEdgeLocked = 1u << 2,    ///< must not be split, collapsed or flipped
+    kEdgeRidge = 1u << 0,   ///< dihedral angle beyond the ridge threshold, or an intersection curve
+    kEdgeCurve = 1u << 1,   ///< lies on a curve shared with another surface (link layer)
+    kEdgeLocked = 1u << 2,  ///< must not be split, collapsed or flipped
     kEdgeBoundary = 1u << 3,  ///< open edge of the surface (one face)
 };
 
@@ -46,17 +46,17 @@ inline constexpr int kNoRegion = -1;
 
 /// Typed handles of the properties every Surface carries. Created once per mesh by Surface.
 struct SurfaceProperties {
-    OpenMesh::FPropHandleT<int> surface_id;     ///< "f:surface_id": owning surface id (required)
-    OpenMesh::FPropHandleT<int> patch;          ///< "f:patch": model-wide patch id (TFACE part)
-    OpenMesh::FPropHandleT<OpenMesh::Vec2i> region;  ///< "f:region": region on the front (normal)
-                                                     ///< side [0] and the back side [1]
-    OpenMesh::EPropHandleT<std::uint8_t> edge_flags;    ///< "e:flags": EdgeFlag bits
-    OpenMesh::EPropHandleT<int> curve;          ///< "e:curve": id of the feature curve the edge
-                                                ///< lies on (ids from 1; 0: none), set by stages
+    OpenMesh::FPropHandleT<int> surface_id;  ///< "f:surface_id": owning surface id (required)
+    OpenMesh::FPropHandleT<int> patch;       ///< "f:patch": model-wide patch id (TFACE part)
+    OpenMesh::FPropHandleT<OpenMesh::Vec2i> region;   ///< "f:region": region on the front (normal)
+                                                      ///< side [0] and the back side [1]
+    OpenMesh::EPropHandleT<std::uint8_t> edge_flags;  ///< "e:flags": EdgeFlag bits
+    OpenMesh::EPropHandleT<int> curve;  ///< "e:curve": id of the feature curve the edge
+                                        ///< lies on (ids from 1; 0: none), set by stages
     OpenMesh::VPropHandleT<std::uint8_t> vertex_flags;  ///< "v:flags": VertexFlag bits
-    OpenMesh::VPropHandleT<int> node;           ///< "v:node": global node id (link layer)
-    OpenMesh::VPropHandleT<double> spacing;     ///< "v:spacing": requested spacing [model units]
-    OpenMesh::VPropHandleT<double> curvature;   ///< "v:curvature": largest |principal curvature|
+    OpenMesh::VPropHandleT<int> node;                   ///< "v:node": global node id (link layer)
+    OpenMesh::VPropHandleT<double> spacing;    ///< "v:spacing": requested spacing [model units]
+    OpenMesh::VPropHandleT<double> curvature;  ///< "v:curvature": largest |principal curvature|
 
     /// Adds (or finds) every property on `mesh`.
     void attach(TriMesh& mesh);

@@ -35,8 +35,8 @@ public:
     Surface& operator=(Surface&&) noexcept;
     ~Surface();
 
-    int id = 0;                   ///< stable surface id, written to `f:surface_id` of every face
-    std::string name;             ///< unique name within the model
+    int id = 0;        ///< stable surface id, written to `f:surface_id` of every face
+    std::string name;  ///< unique name within the model
     SurfaceKind kind = SurfaceKind::unknown;
     std::map<std::string, std::string> info;  ///< free metadata kept by readers (e.g. GOCAD type)
     std::vector<std::string> vertex_attributes;  ///< names of per-vertex double properties
@@ -62,9 +62,9 @@ public:
 /// A patch: the part of one surface between curves (a GOCAD TFACE part). Regions are bounded by
 /// sides of patches.
 struct Patch {
-    int id = 0;           ///< model-wide patch id, stored in `f:patch`
-    int surface_id = 0;   ///< owning surface
-    std::string name;     ///< optional (e.g. a GOCAD TFACE type); may be empty
+    int id = 0;          ///< model-wide patch id, stored in `f:patch`
+    int surface_id = 0;  ///< owning surface
+    std::string name;    ///< optional (e.g. a GOCAD TFACE type); may be empty
 };
 
 /// One side of a patch that bounds a region.
@@ -84,12 +84,12 @@ struct Region {
 
 /// Model-wide metadata kept through every stage.
 struct ModelMetadata {
-    std::string name;                 ///< model name (GOCAD Model3d name, file stem otherwise)
-    std::string units = "m";          ///< length unit of the coordinates
-    std::string crs;                  ///< coordinate system name, when known
+    std::string name;         ///< model name (GOCAD Model3d name, file stem otherwise)
+    std::string units = "m";  ///< length unit of the coordinates
+    std::string crs;          ///< coordinate system name, when known
     std::vector<std::string> axis_names = {"X", "Y", "Z"};
-    bool z_positive_down = false;     ///< GOCAD ZPOSITIVE Depth: the source stored depth; geomesh
-                                      ///< keeps the values as read and writes the flag back
+    bool z_positive_down = false;  ///< GOCAD ZPOSITIVE Depth: the source stored depth; geomesh
+                                   ///< keeps the values as read and writes the flag back
 };
 
 /// The model: surfaces + link layer + patches + regions + metadata.
@@ -130,7 +130,7 @@ public:
 struct NodeNumbering {
     std::vector<int> node_to_index;  ///< by node id; -1 when the node does not occur
     std::vector<int> index_to_node;
-    std::vector<Vec3> points;        ///< by index
+    std::vector<Vec3> points;  ///< by index
     int index(const Model& model, int s, VertexHandle v) const;
 };
 NodeNumbering number_nodes(const Model& model);

@@ -15,12 +15,12 @@ bool collinear(const Vec3& a, const Vec3& b, const Vec3& c);
 int orientation(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
 
 /// Whether two triangles intersect (exactly; closed triangles). \pre neither is degenerate.
-bool triangles_intersect(const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0,
-                         const Vec3& b1, const Vec3& b2);
+bool triangles_intersect(
+    const Vec3& a0, const Vec3& a1, const Vec3& a2, const Vec3& b0, const Vec3& b1, const Vec3& b2);
 
 /// Whether segment (p, q) intersects triangle (a, b, c). \pre the triangle is not degenerate.
-bool segment_intersects_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
-                                 const Vec3& c);
+bool segment_intersects_triangle(
+    const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c);
 
 /// In the plane of coplanar triangles sharing edge (p, q): whether r and s lie on the same side
 /// of the line pq (CGAL::coplanar_orientation). \pre p, q, r, s coplanar.

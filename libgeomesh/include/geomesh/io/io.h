@@ -38,20 +38,25 @@ struct ReadReport {
 
 /// Reads a model from `path` ("-" = stdin). \throws IoError (unreadable, malformed: names the
 /// file and line) or InvalidInput (bad geometry under `strict`).
-Model read_model(const std::string& path, const ReadOptions& options = {},
+Model read_model(const std::string& path,
+                 const ReadOptions& options = {},
                  ReadReport* report = nullptr);
 /// Reads several files into one model: their surfaces are welded and linked together where
 /// they share points exactly (e.g. faults that abut), then repaired once. A single "-" may be
 /// among them.
-Model read_models(const std::vector<std::string>& paths, const ReadOptions& options = {},
+Model read_models(const std::vector<std::string>& paths,
+                  const ReadOptions& options = {},
                   ReadReport* report = nullptr);
 /// Parses one file ("-" = stdin) without assembling it.
 RawModel parse_file(const std::string& path, const std::optional<Format>& format);
 /// Appends `b` to `a` (indices, patches and regions offset).
 void append_raw(RawModel& a, RawModel b);
 /// Reads from a stream; `source` names it in messages.
-Model read_model(std::istream& in, Format format, const std::string& source,
-                 const ReadOptions& options = {}, ReadReport* report = nullptr);
+Model read_model(std::istream& in,
+                 Format format,
+                 const std::string& source,
+                 const ReadOptions& options = {},
+                 ReadReport* report = nullptr);
 
 struct WriteOptions {
     std::optional<Format> format;  ///< required when writing stdout
@@ -62,7 +67,9 @@ struct WriteOptions {
 /// and renamed only after success, so no partial output is ever left. \throws IoError.
 void write_model(const Model& model, const std::string& path, const WriteOptions& options = {});
 /// Writes to a stream.
-void write_model(const Model& model, std::ostream& out, Format format,
+void write_model(const Model& model,
+                 std::ostream& out,
+                 Format format,
                  const WriteOptions& options = {});
 
 // Per-format parsers and writers (io/src/<format>.cpp). Parsers throw IoError naming
@@ -73,7 +80,7 @@ RawModel parse_off(std::istream& in, const std::string& source);
 RawModel parse_stl(std::istream& in, const std::string& source);
 RawModel parse_ply(std::istream& in, const std::string& source);
 RawModel parse_gocad(std::istream& in, const std::string& source);  ///< .ts and .ml
-RawModel parse_irap(std::istream& in, const std::string& source);  ///< Irap binary .gri
+RawModel parse_irap(std::istream& in, const std::string& source);   ///< Irap binary .gri
 
 void write_inp(const Model& model, std::ostream& out);
 void write_obj(const Model& model, std::ostream& out);
