@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 #include <numbers>
 #include <sstream>
 
 #include "geomesh/core/analysis.h"
 #include "geomesh/core/error.h"
+#include "geomesh/core/spatial_index.h"
 #include "geomesh/io/io.h"
 #include "geomesh/quality.h"
 #include "support/data.h"
@@ -221,4 +223,45 @@ TEST(RemeshRealDataTest, cfm_faults_at_1000m) {
     EXPECT_EQ(r.input_triangles, 79483u);
     // The Hausdorff distance is reported; 5% of the spacing is not reached yet (RESULTS.md).
     EXPECT_LT(r.hausdorff, 0.5 * 1000.0);
+}
+
+TEST(RemeshRealDataTest, curvature_control_on_a_gfm_block_shell) {
+    const std::string file = "scec-gfm/web/gfm_data/GFM_2020_tsurfs/block_boundaries/r20.ts";
+    GM_REQUIRE_DATA(file);
+    Model m = read_model((test::shared_data() / file).string());
+    Box3 box;
+    for (auto v : m.surfaces[0].mesh.vertices()) box.extend(m.surfaces[0].mesh.point(v));
+    const double d = box.diagonal();
+    RemeshParams p;
+    p.sizing.spacing = d / 15.0;
+    p.sizing.max_spacing = d / 15.0;
+    p.sizing.min_spacing = d / 300.0;
+    p.sizing.curvature_tolerance = d / 2000.0;
+    const RemeshReport r = remesh(m, p);
+    test::expect_valid(m);
+    EXPECT_EQ(model_edge_counts(m).open, 0u);  // the shell stays closed
+    // Spacing follows curvature: nodes of high curvature get smaller spacing.
+    const Surface& s = m.surfaces[0];
+    std::vector<std::pair<double, double>> kh;
+    for (auto v : s.mesh.vertices()) {
+        kh.emplace_back(s.mesh.property(s.prop.curvature, v), s.mesh.property(s.prop.spacing, v));
+    }
+    std::sort(kh.begin(), kh.end());
+    const std::size_t n = kh.size();
+    double low = 0.0, high = 0.0;
+    for (std::size_t i = 0; i < n / 4; ++i) low += kh[i].second;
+    for (std::size_t i = n - n / 4; i < n; ++i) high += kh[i].second;
+    EXPECT_LT(high, 0.8 * low) << "spacing at the most curved quarter of the nodes";
+    // Gradation holds: neighbouring spacings differ by at most 15% of the edge length.
+    for (auto e : s.mesh.edges()) {
+        auto h = s.mesh.halfedge_handle(e, 0);
+        const double a = s.mesh.property(s.prop.spacing, s.mesh.from_vertex_handle(h));
+        const double b = s.mesh.property(s.prop.spacing, s.mesh.to_vertex_handle(h));
+        EXPECT_LE(std::abs(a - b), 0.15 * s.mesh.calc_edge_length(e) * (1.0 + 1e-9) + 1e-9);
+    }
+    RecordProperty("max_spacing_ratio", std::to_string(r.max_spacing_ratio));
+    std::cout << "r20 curvature control: " << s.mesh.n_faces() << " triangles, spacing "
+              << kh.front().second << " .. " << kh.back().second
+              << ", largest neighbour spacing ratio " << r.max_spacing_ratio << "\n";
+    EXPECT_LT(r.max_spacing_ratio, 2.0);
 }
