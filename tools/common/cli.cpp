@@ -1,7 +1,5 @@
 #include "cli.h"
 
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -11,6 +9,7 @@
 #include <iostream>
 
 #include "geomesh/core/error.h"
+#include "geomesh/io/io.h"
 
 namespace geomesh::tools {
 
@@ -189,31 +188,7 @@ void write_text(const std::string& text, const std::string& path) {
         std::cout.flush();
         return;
     }
-    const std::filesystem::path target(path);
-    std::string tmpl =
-        (target.has_parent_path() ? target.parent_path().string() + "/" : std::string()) + "." +
-        target.filename().string() + ".tmp.XXXXXX";
-    std::vector<char> name(tmpl.begin(), tmpl.end());
-    name.push_back('\0');
-    const int fd = ::mkstemp(name.data());
-    if (fd < 0) {
-        throw IoError("cannot write '" + path + "': " + std::strerror(errno));
-    }
-    ::close(fd);
-    {
-        std::ofstream out(name.data(), std::ios::binary | std::ios::trunc);
-        out << text;
-        out.flush();
-        if (!out) {
-            std::remove(name.data());
-            throw IoError("cannot write '" + path + "'");
-        }
-    }
-    ::chmod(name.data(), 0644);
-    if (std::rename(name.data(), path.c_str()) != 0) {
-        std::remove(name.data());
-        throw IoError("cannot write '" + path + "': " + std::strerror(errno));
-    }
+    write_file_atomically(path, [&](std::ostream& out) { out << text; });
 }
 
 void write_json(const nlohmann::json& j, const std::string& path) {

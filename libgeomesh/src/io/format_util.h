@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 
+#include "geomesh/core/model.h"
 #include "text_reader.h"
 
 namespace geomesh::detail {
@@ -22,6 +23,31 @@ inline std::string fmt(double v) {
     std::string s;
     append_double(s, v);
     return s;
+}
+
+/// Text safe inside XML attributes and elements (.vtu comments, SVG labels).
+inline std::string xml_escape(std::string_view text) {
+    std::string out;
+    out.reserve(text.size());
+    for (char c : text) {
+        switch (c) {
+            case '&':
+                out += "&amp;";
+                break;
+            case '<':
+                out += "&lt;";
+                break;
+            case '>':
+                out += "&gt;";
+                break;
+            case '"':
+                out += "&quot;";
+                break;
+            default:
+                out += c;
+        }
+    }
+    return out;
 }
 
 /// Letters, digits, '_', '-' and '.' kept; anything else becomes '_'. Never empty.
@@ -58,6 +84,22 @@ inline std::map<std::string, std::string> parse_meta_comment(std::string_view te
         }
     }
     return kv;
+}
+
+/// The `units=.. zpositive=.. crs=.. name=..` text of a `geomesh model` comment.
+inline std::string model_meta_comment(const ModelMetadata& meta) {
+    return "units=" + sanitize_name(meta.units) +
+           " zpositive=" + (meta.z_positive_down ? "depth" : "elevation") +
+           " crs=" + (meta.crs.empty() ? "-" : sanitize_name(meta.crs)) + " name=" + meta.name;
+}
+
+/// Reads a `geomesh model` comment back into `meta`.
+inline void apply_model_meta(const std::string& text, ModelMetadata& meta) {
+    auto kv = parse_meta_comment(text);
+    meta.name = kv["name"];
+    if (kv.count("units")) meta.units = kv["units"];
+    if (kv.count("zpositive")) meta.z_positive_down = kv["zpositive"] == "depth";
+    if (kv.count("crs")) meta.crs = kv["crs"] == "-" ? "" : kv["crs"];
 }
 
 }  // namespace geomesh::detail

@@ -143,11 +143,7 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
                     region_meta[detail::to_upper(kv["set"])] = kv;
                 }
             } else if (c.rfind("geomesh model ", 0) == 0) {
-                auto kv = detail::parse_meta_comment(c.substr(14));
-                raw.meta.name = kv["name"];
-                if (kv.count("units")) raw.meta.units = kv["units"];
-                if (kv.count("zpositive")) raw.meta.z_positive_down = kv["zpositive"] == "depth";
-                if (kv.count("crs")) raw.meta.crs = kv["crs"] == "-" ? "" : kv["crs"];
+                detail::apply_model_meta(std::string(c.substr(14)), raw.meta);
             }
             continue;
         }
@@ -391,10 +387,7 @@ void write_inp(const Model& model, std::ostream& out) {
     };
     buf += "*HEADING\n";
     buf += model.meta.name.empty() ? std::string("geomesh model") : model.meta.name;
-    buf += "\n** geomesh model units=" + detail::sanitize_name(model.meta.units) +
-           " zpositive=" + (model.meta.z_positive_down ? "depth" : "elevation") +
-           " crs=" + (model.meta.crs.empty() ? "-" : detail::sanitize_name(model.meta.crs)) +
-           " name=" + model.meta.name + "\n";
+    buf += "\n** geomesh model " + detail::model_meta_comment(model.meta) + "\n";
     buf += "*NODE, NSET=NALL\n";
     for (std::size_t i = 0; i < nodes.points.size(); ++i) {
         buf += std::to_string(i + 1);

@@ -263,20 +263,8 @@ void write_model(const Model& model,
     }
 }
 
-void write_model(const Model& model, const std::string& path, const WriteOptions& options) {
-    if (path == "-") {
-        if (!options.format) {
-            throw InvalidInput("writing stdout needs --format");
-        }
-        write_model(model, std::cout, *options.format, options);
-        std::cout.flush();
-        if (!std::cout) {
-            throw IoError("cannot write to stdout");
-        }
-        return;
-    }
-    const Format format = options.format ? *options.format : format_from_path(path);
-    // Write next to the target, then rename: no partial output is ever visible.
+void write_file_atomically(const std::string& path,
+                           const std::function<void(std::ostream&)>& write) {
     const std::filesystem::path target(path);
     std::string tmpl =
         (target.has_parent_path() ? target.parent_path().string() + "/" : std::string()) + "." +
@@ -295,7 +283,7 @@ void write_model(const Model& model, const std::string& path, const WriteOptions
             if (!out) {
                 throw IoError("cannot write '" + path + "': " + std::strerror(errno));
             }
-            write_model(model, out, format, options);
+            write(out);
             out.flush();
             if (!out) {
                 throw IoError("cannot write '" + path + "': write failed (disk full?)");
@@ -309,6 +297,23 @@ void write_model(const Model& model, const std::string& path, const WriteOptions
         std::remove(tmp.c_str());
         throw;
     }
+}
+
+void write_model(const Model& model, const std::string& path, const WriteOptions& options) {
+    if (path == "-") {
+        if (!options.format) {
+            throw InvalidInput("writing stdout needs --format");
+        }
+        write_model(model, std::cout, *options.format, options);
+        std::cout.flush();
+        if (!std::cout) {
+            throw IoError("cannot write to stdout");
+        }
+        return;
+    }
+    const Format format = options.format ? *options.format : format_from_path(path);
+    write_file_atomically(path,
+                          [&](std::ostream& out) { write_model(model, out, format, options); });
 }
 
 }  // namespace geomesh

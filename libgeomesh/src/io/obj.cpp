@@ -65,11 +65,7 @@ RawModel parse_obj(std::istream& in, const std::string& source) {
                 }
                 cur_patch = it->second;
             } else if (c.rfind("geomesh model ", 0) == 0) {
-                auto kv = detail::parse_meta_comment(c.substr(14));
-                raw.meta.name = kv["name"];
-                if (kv.count("units")) raw.meta.units = kv["units"];
-                if (kv.count("zpositive")) raw.meta.z_positive_down = kv["zpositive"] == "depth";
-                if (kv.count("crs")) raw.meta.crs = kv["crs"] == "-" ? "" : kv["crs"];
+                detail::apply_model_meta(std::string(c.substr(14)), raw.meta);
             } else if (c.rfind("geomesh region ", 0) == 0) {
                 auto kv = detail::parse_meta_comment(c.substr(15));
                 Region reg;
@@ -154,10 +150,7 @@ RawModel parse_obj(std::istream& in, const std::string& source) {
 void write_obj(const Model& model, std::ostream& out) {
     const NodeNumbering nodes = number_nodes(model);
     std::string buf;
-    buf += "# geomesh model units=" + detail::sanitize_name(model.meta.units) +
-           " zpositive=" + (model.meta.z_positive_down ? "depth" : "elevation") +
-           " crs=" + (model.meta.crs.empty() ? "-" : detail::sanitize_name(model.meta.crs)) +
-           " name=" + model.meta.name + "\n";
+    buf += "# geomesh model " + detail::model_meta_comment(model.meta) + "\n";
     for (const Vec3& p : nodes.points) {
         buf += "v ";
         detail::append_double(buf, p[0]);

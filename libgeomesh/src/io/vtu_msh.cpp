@@ -13,30 +13,7 @@
 
 namespace geomesh {
 
-namespace {
-std::string xml_escape(std::string_view s) {
-    std::string out;
-    for (char c : s) {
-        switch (c) {
-            case '&':
-                out += "&amp;";
-                break;
-            case '<':
-                out += "&lt;";
-                break;
-            case '>':
-                out += "&gt;";
-                break;
-            case '"':
-                out += "&quot;";
-                break;
-            default:
-                out += c;
-        }
-    }
-    return out;
-}
-}  // namespace
+using detail::xml_escape;
 
 void write_vtu(const Model& model, std::ostream& out) {
     const NodeNumbering nodes = number_nodes(model);

@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "geomesh/quality.h"
+#include "io/format_util.h"
 
 namespace geomesh {
 
@@ -58,32 +59,7 @@ std::string general(double v) {
     return std::string(buf, res.ptr);
 }
 
-std::string escape(const std::string& text) {
-    std::string out;
-    out.reserve(text.size());
-    for (const char c : text) {
-        switch (c) {
-            case '&':
-                out += "&amp;";
-                break;
-            case '<':
-                out += "&lt;";
-                break;
-            case '>':
-                out += "&gt;";
-                break;
-            case '"':
-                out += "&quot;";
-                break;
-            case '\'':
-                out += "&apos;";
-                break;
-            default:
-                out += c;
-        }
-    }
-    return out;
-}
+std::string escape(const std::string& text) { return detail::xml_escape(text); }
 
 // The top of the percentage axis and its tick step: the smallest "nice" step that covers the
 // highest bar in at most six steps.

@@ -5,6 +5,7 @@
 /// VTK .vtu (write) and Gmsh .msh 4.1 (write). `-` is stdin/stdout; the format then has to be
 /// given. Readers fill a RawModel and share assemble() for welding and repair.
 
+#include <functional>
 #include <iosfwd>
 #include <optional>
 #include <string>
@@ -66,6 +67,12 @@ struct WriteOptions {
 /// Writes `model` to `path` ("-" = stdout). A file is written to a temporary name next to it
 /// and renamed only after success, so no partial output is ever left. \throws IoError.
 void write_model(const Model& model, const std::string& path, const WriteOptions& options = {});
+/// Writes a file through `write` into a temporary file next to `path`, renamed over `path` only
+/// when everything succeeded, so that no partial file is ever visible (Make never sees a broken
+/// target). \throws IoError; whatever `write` throws leaves no file behind.
+void write_file_atomically(const std::string& path,
+                           const std::function<void(std::ostream&)>& write);
+
 /// Writes to a stream.
 void write_model(const Model& model,
                  std::ostream& out,
