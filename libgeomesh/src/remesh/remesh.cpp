@@ -457,11 +457,23 @@ public:
         rep_.seconds_refine = seconds_since(t1);
         const auto t2 = std::chrono::steady_clock::now();
         for (int it = 0; it < p_.smooth_iterations; ++it) {
+            const std::size_t m0 = rep_.moves, t0c = rep_.splits + rep_.collapses + rep_.flips;
             smooth_pass();
             split_pass();
             collapse_pass();
             flip_pass(true);
             next_iteration();
+            std::size_t nodes = 0;
+            for (const Surface& sf : m_.surfaces) nodes += sf.mesh.n_vertices();
+            const std::size_t moved = rep_.moves - m0;
+            const std::size_t changed = rep_.splits + rep_.collapses + rep_.flips - t0c;
+            if (progress_) {
+                progress_("optimise " + std::to_string(it + 1) + "/" +
+                          std::to_string(p_.smooth_iterations) + ": " + std::to_string(moved) +
+                          " moves, " + std::to_string(changed) + " splits, collapses and swaps");
+            }
+            // Converged: hardly any node still moves and the topology no longer changes.
+            if (changed == 0 && moved * 100 < nodes) break;
         }
         rep_.seconds_optimise = seconds_since(t2);
     }
@@ -516,7 +528,7 @@ private:
                 ++n;
             }
         }
-        const double cell = n ? std::max(1e-12, 0.5 * total / static_cast<double>(n)) : 1.0;
+        const double cell = n ? std::max(1e-12, 2.0 * total / static_cast<double>(n)) : 1.0;
         index_ = std::make_unique<BoxIndex>(cell);
         slack_ = 0.1 * cell;
         for (std::size_t si = 0; si < m_.surfaces.size(); ++si) {
@@ -985,6 +997,9 @@ private:
                     target -= OpenMesh::dot(target - p, n) * n;  // stay in the tangent plane
                 }
                 Vec3 q = p + p_.relaxation * (target - p);
+                // Moves of less than 1% of the spacing do not change the triangles' quality
+                // and would only cost their checks.
+                if ((q - p).norm() < 0.01 * spacing(s, v)) continue;
                 const double radius = (q - p).norm() + 1e-12;
                 q = c > 0 ? ref_->onto_curve(c, q, radius) : ref_->onto_surface(s, q);
                 if ((q - p).sqrnorm() == 0.0) continue;
