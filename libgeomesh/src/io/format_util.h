@@ -19,6 +19,15 @@ inline void append_double(std::string& out, double v) {
     out.append(buf, p);
 }
 
+/// "x y z" of a point, each coordinate exact (shortest round trip).
+inline void append_point(std::string& out, const Vec3& p) {
+    append_double(out, p[0]);
+    out += ' ';
+    append_double(out, p[1]);
+    out += ' ';
+    append_double(out, p[2]);
+}
+
 inline std::string fmt(double v) {
     std::string s;
     append_double(s, v);

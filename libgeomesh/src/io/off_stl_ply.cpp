@@ -61,13 +61,7 @@ private:
     std::size_t pos_ = 0;
 };
 
-void put_point(std::string& buf, const Vec3& p) {
-    detail::append_double(buf, p[0]);
-    buf += ' ';
-    detail::append_double(buf, p[1]);
-    buf += ' ';
-    detail::append_double(buf, p[2]);
-}
+void put_point(std::string& buf, const Vec3& p) { detail::append_point(buf, p); }
 
 }  // namespace
 

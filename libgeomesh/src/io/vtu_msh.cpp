@@ -28,11 +28,7 @@ void write_vtu(const Model& model, std::ostream& out) {
          std::to_string(n_cells) + "\">\n";
     b += "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
     auto pt = [&](const Vec3& p) {
-        detail::append_double(b, p[0]);
-        b += ' ';
-        detail::append_double(b, p[1]);
-        b += ' ';
-        detail::append_double(b, p[2]);
+        detail::append_point(b, p);
         b += '\n';
     };
     for (const Vec3& p : nodes.points) pt(p);
@@ -196,12 +192,7 @@ void write_msh(const Model& model, std::ostream& out) {
              std::to_string(list.size()) + "\n";
         for (int i : list) b += std::to_string(i + 1) + '\n';
         for (int i : list) {
-            const Vec3& p = nodes.points[static_cast<std::size_t>(i)];
-            detail::append_double(b, p[0]);
-            b += ' ';
-            detail::append_double(b, p[1]);
-            b += ' ';
-            detail::append_double(b, p[2]);
+            detail::append_point(b, nodes.points[static_cast<std::size_t>(i)]);
             b += '\n';
         }
     }
@@ -210,12 +201,7 @@ void write_msh(const Model& model, std::ostream& out) {
         b += "3 " + std::to_string(r + 1) + " 0 " + std::to_string(list.size()) + "\n";
         for (int i : list) b += std::to_string(vbase + static_cast<std::size_t>(i) + 1) + '\n';
         for (int i : list) {
-            const Vec3& p = model.volume.points[static_cast<std::size_t>(i)];
-            detail::append_double(b, p[0]);
-            b += ' ';
-            detail::append_double(b, p[1]);
-            b += ' ';
-            detail::append_double(b, p[2]);
+            detail::append_point(b, model.volume.points[static_cast<std::size_t>(i)]);
             b += '\n';
         }
     }
