@@ -4,7 +4,8 @@ BIN ?= ../build/bin
 OUT ?= ../build/demo
 INPUTS := layered/horizons.ts layered/fault.ts
 
-all: $(OUT)/.dir $(OUT)/layered.inp $(OUT)/layered.vtu $(OUT)/layered.msh $(OUT)/layered_quality.json
+all: $(OUT)/.dir $(OUT)/layered.inp $(OUT)/layered.vtu $(OUT)/layered.msh $(OUT)/layered_quality.json \
+     $(OUT)/layered_150m.vtu $(OUT)/layered_150m_quality.json
 
 # 1. Separate surfaces -> one model file (names, kinds, ids kept; repairs reported).
 $(OUT)/layered.inp: $(INPUTS) | $(OUT)/.dir
@@ -17,6 +18,14 @@ $(OUT)/layered.vtu $(OUT)/layered.msh: $(OUT)/layered.inp
 # 3. The paper's quality figures, as JSON and SVG histograms.
 $(OUT)/layered_quality.json: $(OUT)/layered.inp
 	$(BIN)/gm-quality $< --svg $(OUT)/svg -q > $@
+
+# 4. Remesh every surface to 150 m (before intersection: the surfaces still cross).
+$(OUT)/layered_150m.inp: $(OUT)/layered.inp
+	$(BIN)/gm-remesh $< --spacing 150 -o $@ --report $(OUT)/layered_150m_remesh.json -q
+$(OUT)/layered_150m.vtu: $(OUT)/layered_150m.inp
+	$(BIN)/gm-convert $< -o $@ -q
+$(OUT)/layered_150m_quality.json: $(OUT)/layered_150m.inp
+	$(BIN)/gm-quality $< --spacing 150 --svg $(OUT)/svg_150m -q > $@
 
 .PHONY: all
 

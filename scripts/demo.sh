@@ -10,4 +10,5 @@ make -s -C examples BIN="$(cd "$bin" && pwd)" OUT="$(mkdir -p "$out" && cd "$out
 echo
 echo "geomesh demo results in $out:"
 ls -1 "$out" | sed 's/^/  /'
-echo "Open $out/layered.vtu in ParaView (cell data: surface_id, patch, region_front/back)."
+echo "Open $out/layered.vtu (as read) and $out/layered_150m.vtu (remeshed to 150 m) in ParaView;"
+echo "cell data: surface_id, patch, region_front/back. Quality: $out/*_quality.json, $out/svg*/."
