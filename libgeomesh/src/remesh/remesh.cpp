@@ -644,7 +644,8 @@ private:
 
     // Quality after merging nodes a, b at pos: the smallest angle of the surviving faces, or
     // -1 when the result is invalid (flipped or degenerate face, edge too long, intersection).
-    double evaluate_collapse(int a, int b, const Vec3& pos, double h_target) {
+    double evaluate_collapse(int a, int b, const Vec3& pos, double h_target,
+                             bool with_intersections) {
         double worst = 180.0;
         // The points that leave the mesh: node a, and node b when it moves.
         const auto faces = faces_around(a, b);
@@ -704,7 +705,7 @@ private:
                 if (best > tol) return -1.0;
             }
         }
-        if (p_.check_intersections &&
+        if (with_intersections && p_.check_intersections &&
             intersects(new_tris, new_nodes, new_surface, old_tris, a, b)) {
             ++rep_.refused_by_intersection;
             return -1.0;
@@ -845,6 +846,7 @@ private:
         const double h_target = 0.5 * (spacing(s, va) + spacing(s, vb));
         double best = -1.0;
         std::size_t best_i = 0;
+        std::vector<std::pair<double, std::size_t>> ranked;
         for (std::size_t i = 0; i < cand.size(); ++i) {
             if (!can_collapse(m_, s, cand[i].h)) continue;
             // Bound the valence of the merged node: huge fans make bad triangles and make every
@@ -857,10 +859,20 @@ private:
             }
             const int from = node(s, mesh.from_vertex_handle(cand[i].h));
             const int to = node(s, mesh.to_vertex_handle(cand[i].h));
-            const double q = evaluate_collapse(from, to, cand[i].pos, h_target);
-            if (q > best) {
+            const double q = evaluate_collapse(from, to, cand[i].pos, h_target, false);
+            if (q >= 0.0) ranked.emplace_back(q, i);
+        }
+        // The costly intersection check only for the best candidates, best first.
+        std::sort(ranked.begin(), ranked.end(), [](const auto& x, const auto& y) {
+            return x.first > y.first || (x.first == y.first && x.second < y.second);
+        });
+        for (const auto& [q, i] : ranked) {
+            const int from = node(s, mesh.from_vertex_handle(cand[i].h));
+            const int to = node(s, mesh.to_vertex_handle(cand[i].h));
+            if (evaluate_collapse(from, to, cand[i].pos, h_target, true) >= 0.0) {
                 best = q;
                 best_i = i;
+                break;
             }
         }
         if (best < 0.0) {
