@@ -644,8 +644,8 @@ private:
 
     // Quality after merging nodes a, b at pos: the smallest angle of the surviving faces, or
     // -1 when the result is invalid (flipped or degenerate face, edge too long, intersection).
-    double evaluate_collapse(int a, int b, const Vec3& pos, double h_target,
-                             bool with_intersections) {
+    double evaluate_collapse(
+        int a, int b, const Vec3& pos, double h_target, bool with_intersections) {
         double worst = 180.0;
         // The points that leave the mesh: node a, and node b when it moves.
         const auto faces = faces_around(a, b);
