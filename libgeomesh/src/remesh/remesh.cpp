@@ -229,6 +229,7 @@ public:
         tris_.resize(m.surfaces.size());
         double total = 0.0;
         std::size_t n = 0;
+        std::set<std::uint64_t> seen;  // a shared curve edge is one reference segment
         for (std::size_t si = 0; si < m.surfaces.size(); ++si) {
             const Surface& s = m.surfaces[si];
             for (auto f : s.mesh.faces()) {
@@ -247,7 +248,7 @@ public:
                 const int a = s.mesh.property(s.prop.node, s.mesh.from_vertex_handle(h));
                 const int b = s.mesh.property(s.prop.node, s.mesh.to_vertex_handle(h));
                 auto c = curve_of_pair.find(NodePair::make(a, b).key());
-                if (c != curve_of_pair.end() && seen_.insert(NodePair::make(a, b).key()).second) {
+                if (c != curve_of_pair.end() && seen.insert(NodePair::make(a, b).key()).second) {
                     segs_.push_back(Seg{s.mesh.point(s.mesh.from_vertex_handle(h)),
                                         s.mesh.point(s.mesh.to_vertex_handle(h)), c->second});
                     total += s.mesh.calc_edge_length(e);
@@ -307,7 +308,6 @@ private:
     std::vector<std::vector<Triangle>> tris_;
     std::vector<std::unique_ptr<Tree>> trees_;
     std::vector<Seg> segs_;
-    std::set<std::uint64_t> seen_;
     double seg_cell_ = 1.0;
     std::unique_ptr<BoxIndex> seg_index_;
 };
@@ -564,22 +564,11 @@ private:
         rebuild_index();
     }
 
-    Vec3 project(
-        int s, VertexHandle v_or_invalid, EdgeHandle on_edge, const Vec3& p, double radius) {
-        // On a feature edge (or at a feature vertex): onto the reference curve; else the surface.
-        int c = 0;
-        if (on_edge.is_valid()) {
-            c = curve(s, on_edge);
-        } else if (v_or_invalid.is_valid()) {
-            for (auto h : S(s).mesh.voh_range(v_or_invalid)) {
-                if (is_feature_edge(s, h.edge()) && curve(s, h.edge()) > 0) {
-                    c = curve(s, h.edge());
-                    break;
-                }
-            }
-        }
-        if (c > 0) return ref_->onto_curve(c, p, radius);
-        return ref_->onto_surface(s, p);
+    // Where the split point of edge `e` goes: onto the reference curve of a feature edge, else
+    // onto the reference surface.
+    Vec3 project_split(int s, EdgeHandle e, const Vec3& p, double radius) {
+        const int c = curve(s, e);
+        return c > 0 ? ref_->onto_curve(c, p, radius) : ref_->onto_surface(s, p);
     }
 
     // -- split -----------------------------------------------------------------------------
@@ -607,7 +596,7 @@ private:
             const Vec3 a = mesh.point(mesh.from_vertex_handle(h)),
                        b = mesh.point(mesh.to_vertex_handle(h));
             const Vec3 mid = 0.5 * (a + b);
-            Vec3 p = project(s, VertexHandle(), e, mid, 0.5 * (a - b).norm());
+            Vec3 p = project_split(s, e, mid, 0.5 * (a - b).norm());
             if ((p - mid).norm() > 0.25 * (a - b).norm()) p = mid;  // projection went astray
             const int nd = split_edge(m_, s, e, p);
             ++rep_.splits;
@@ -647,7 +636,6 @@ private:
     double evaluate_collapse(
         int a, int b, const Vec3& pos, double h_target, bool with_intersections) {
         double worst = 180.0;
-        // The points that leave the mesh: node a, and node b when it moves.
         const auto faces = faces_around(a, b);
         std::vector<std::array<Vec3, 3>> new_tris, old_tris;
         std::vector<std::array<int, 3>> new_nodes;
