@@ -21,6 +21,9 @@ add_library(geomesh
   src/quality/svg.cpp
   src/sizing/sizing.cpp
   src/remesh/remesh.cpp
+  src/tet/isolated.cpp
+  src/tet/tet.cpp
+  src/tet/tetgen_engine.cpp
 )
 add_library(geomesh::geomesh ALIAS geomesh)
 target_include_directories(geomesh
@@ -30,6 +33,9 @@ target_link_libraries(geomesh
   PUBLIC OpenMeshCore nlohmann_json::nlohmann_json
   PRIVATE CGAL::CGAL Eigen3::Eigen geomesh_warnings geomesh_sanitize)
 target_compile_definitions(geomesh PUBLIC _USE_MATH_DEFINES)
+# TetGen (AGPL-3.0): only src/tet/tetgen_engine.cpp includes its header.
+target_include_directories(geomesh SYSTEM PRIVATE ${TETGEN_INCLUDE_DIR})
+target_link_libraries(geomesh PRIVATE ${TETGEN_LIBRARY})
 if(GEOMESH_EXPENSIVE_CHECKS)
   target_compile_definitions(geomesh PUBLIC GEOMESH_EXPENSIVE_CHECKS)
 endif()

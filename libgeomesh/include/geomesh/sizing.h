@@ -62,6 +62,9 @@ public:
 
     /// Spacing at p on the surface at index `s`, given the curvature there (1/model units).
     double at(int s, const Vec3& p, double curvature) const;
+    /// Spacing requested in the volume at p: uniform spacing, sources, background (+inf when
+    /// none of them is set).
+    double volume_at(const Vec3& p) const;
     /// Spacing from curvature alone (+inf when curvature control is off).
     double from_curvature(double curvature) const;
     /// Uniform spacing of surface index `s` (+inf when none).

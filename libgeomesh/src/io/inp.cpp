@@ -6,12 +6,14 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdint>
 #include <map>
 #include <sstream>
 #include <unordered_map>
 
 #include "format_util.h"
 #include "geomesh/core/error.h"
+#include "geomesh/core/predicates.h"
 #include "geomesh/io/io.h"
 #include "text_reader.h"
 
@@ -377,8 +379,196 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
     return raw;
 }
 
+namespace {
+
+/// An Abaqus name: letters, digits, '_', '-', '.', starting with a letter.
+std::string abaqus_name(std::string_view prefix, std::string_view name) {
+    std::string s = std::string(prefix) + detail::sanitize_name(name);
+    if (!(std::isalpha(static_cast<unsigned char>(s[0])))) s = "X" + s;
+    return s.substr(0, 78);
+}
+
+/// gm-tet's finite-element model: the volume points (the surface nodes first), C3D4 elements
+/// in one *ELSET per region, for each surface an *NSET of its nodes and element-face *SURFACEs
+/// of the tets on each side (NAME=S_<surface>_FRONT on the normal side, _BACK on the other),
+/// and *MATERIAL / *SOLID SECTION per region when a material table is given.
+void write_inp_volume(const Model& model, const NodeNumbering& nodes, std::ostream& out) {
+    const VolumeMesh& vm = model.volume;
+    std::string buf;
+    buf.reserve(1 << 20);
+    auto flush = [&]() {
+        out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+        buf.clear();
+    };
+    auto maybe_flush = [&]() {
+        if (buf.size() > (1 << 20)) flush();
+    };
+    auto list = [&](const std::vector<long long>& ids) {
+        for (std::size_t i = 0; i < ids.size(); ++i) {
+            buf += std::to_string(ids[i]);
+            buf += (i + 1) % 16 == 0 || i + 1 == ids.size() ? "\n" : ", ";
+            maybe_flush();
+        }
+    };
+    buf += "*HEADING\n";
+    buf += model.meta.name.empty() ? std::string("geomesh model") : model.meta.name;
+    buf += "\n** geomesh model " + detail::model_meta_comment(model.meta) + "\n";
+    buf += "** geomesh volume: " + std::to_string(vm.points.size()) + " nodes, " +
+           std::to_string(vm.tets.size()) + " C3D4 elements\n";
+    buf += "*NODE, NSET=NALL\n";
+    for (std::size_t i = 0; i < vm.points.size(); ++i) {
+        buf += std::to_string(i + 1);
+        for (int k = 0; k < 3; ++k) {
+            buf += ", ";
+            detail::append_double(buf, vm.points[i][k]);
+        }
+        buf += '\n';
+        maybe_flush();
+    }
+    std::map<int, std::vector<std::size_t>> by_region;
+    for (std::size_t t = 0; t < vm.tets.size(); ++t) by_region[vm.tet_region[t]].push_back(t);
+    std::map<int, std::string> region_set;
+    for (const auto& [rid, tets] : by_region) {
+        std::string name = "REGION_" + std::to_string(rid);
+        for (const Region& r : model.regions) {
+            if (r.id == rid) name = r.name;
+        }
+        region_set[rid] = abaqus_name("", name);
+    }
+    std::vector<long long> element_id(vm.tets.size());
+    long long eid = 0;
+    for (const auto& [rid, tets] : by_region) {
+        buf += "** geomesh region id=" + std::to_string(rid) + " set=" + region_set[rid] + "\n";
+        buf += "*ELEMENT, TYPE=C3D4, ELSET=" + region_set[rid] + "\n";
+        for (std::size_t t : tets) {
+            element_id[t] = ++eid;
+            buf += std::to_string(eid);
+            for (int k = 0; k < 4; ++k) {
+                buf += ", " + std::to_string(vm.tets[t][static_cast<std::size_t>(k)] + 1);
+            }
+            buf += '\n';
+            maybe_flush();
+        }
+    }
+    // Surfaces: node sets and the tet faces on each side.
+    struct Key {
+        std::array<int, 3> v;
+        bool operator==(const Key&) const = default;
+    };
+    struct KeyHash {
+        std::size_t operator()(const Key& k) const {
+            std::uint64_t h = static_cast<std::uint32_t>(k.v[0]);
+            h = h * 0x9E3779B97F4A7C15ULL ^ static_cast<std::uint32_t>(k.v[1]);
+            h = h * 0x9E3779B97F4A7C15ULL ^ static_cast<std::uint32_t>(k.v[2]);
+            return static_cast<std::size_t>(h ^ (h >> 29));
+        }
+    };
+    auto key_of = [](int a, int b, int c) {
+        Key k{{a, b, c}};
+        std::sort(k.v.begin(), k.v.end());
+        return k;
+    };
+    struct Tri {
+        std::size_t surface;
+        std::array<int, 3> v;
+    };
+    std::vector<Tri> tris;
+    std::unordered_map<Key, std::size_t, KeyHash> tri_of;
+    for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+        const Surface& s = model.surfaces[si];
+        for (auto f : s.mesh.faces()) {
+            Tri t{si, {}};
+            int k = 0;
+            for (auto v : s.mesh.fv_range(f)) {
+                t.v[static_cast<std::size_t>(k++)] = nodes.index(model, static_cast<int>(si), v);
+            }
+            tri_of.emplace(key_of(t.v[0], t.v[1], t.v[2]), tris.size());
+            tris.push_back(t);
+        }
+    }
+    // Abaqus C3D4 faces: S1 = 1-2-3, S2 = 1-4-2, S3 = 2-4-3, S4 = 3-4-1; the face opposite corner
+    // k (0-based) is S3, S4, S2, S1.
+    static constexpr int kFaceOpposite[4] = {3, 4, 2, 1};
+    std::vector<std::vector<std::pair<long long, int>>> front(model.surfaces.size()),
+        back(model.surfaces.size());
+    for (std::size_t t = 0; t < vm.tets.size(); ++t) {
+        const auto& c = vm.tets[t];
+        for (int k = 0; k < 4; ++k) {
+            const auto it = tri_of.find(key_of(c[static_cast<std::size_t>((k + 1) % 4)],
+                                               c[static_cast<std::size_t>((k + 2) % 4)],
+                                               c[static_cast<std::size_t>((k + 3) % 4)]));
+            if (it == tri_of.end()) continue;
+            const Tri& tri = tris[it->second];
+            const Vec3& a = vm.points[static_cast<std::size_t>(tri.v[0])];
+            const Vec3& b = vm.points[static_cast<std::size_t>(tri.v[1])];
+            const Vec3& d = vm.points[static_cast<std::size_t>(tri.v[2])];
+            const Vec3& opposite =
+                vm.points[static_cast<std::size_t>(c[static_cast<std::size_t>(k)])];
+            const bool is_front = orientation(a, b, d, opposite) > 0;  // exact
+            (is_front ? front : back)[tri.surface].emplace_back(element_id[t], kFaceOpposite[k]);
+        }
+    }
+    for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+        const Surface& s = model.surfaces[si];
+        if (s.mesh.n_faces() == 0) continue;
+        std::vector<long long> ids;
+        for (auto v : s.mesh.vertices())
+            ids.push_back(nodes.index(model, static_cast<int>(si), v) + 1);
+        std::sort(ids.begin(), ids.end());
+        buf += "** geomesh surface id=" + std::to_string(s.id) +
+               " kind=" + std::string(to_string(s.kind)) + " name=" + s.name + "\n";
+        buf += "*NSET, NSET=" + abaqus_name("N_", s.name) + "\n";
+        list(ids);
+        for (int side = 0; side < 2; ++side) {
+            auto& faces = side == 0 ? front[si] : back[si];
+            if (faces.empty()) continue;
+            std::sort(faces.begin(), faces.end());
+            buf +=
+                "*SURFACE, NAME=" + abaqus_name("S_", s.name + (side == 0 ? "_FRONT" : "_BACK")) +
+                ", TYPE=ELEMENT\n";
+            for (const auto& [e, f] : faces) {
+                buf += std::to_string(e) + ", S" + std::to_string(f) + "\n";
+                maybe_flush();
+            }
+        }
+    }
+    // Materials and sections.
+    for (const auto& [rid, mat] : vm.materials) {
+        if (!region_set.count(rid)) continue;
+        const std::string mname = abaqus_name("M_", region_set[rid]);
+        buf += "** geomesh material of region " + region_set[rid] + ": " + mat.name;
+        if (mat.porosity >= 0.0) {
+            buf += ", porosity ";
+            detail::append_double(buf, mat.porosity);
+        }
+        buf += "\n*MATERIAL, NAME=" + mname + "\n";
+        if (mat.youngs_modulus > 0.0) {
+            buf += "*ELASTIC\n";
+            detail::append_double(buf, mat.youngs_modulus);
+            buf += ", ";
+            detail::append_double(buf, mat.poisson_ratio);
+            buf += "\n";
+        }
+        if (mat.density > 0.0) {
+            buf += "*DENSITY\n";
+            detail::append_double(buf, mat.density);
+            buf += "\n";
+        }
+        buf += "*SOLID SECTION, ELSET=" + region_set[rid] + ", MATERIAL=" + mname + "\n";
+    }
+    flush();
+}
+
+}  // namespace
+
 void write_inp(const Model& model, std::ostream& out) {
     const NodeNumbering nodes = number_nodes(model);
+    if (!model.volume.empty() && model.volume.surface_points > 0) {
+        GM_CHECK(model.volume.surface_points == nodes.points.size(),
+                 "the volume mesh does not start with the model's nodes");
+        write_inp_volume(model, nodes, out);
+        return;
+    }
     std::string buf;
     buf.reserve(1 << 20);
     auto flush = [&]() {

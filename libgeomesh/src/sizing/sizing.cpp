@@ -414,6 +414,17 @@ double SizingField::max_spacing() const {
     return h > 0.0 ? h : 1.0;
 }
 
+double SizingField::volume_at(const Vec3& p) const {
+    double h = impl_->params.spacing > 0.0 ? impl_->params.spacing : kInf;
+    for (const Source& src : impl_->params.sources) {
+        h = std::min(h, src.at(p));
+    }
+    if (impl_->background) {
+        h = std::min(h, impl_->background->at(p));
+    }
+    return h;
+}
+
 double SizingField::at(int s, const Vec3& p, double curvature) const {
     double h = uniform(s);
     h = std::min(h, from_curvature(curvature));

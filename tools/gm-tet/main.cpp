@@ -1,0 +1,206 @@
+// gm-tet: fills the regions of a closed, conforming surface model with quality tetrahedra that
+// keep every surface triangle (paper sec. 5), labels them by region, and writes a finite-element
+// model (.inp with C3D4, element sets per region, node sets and element-face surfaces per input
+// surface, materials), .vtu or .msh.
+
+#include <fstream>
+
+#include "../common/cli.h"
+#include "../common/model_io.h"
+#include "geomesh/core/error.h"
+#include "geomesh/tet.h"
+
+using namespace geomesh;
+using namespace geomesh::tools;
+
+namespace {
+
+/// Reads a material table: {"<region name or id>" | "default": {"density": .., "youngs_modulus":
+/// .., "poisson_ratio": .., "porosity": .., "name": ..}}.
+std::map<int, Material> read_materials(const nlohmann::json& j,
+                                       const Model& model,
+                                       const std::string& origin) {
+    if (!j.is_object()) throw UsageError(origin + ": the material table must be a JSON object");
+    std::map<int, Material> out;
+    auto parse = [&](const std::string& key, const nlohmann::json& m) {
+        if (!m.is_object()) throw UsageError(origin + ": material '" + key + "' must be an object");
+        Material mat;
+        mat.name = key;
+        for (auto it = m.begin(); it != m.end(); ++it) {
+            const std::string& k = it.key();
+            if (k == "name") {
+                if (!it->is_string())
+                    throw UsageError(origin + ": '" + key + ".name' must be a string");
+                mat.name = it->get<std::string>();
+                continue;
+            }
+            if (!it->is_number()) {
+                throw UsageError(origin + ": '" + key + "." + k + "' must be a number");
+            }
+            const double v = it->get<double>();
+            if (k == "density")
+                mat.density = v;
+            else if (k == "youngs_modulus")
+                mat.youngs_modulus = v;
+            else if (k == "poisson_ratio")
+                mat.poisson_ratio = v;
+            else if (k == "porosity")
+                mat.porosity = v;
+            else
+                throw UsageError(origin + ": unknown material property '" + k +
+                                 "' (known: density, youngs_modulus, poisson_ratio, porosity, "
+                                 "name)");
+        }
+        if (!(mat.density >= 0.0) || !(mat.youngs_modulus >= 0.0) ||
+            !(mat.poisson_ratio > -1.0 && mat.poisson_ratio < 0.5) || mat.porosity > 1.0) {
+            throw UsageError(origin + ": material '" + key +
+                             "' needs density >= 0, youngs_modulus >= 0, -1 < poisson_ratio < "
+                             "0.5 and porosity <= 1");
+        }
+        return mat;
+    };
+    std::optional<Material> fallback;
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        if (it.key() == "default") {
+            fallback = parse(it.key(), it.value());
+            continue;
+        }
+        const Region* region = nullptr;
+        for (const Region& r : model.regions) {
+            if (r.name == it.key() || std::to_string(r.id) == it.key()) region = &r;
+        }
+        if (!region) {
+            std::string known;
+            for (const Region& r : model.regions) {
+                if (!r.is_universe) known += (known.empty() ? "" : ", ") + r.name;
+            }
+            throw UsageError(origin + ": no region is called '" + it.key() +
+                             "' (regions: " + known + ")");
+        }
+        out[region->id] = parse(it.key(), it.value());
+    }
+    if (fallback) {
+        for (const Region& r : model.regions) {
+            if (!r.is_universe && !out.count(r.id)) {
+                Material m = *fallback;
+                m.name = "default";
+                out[r.id] = m;
+            }
+        }
+    }
+    return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{
+        "gm-tet: fill a closed surface model with quality tetrahedra that keep every surface "
+        "triangle, one labelled region per layer",
+        "gm-tet"};
+    CommonOptions common;
+    common.json_only_keys = {"sources", "materials"};
+    std::vector<std::string> inputs;
+    std::string output, format, materials_file;
+    bool strict = false;
+    TetParams params;
+    SizingParams sizing;
+    app.add_option("input", inputs, "input surface model ('-' = stdin); several are merged")
+        ->required();
+    app.add_option("-o,--output", output, "output file ('-' = stdout): .inp, .vtu, .msh, ...")
+        ->required();
+    app.add_option("--format", format, "format of '-' (stdin and/or stdout)");
+    app.add_flag("--strict", strict, "refuse defective input; exit 5 when warnings are raised");
+    app.add_option("--spacing", sizing.spacing,
+                   "largest spacing in the volume [model units]; 0 = from the surface alone")
+        ->capture_default_str();
+    app.add_option("--background", sizing.background,
+                   "background mesh .vtu with point data 'spacing'");
+    app.add_option("--materials", materials_file,
+                   "JSON material table by region name/id (density, youngs_modulus, "
+                   "poisson_ratio, porosity)");
+    add_param_flags(app, params, tet_fields());
+    add_common_options(app, common);
+    common.effective_config = [&]() {
+        nlohmann::json j = to_json(params);
+        j["spacing"] = sizing.spacing;
+        j["background"] = sizing.background;
+        return j;
+    };
+    if (int rc = parse(app, common, argc, argv); rc >= 0) {
+        return rc;
+    }
+    return run_tool("gm-tet", [&]() {
+        try {
+            if (common.json_only.contains("sources")) {
+                sizing_from_json(sizing, {{"sources", common.json_only["sources"]}});
+            }
+            if (sizing.spacing != 0.0 || !sizing.sources.empty() || !sizing.background.empty()) {
+                validate(sizing);
+            }
+            validate(params);
+        } catch (const InvalidInput& e) {
+            throw UsageError(e.what());
+        }
+        const std::string in_fmt = inputs.size() == 1 && inputs[0] == "-" ? format : "";
+        const std::string out_fmt = output == "-" ? format : "";
+        try {
+            if (output != "-") format_from_path(output);
+        } catch (const InvalidInput& e) {
+            throw UsageError(e.what());
+        }
+        nlohmann::json materials_json;
+        std::string materials_origin;
+        if (!materials_file.empty()) {
+            std::ifstream in(materials_file);
+            if (!in) throw UsageError("cannot open the material table '" + materials_file + "'");
+            try {
+                materials_json = nlohmann::json::parse(in);
+            } catch (const std::exception& e) {
+                throw UsageError("material table '" + materials_file +
+                                 "' is not valid JSON: " + e.what());
+            }
+            materials_origin = materials_file;
+        } else if (common.json_only.contains("materials")) {
+            materials_json = common.json_only["materials"];
+            materials_origin = "config 'materials'";
+        }
+        nlohmann::json repairs;
+        Model model = read_input(inputs, in_fmt, strict, common, &repairs);
+        if (!materials_json.is_null()) {
+            model.volume.materials = read_materials(materials_json, model, materials_origin);
+        }
+        log(common, "gm-tet: " + std::to_string(model.surfaces.size()) + " surfaces, " +
+                        std::to_string(model.face_count()) + " triangles, " +
+                        std::to_string(model.regions.size()) + " regions");
+        const bool any_sizing =
+            sizing.spacing > 0.0 || !sizing.sources.empty() || !sizing.background.empty();
+        std::optional<SizingField> field;
+        if (any_sizing) field.emplace(sizing, model);
+        const TetReport r =
+            tetrahedralize(model, params, field ? &*field : nullptr, [&](const std::string& line) {
+                if (!common.quiet) log(common, "gm-tet: " + line);
+            });
+        for (const std::string& w : r.warnings) log(common, "gm-tet: warning: " + w);
+        write_output(model, output, out_fmt);
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "gm-tet: %zu tets, %zu points, %zu regions, min dihedral %.2f deg, %.2f%% "
+                      "below 30 deg, in %.2f s -> ",
+                      r.tets, r.points, r.quality.regions.size(), r.quality.min_dihedral_deg.min,
+                      100.0 * double(r.quality.below_30) / double(std::max<std::size_t>(r.tets, 1)),
+                      r.seconds_total);
+        log(common, line + output);
+        if (!common.report.empty()) {
+            nlohmann::ordered_json p = to_json(params);
+            p["spacing"] = sizing.spacing;
+            p["background"] = sizing.background;
+            nlohmann::json j = {{"tool", "gm-tet"}, {"version", version()}, {"inputs", inputs},
+                                {"output", output}, {"params", p},          {"repairs", repairs},
+                                {"tet", to_json(r)}};
+            write_json(j, common.report);
+        }
+        const bool warned = !repairs["warnings"].empty() || !r.warnings.empty();
+        return strict && warned ? kExitWarnings : kExitOk;
+    });
+}
