@@ -26,3 +26,7 @@ add_test(NAME cli_tools
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_tools.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_tools PROPERTIES LABELS cli TIMEOUT 900)
+add_test(NAME volume_pipeline
+  COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_volume.py
+          --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(volume_pipeline PROPERTIES LABELS cli TIMEOUT 1200)

@@ -450,6 +450,7 @@ void write_inp_volume(const Model& model, const NodeNumbering& nodes, std::ostre
             maybe_flush();
         }
     }
+    buf += "*ELSET, ELSET=EALL, GENERATE\n1, " + std::to_string(eid) + ", 1\n";
     // Surfaces: node sets and the tet faces on each side.
     struct Key {
         std::array<int, 3> v;

@@ -575,22 +575,12 @@ TetReport tetrahedralize(Model& model,
     rep.seconds_engine = seconds_since(t1);
     const auto t2 = Clock::now();
 
-    // The input points must come back first and unchanged.
-    if (res.points.size() < plc.points.size()) {
-        throw AlgorithmFailure("the engine returned fewer points than it was given");
-    }
-    for (std::size_t i = 0; i < plc.points.size(); ++i) {
-        if (res.points[i] != plc.points[i]) {
-            throw AlgorithmFailure("the engine moved input point " + std::to_string(i) + " at " +
-                                   fmt_point(plc.points[i]));
-        }
-    }
     const std::size_t nt = res.tets.size();
     if (nt == 0) {
-        throw AlgorithmFailure(
-            "the engine made no tetrahedron inside the surface: the surface does not enclose a "
-            "volume (" +
-            std::to_string(rep.check.open_edges) + " open edges)");
+        std::string msg =
+            "the engine made no tetrahedron inside the surface: it does not enclose a volume";
+        for (const std::string& w : rep.check.warnings) msg += "\n  " + w;
+        throw AlgorithmFailure(msg);
     }
     // Neighbours: from the engine when given (opposite corner k), else from face matching.
     std::unordered_map<TriKey, int, TriKeyHash> surface_face;
@@ -644,6 +634,16 @@ TetReport tetrahedralize(Model& model,
                     open.erase(it);
                 }
             }
+        }
+    }
+    // The input points must come back first and unchanged.
+    if (res.points.size() < plc.points.size()) {
+        throw AlgorithmFailure("the engine returned fewer points than it was given");
+    }
+    for (std::size_t i = 0; i < plc.points.size(); ++i) {
+        if (res.points[i] != plc.points[i]) {
+            throw AlgorithmFailure("the engine moved input point " + std::to_string(i) + " at " +
+                                   fmt_point(plc.points[i]));
         }
     }
     // Positive orientation (exact), as C3D4 and VTK expect.
