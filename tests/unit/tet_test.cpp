@@ -1,0 +1,288 @@
+// Volume meshing: the isolated engine process, the surface check, region labelling, volumes,
+// sizing, and the finite-element .inp.
+
+#include "geomesh/tet.h"
+
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <cstdlib>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "geomesh/core/error.h"
+#include "geomesh/io/io.h"
+#include "support/shapes.h"
+
+using namespace geomesh;
+
+namespace {
+
+/// An n x n grid on the square origin + [0,1] u + [0,1] v (normal u x v), appended to `s`;
+/// the patch of each triangle is chosen from its centroid by `patch_of`.
+template <class PatchOf>
+void add_square(RawModel& raw,
+                RawSurface& s,
+                const Vec3& origin,
+                const Vec3& u,
+                const Vec3& v,
+                int n,
+                PatchOf patch_of) {
+    const int base = static_cast<int>(raw.points.size());
+    for (int j = 0; j <= n; ++j) {
+        for (int i = 0; i <= n; ++i) {
+            raw.points.push_back(origin + u * (double(i) / n) + v * (double(j) / n));
+        }
+    }
+    auto id = [&](int i, int j) { return base + j * (n + 1) + i; };
+    for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) {
+            for (const std::array<int, 3>& t :
+                 {std::array<int, 3>{id(i, j), id(i + 1, j), id(i + 1, j + 1)},
+                  std::array<int, 3>{id(i, j), id(i + 1, j + 1), id(i, j + 1)}}) {
+                const Vec3 c = (raw.points[static_cast<std::size_t>(t[0])] +
+                                raw.points[static_cast<std::size_t>(t[1])] +
+                                raw.points[static_cast<std::size_t>(t[2])]) /
+                               3.0;
+                s.triangles.push_back(t);
+                s.triangle_patch.push_back(patch_of(c));
+            }
+        }
+    }
+}
+
+/// The unit cube (outward normals) cut by the plane z = 0.5: patches 0 (outer, lower half),
+/// 1 (outer, upper half), 2 (the middle plane, normal +z); regions "lower" and "upper" (and the
+/// universe) when `with_regions`. `drop` triangles of the outer surface are left out.
+Model layered_box(bool with_regions = true, int n = 4, int drop = 0) {
+    RawModel raw;
+    raw.source = "layered box";
+    raw.indexed_nodes = false;
+    raw.patches = {RawPatch{0, "outer_lower"}, RawPatch{1, "outer_upper"}, RawPatch{2, "middle"}};
+    RawSurface outer;
+    outer.name = "outer";
+    outer.kind = SurfaceKind::boundary;
+    auto half = [](const Vec3& c) { return c[2] < 0.5 ? 0 : 1; };
+    const Vec3 x(1, 0, 0), y(0, 1, 0), z(0, 0, 1), o(0, 0, 0);
+    add_square(raw, outer, o, y, x, n, half);              // z = 0, normal -z
+    add_square(raw, outer, z, x, y, n, half);              // z = 1, +z
+    add_square(raw, outer, o, x, z, n, half);              // y = 0, -y
+    add_square(raw, outer, Vec3(0, 1, 0), z, x, n, half);  // y = 1, +y
+    add_square(raw, outer, o, z, y, n, half);              // x = 0, -x
+    add_square(raw, outer, Vec3(1, 0, 0), y, z, n, half);  // x = 1, +x
+    outer.triangles.resize(outer.triangles.size() - static_cast<std::size_t>(drop));
+    outer.triangle_patch.resize(outer.triangles.size());
+    RawSurface middle;
+    middle.name = "middle";
+    middle.kind = SurfaceKind::horizon;
+    add_square(raw, middle, Vec3(0, 0, 0.5), x, y, n, [](const Vec3&) { return 2; });
+    raw.surfaces = {outer, middle};
+    if (with_regions) {
+        Region lower{0, "lower", {{0, false}, {2, false}}, false};
+        Region upper{1, "upper", {{1, false}, {2, true}}, false};
+        Region universe{2, "universe", {{0, true}, {1, true}}, true};
+        raw.regions = {lower, upper, universe};
+    }
+    return assemble(std::move(raw));
+}
+
+double region_volume(const VolumeQuality& q, const std::string& name) {
+    for (const RegionVolume& r : q.regions) {
+        if (r.name == name) return r.volume;
+    }
+    return -1.0;
+}
+
+}  // namespace
+
+TEST(IsolatedRun, returns_the_data_the_child_writes) {
+    const IsolatedRun r = run_isolated(
+        [](std::FILE* f) {
+            std::fputs("result", f);
+            std::printf("a log line\n");
+            return 0;
+        },
+        10.0);
+    EXPECT_TRUE(r.ok);
+    EXPECT_EQ(r.data, "result");
+    EXPECT_NE(r.log.find("a log line"), std::string::npos);
+}
+
+TEST(IsolatedRun, survives_an_abort_an_exception_and_a_hang) {
+    const IsolatedRun aborted = run_isolated([](std::FILE*) -> int { std::abort(); }, 10.0);
+    EXPECT_FALSE(aborted.ok);
+    EXPECT_EQ(aborted.signal, SIGABRT);
+    EXPECT_NE(aborted.describe().find("SIGABRT"), std::string::npos);
+    const IsolatedRun thrown = run_isolated([](std::FILE*) -> int { throw 3; }, 10.0);
+    EXPECT_FALSE(thrown.ok);
+    EXPECT_EQ(thrown.exit_code, 3);
+    const IsolatedRun hung = run_isolated(
+        [](std::FILE*) {
+            std::this_thread::sleep_for(std::chrono::seconds(30));
+            return 0;
+        },
+        0.3);
+    EXPECT_FALSE(hung.ok);
+    EXPECT_TRUE(hung.timed_out);
+}
+
+TEST(Tetrahedralize, layered_box_keeps_the_surface_and_labels_the_regions) {
+    Model model = layered_box();
+    const std::size_t nodes = number_nodes(model).points.size();
+    TetParams params;
+    const TetReport rep = tetrahedralize(model, params);
+    EXPECT_EQ(rep.surface_triangles_missing, 0U);
+    EXPECT_EQ(model.volume.surface_points, nodes);
+    EXPECT_EQ(rep.quality.inverted, 0U);
+    ASSERT_EQ(rep.quality.regions.size(), 2U);
+    EXPECT_NEAR(region_volume(rep.quality, "lower"), 0.5, 1e-12);
+    EXPECT_NEAR(region_volume(rep.quality, "upper"), 0.5, 1e-12);
+    EXPECT_NEAR(rep.quality.surface_volume, 1.0, 1e-12);
+    for (const RegionVolume& r : rep.quality.regions) {
+        EXPECT_NEAR(r.volume, r.surface_volume, 1e-12) << r.name;
+    }
+    EXPECT_EQ(model.volume.tets.size(), model.volume.tet_region.size());
+    EXPECT_GT(rep.quality.min_dihedral_deg.min, 5.0);
+    // Every tet of a region lies on its side of the middle plane.
+    for (std::size_t t = 0; t < model.volume.tets.size(); ++t) {
+        Vec3 c(0.0);
+        for (int k : model.volume.tets[t])
+            c += model.volume.points[static_cast<std::size_t>(k)] / 4.0;
+        const bool lower = model.volume.tet_region[t] == 0;
+        EXPECT_EQ(lower, c[2] < 0.5) << "tet " << t;
+    }
+}
+
+TEST(Tetrahedralize, is_deterministic) {
+    Model a = layered_box(), b = layered_box();
+    tetrahedralize(a, TetParams{});
+    tetrahedralize(b, TetParams{});
+    EXPECT_EQ(a.volume.tets, b.volume.tets);
+    EXPECT_EQ(a.volume.points, b.volume.points);
+}
+
+TEST(Tetrahedralize, without_regions_each_closed_volume_becomes_one) {
+    Model model = layered_box(false);
+    const TetReport rep = tetrahedralize(model, TetParams{});
+    ASSERT_EQ(rep.quality.regions.size(), 2U);
+    EXPECT_NEAR(rep.quality.regions[0].volume, 0.5, 1e-12);
+    EXPECT_NEAR(rep.quality.regions[1].volume, 0.5, 1e-12);
+    EXPECT_EQ(model.regions.size(), 2U);
+    EXPECT_EQ(model.regions[0].name, "region_0");
+}
+
+TEST(Tetrahedralize, sizing_refines_the_volume) {
+    Model coarse = layered_box(true, 8);
+    TetParams params;
+    const TetReport a = tetrahedralize(coarse, params);
+    Model fine = layered_box(true, 8);
+    SizingParams sp;
+    sp.spacing = 0.06;
+    const SizingField field(sp, fine);
+    const TetReport b = tetrahedralize(fine, params, &field);
+    EXPECT_GT(b.tets, 5 * a.tets);
+    ASSERT_TRUE(b.quality.normalised);
+    // Edges of the interior near the requested spacing (the surface keeps its 0.5 edges).
+    EXPECT_LT(b.quality.edge_length.mean, 1.6);
+    EXPECT_NEAR(b.quality.volume, 1.0, 1e-12);
+}
+
+TEST(SurfaceCheck, an_open_region_is_named) {
+    Model model = layered_box(true, 4, 2);
+    const SurfaceCheck c = check_surface_for_volume(model, TetParams{});
+    ASSERT_FALSE(c.problems.empty());
+    EXPECT_NE(c.problems[0].find("region 'upper' is not closed"), std::string::npos)
+        << c.problems[0];
+    EXPECT_NE(c.problems[0].find("surface 'outer'"), std::string::npos) << c.problems[0];
+    EXPECT_GT(c.open_edges, 0U);
+    EXPECT_THROW(tetrahedralize(model, TetParams{}), InvalidInput);
+}
+
+TEST(SurfaceCheck, a_self_intersection_is_named) {
+    Model model = layered_box();
+    // A plane through the box that does not share its nodes.
+    RawModel raw;
+    raw.source = "cut";
+    test::add_grid(raw, "cut", 2, 2.0, 0.3);
+    for (Vec3& p : raw.points) p += Vec3(-0.5, -0.5, 0.0);
+    Model cut = assemble(std::move(raw));
+    Surface& s = model.add_surface("cut", SurfaceKind::fault);
+    const int patch = model.add_patch(s.id);
+    std::vector<VertexHandle> vh;
+    int node = 100000;
+    for (auto v : cut.surfaces[0].mesh.vertices())
+        vh.push_back(s.add_vertex(cut.surfaces[0].mesh.point(v), node++));
+    for (auto f : cut.surfaces[0].mesh.faces()) {
+        std::vector<VertexHandle> c;
+        for (auto v : cut.surfaces[0].mesh.fv_range(f))
+            c.push_back(vh[static_cast<std::size_t>(v.idx())]);
+        s.add_face(c[0], c[1], c[2], patch);
+    }
+    model.rebuild_links();
+    const SurfaceCheck c = check_surface_for_volume(model, TetParams{});
+    bool named = false;
+    for (const std::string& p : c.problems)
+        named = named || p.find("intersects surface 'cut'") != std::string::npos ||
+                (p.find("surface 'cut'") != std::string::npos &&
+                 p.find("intersects") != std::string::npos);
+    EXPECT_TRUE(named) << (c.problems.empty() ? std::string("no problem") : c.problems[0]);
+    EXPECT_GT(c.self_intersecting, 0U);
+}
+
+TEST(SurfaceCheck, sliver_triangles_turn_refinement_off) {
+    Model model = layered_box(true, 2);
+    TetParams params;
+    params.warn_angle_deg = 50.0;  // every triangle of the grid (45 deg) counts as poor here
+    const TetReport rep = tetrahedralize(model, params);
+    EXPECT_GT(rep.check.below_warn_angle, 0U);
+    EXPECT_EQ(rep.switches.find('q'), std::string::npos) << rep.switches;
+    bool warned = false;
+    for (const std::string& w : rep.warnings)
+        warned = warned || w.find("quality refinement") != std::string::npos;
+    EXPECT_TRUE(warned);
+}
+
+TEST(TetParams, validation) {
+    TetParams p;
+    EXPECT_NO_THROW(validate(p));
+    p.radius_edge = 0.9;
+    EXPECT_THROW(validate(p), InvalidInput);
+    p = TetParams{};
+    p.engine = "nope";
+    EXPECT_THROW(validate(p), InvalidInput);
+    EXPECT_THROW(make_engine("nope"), InvalidInput);
+    p = TetParams{};
+    p.timeout_s = 0.0;
+    EXPECT_THROW(validate(p), InvalidInput);
+}
+
+TEST(VolumeInp, writes_sets_surfaces_and_materials_and_reads_back) {
+    Model model = layered_box(true, 2);
+    model.volume.materials[0] = Material{"sand", 2300.0, 1e10, 0.25, 0.2};
+    model.volume.materials[1] = Material{"shale", 2500.0, 2e10, 0.3, -1.0};
+    tetrahedralize(model, TetParams{});
+    std::ostringstream out;
+    write_model(model, out, Format::inp);
+    const std::string text = out.str();
+    EXPECT_NE(text.find("*ELEMENT, TYPE=C3D4, ELSET=lower"), std::string::npos);
+    EXPECT_NE(text.find("*ELEMENT, TYPE=C3D4, ELSET=upper"), std::string::npos);
+    EXPECT_NE(text.find("*NSET, NSET=N_middle"), std::string::npos);
+    EXPECT_NE(text.find("*SURFACE, NAME=S_middle_FRONT, TYPE=ELEMENT"), std::string::npos);
+    EXPECT_NE(text.find("*SURFACE, NAME=S_middle_BACK, TYPE=ELEMENT"), std::string::npos);
+    EXPECT_NE(text.find("*SURFACE, NAME=S_outer_BACK, TYPE=ELEMENT"), std::string::npos);
+    EXPECT_EQ(text.find("S_outer_FRONT"), std::string::npos);  // nothing outside the box
+    EXPECT_NE(text.find("*MATERIAL, NAME=M_lower\n*ELASTIC\n1e+10, 0.25\n*DENSITY\n2300\n"),
+              std::string::npos);
+    EXPECT_NE(text.find("*SOLID SECTION, ELSET=upper, MATERIAL=M_upper"), std::string::npos);
+    EXPECT_EQ(text.find("TYPE=S3"), std::string::npos);  // no shell elements in the FE model
+    // The middle plane's tet faces: as many on each side as it has triangles.
+    const std::size_t at = text.find("*SURFACE, NAME=S_middle_FRONT");
+    const std::size_t end = text.find('*', at + 1);
+    std::size_t lines = 0;
+    for (std::size_t i = text.find('\n', at) + 1; i < end; i = text.find('\n', i) + 1) ++lines;
+    EXPECT_EQ(lines, 8U);  // 2 x 2 grid, 2 triangles per cell
+    std::istringstream in(text);
+    const Model back = read_model(in, Format::inp, "volume.inp");
+    EXPECT_EQ(back.volume.tets.size(), model.volume.tets.size());
+}
