@@ -5,7 +5,8 @@ OUT ?= ../build/demo
 INPUTS := layered/horizons.ts layered/fault.ts
 
 all: $(OUT)/.dir $(OUT)/layered.inp $(OUT)/layered.vtu $(OUT)/layered.msh $(OUT)/layered_quality.json \
-     $(OUT)/layered_150m.vtu $(OUT)/layered_150m_quality.json
+     $(OUT)/layered_150m.vtu $(OUT)/layered_150m_quality.json \
+     $(OUT)/box_tet.inp $(OUT)/box_tet.vtu $(OUT)/box_tet.msh
 
 # 1. Separate surfaces -> one model file (names, kinds, ids kept; repairs reported).
 $(OUT)/layered.inp: $(INPUTS) | $(OUT)/.dir
@@ -26,6 +27,15 @@ $(OUT)/layered_150m.vtu: $(OUT)/layered_150m.inp
 	$(BIN)/gm-convert $< -o $@ -q
 $(OUT)/layered_150m_quality.json: $(OUT)/layered_150m.inp
 	$(BIN)/gm-quality $< --spacing 150 --svg $(OUT)/svg_150m -q > $@
+
+# 5. A conforming layered model (examples/box, scripts/make_layered_box.py): remesh to 150 m,
+#    then fill every layer with tetrahedra; the .inp carries the material table for a solver.
+$(OUT)/box_150m.inp: box/layers.inp | $(OUT)/.dir
+	$(BIN)/gm-remesh $< --spacing 150 -o $@ --report $(OUT)/box_150m_remesh.json -q
+$(OUT)/box_tet.inp: $(OUT)/box_150m.inp box/materials.json
+	$(BIN)/gm-tet $< --materials box/materials.json -o $@ --report $(OUT)/box_tet.json -q
+$(OUT)/box_tet.vtu $(OUT)/box_tet.msh: $(OUT)/box_150m.inp
+	$(BIN)/gm-tet $< -o $@ -q
 
 .PHONY: all
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# make demo: runs the geomesh pipeline on the bundled example (examples/layered) and prints where
+# make demo: runs the geomesh pipeline on the bundled examples (examples/layered, examples/box) and prints where
 # the results are. Grows with each stage.
 set -euo pipefail
 build=${1:-build}
@@ -12,3 +12,5 @@ echo "geomesh demo results in $out:"
 ls -1 "$out" | sed 's/^/  /'
 echo "Open $out/layered.vtu (as read) and $out/layered_150m.vtu (remeshed to 150 m) in ParaView;"
 echo "cell data: surface_id, patch, region_front/back. Quality: $out/*_quality.json, $out/svg*/."
+echo "Volume: $out/box_tet.vtu (tetrahedra, cell data region), $out/box_tet.inp (Abaqus/CalculiX:"
+echo "C3D4 per layer, node sets and surfaces per input surface, materials), report $out/box_tet.json."
