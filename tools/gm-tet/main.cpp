@@ -125,6 +125,8 @@ int main(int argc, char** argv) {
         nlohmann::json j = to_json(params);
         j["spacing"] = sizing.spacing;
         j["background"] = sizing.background;
+        j["sources"] = nlohmann::json::array();
+        j["materials"] = nlohmann::json::object();
         return j;
     };
     if (int rc = parse(app, common, argc, argv); rc >= 0) {
