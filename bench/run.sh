@@ -8,3 +8,6 @@ bash "$here/io.sh" "$build"
 echo
 echo "## Surface remeshing (bench/remesh.sh)"
 bash "$here/remesh.sh" "$build"
+echo
+echo "## Volume meshing (bench/tet.sh)"
+bash "$here/tet.sh" "$build"
