@@ -17,7 +17,10 @@ using detail::xml_escape;
 
 void write_vtu(const Model& model, std::ostream& out) {
     const NodeNumbering nodes = number_nodes(model);
-    const std::size_t n_surf_pts = nodes.points.size();
+    // gm-tet's volume starts with the surface nodes: then the points are written once.
+    const bool shared = model.volume.surface_points > 0 &&
+                        model.volume.surface_points == nodes.points.size();
+    const std::size_t n_surf_pts = shared ? 0 : nodes.points.size();
     const std::size_t n_pts = n_surf_pts + model.volume.points.size();
     const std::size_t n_tri = model.face_count();
     const std::size_t n_cells = n_tri + model.volume.tets.size();
@@ -31,7 +34,9 @@ void write_vtu(const Model& model, std::ostream& out) {
         detail::append_point(b, p);
         b += '\n';
     };
-    for (const Vec3& p : nodes.points) pt(p);
+    if (!shared) {
+        for (const Vec3& p : nodes.points) pt(p);
+    }
     for (const Vec3& p : model.volume.points) pt(p);
     b += "</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" "
          "format=\"ascii\">\n";
@@ -165,17 +170,22 @@ void write_msh(const Model& model, std::ostream& out) {
             }
         }
     }
+    // gm-tet's volume starts with the surface nodes: they keep their tags, so that surface and
+    // volume elements share nodes; only the interior points are volume nodes.
+    const bool shared = model.volume.surface_points > 0 &&
+                        model.volume.surface_points == nodes.points.size();
+    const std::size_t first_own = shared ? model.volume.surface_points : 0;
     std::map<int, std::vector<int>> vblock;
     std::vector<char> vseen(model.volume.points.size(), 0);
     for (std::size_t t = 0; t < model.volume.tets.size(); ++t) {
         for (int k : model.volume.tets[t]) {
-            if (!vseen[static_cast<std::size_t>(k)]) {
+            if (static_cast<std::size_t>(k) >= first_own && !vseen[static_cast<std::size_t>(k)]) {
                 vseen[static_cast<std::size_t>(k)] = 1;
                 vblock[model.volume.tet_region[t]].push_back(k);
             }
         }
     }
-    const std::size_t n_nodes = nodes.points.size() + model.volume.points.size();
+    const std::size_t n_nodes = nodes.points.size() + model.volume.points.size() - first_own;
     std::size_t n_blocks = 0;
     for (auto& [si, list] : block) {
         std::sort(list.begin(), list.end());
@@ -196,7 +206,7 @@ void write_msh(const Model& model, std::ostream& out) {
             b += '\n';
         }
     }
-    const std::size_t vbase = nodes.points.size();
+    const std::size_t vbase = shared ? 0 : nodes.points.size();
     for (const auto& [r, list] : vblock) {
         b += "3 " + std::to_string(r + 1) + " 0 " + std::to_string(list.size()) + "\n";
         for (int i : list) b += std::to_string(vbase + static_cast<std::size_t>(i) + 1) + '\n';
