@@ -2,8 +2,9 @@
 # Volume meshing speed: gm-tet (TetGen 1.5 library in a child process, plus region labelling,
 # checks and the .inp writer) against the `tetgen` 1.5 binary on the same surface and the same
 # switches, in the same run. Inputs: RING model A1 remeshed by gm-remesh at two spacings (about
-# 100k and 2M tets). gm-tet runs with --sizing false so that both run the identical
-# -pYq<r>/<d>O<l>/7 refinement; the binary gets the surface as .off (-F: no .face file).
+# 100k and 2M tets). gm-tet runs with --sizing false --optimise false so that both run the
+# identical -pYq<r>/<d>O<l>/7 refinement; the binary gets the surface as .off (-F: no .face
+# file). Then gm-tet as it runs by default (sizing, own sliver removal).
 # The volume quality of both is measured by the same numpy code (dihedral angles).
 # Usage: bench/tet.sh BUILD_DIR   (Markdown on stdout)
 # Environment: GEOMESH_SHARED_DATA (default ../shared/data), SPACINGS ("300 100").
@@ -61,16 +62,22 @@ for h in $spacings; do
   "$bin/gm-remesh" "$model" --spacing "$h" -o "$surf" -q
   "$bin/gm-convert" "$surf" -o "$tmp/a1_$h.off" -q
   tris=$(head -2 "$tmp/a1_$h.off" | tail -1 | awk '{print $2}')
-  /usr/bin/time -f "%e %M" -o "$tmp/t_gm" "$bin/gm-tet" "$surf" --sizing false -o "$tmp/gm_$h.inp" -q
+  /usr/bin/time -f "%e %M" -o "$tmp/t_gm" "$bin/gm-tet" "$surf" --sizing false --optimise false \
+    -o "$tmp/gm_$h.inp" -q
   (cd "$tmp" && /usr/bin/time -f "%e %M" -o "$tmp/t_tg" tetgen "-${switches}QF" "a1_$h.off" > /dev/null)
   read -r gm_s gm_kb < "$tmp/t_gm"
   read -r tg_s tg_kb < "$tmp/t_tg"
   read -r gm_n gm_min gm_30 <<< "$(quality "$tmp/gm_$h.inp")"
   read -r tg_n tg_min tg_30 <<< "$(quality "$tmp/a1_$h.1.node" "$tmp/a1_$h.1.ele")"
-  for who in gm tg; do
-    if [[ $who == gm ]]; then name=gm-tet; s=$gm_s; kb=$gm_kb; n=$gm_n; mn=$gm_min; b30=$gm_30
-    else name="tetgen binary"; s=$tg_s; kb=$tg_kb; n=$tg_n; mn=$tg_min; b30=$tg_30; fi
-    echo "| A1 @ $h m ($tris tri) | $name | $n | $s | $(awk -v n="$n" -v s="$s" 'BEGIN{printf "%.0f", n/s}') | $(awk -v k="$kb" 'BEGIN{printf "%.0f", k/1024}') | $mn | $b30 |"
-  done
+  line() {  # line NAME SECONDS KB TETS MIN BELOW30
+    echo "| A1 @ $h m ($tris tri) | $1 | $4 | $2 | $(awk -v n="$4" -v s="$2" 'BEGIN{printf "%.0f", n/s}') | $(awk -v k="$3" 'BEGIN{printf "%.0f", k/1024}') | $5 | $6 |"
+  }
+  line "gm-tet --sizing false --optimise false" "$gm_s" "$gm_kb" "$gm_n" "$gm_min" "$gm_30"
+  line "tetgen binary" "$tg_s" "$tg_kb" "$tg_n" "$tg_min" "$tg_30"
   echo "| | **ratio gm-tet / tetgen** | | **$(awk -v a="$gm_s" -v b="$tg_s" 'BEGIN{printf "%.2f", a/b}')** | | **$(awk -v a="$gm_kb" -v b="$tg_kb" 'BEGIN{printf "%.2f", a/b}')** | | |"
+  # The engines as gm-tet runs them by default (sizing on, own sliver removal on).
+  /usr/bin/time -f "%e %M" -o "$tmp/t_e" "$bin/gm-tet" "$surf" -o "$tmp/e_$h.inp" -q
+  read -r e_s e_kb < "$tmp/t_e"
+  read -r e_n e_min e_30 <<< "$(quality "$tmp/e_$h.inp")"
+  line "gm-tet (defaults: sizing, own sliver removal)" "$e_s" "$e_kb" "$e_n" "$e_min" "$e_30"
 done

@@ -24,6 +24,7 @@ add_library(geomesh
   src/tet/isolated.cpp
   src/tet/tet.cpp
   src/tet/tetgen_engine.cpp
+  src/tet/optimise.cpp
 )
 add_library(geomesh::geomesh ALIAS geomesh)
 target_include_directories(geomesh

@@ -13,6 +13,7 @@ add_executable(geomesh_tests
   unit/sizing_test.cpp
   unit/remesh_test.cpp
   unit/tet_test.cpp
+  unit/tet_optimise_test.cpp
 )
 target_link_libraries(geomesh_tests PRIVATE geomesh::geomesh GTest::gtest_main geomesh_warnings
   geomesh_sanitize)

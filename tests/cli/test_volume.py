@@ -138,10 +138,18 @@ for name, spacing, regions in MODELS:
           f"{md.min()} vs {q['min_dihedral_deg']['min']}")
     figures[name] = dict(tets=len(T), min_dihedral=round(float(md.min()), 2),
                          below_30=round(float((md < 30).mean() * 100), 2),
-                         below_10=int((md < 10).sum()), seconds=r["seconds"]["total"])
-    # TetGen's optimiser and ours: the floor that this test holds the result to.
-    check(f"{name} min dihedral floor", md.min() >= 2.0, f"{md.min():.2f} deg")
-    check(f"{name} share below 30 deg", (md < 30).mean() < 0.10, f"{(md < 30).mean() * 100:.2f}%")
+                         below_10=int((md < 10).sum()), forced=q["below_10_deg_at_surface"],
+                         seconds=r["seconds"]["total"])
+    # TetGen's refinement and gm-tet's own sliver removal: no tet below 10 degrees except where
+    # two of its faces are surface triangles (the kept surface forces the angle), and under 2%
+    # below 30 degrees (A1 reaches 0.004%, A4 0.3%, A2 1.5%: its remeshed surface keeps
+    # triangles of 6 degrees).
+    check(f"{name} below 10 deg only where the surface forces it",
+          int((md < 10).sum()) == q["below_10_deg_at_surface"],
+          f"{int((md < 10).sum())} below 10 deg, {q['below_10_deg_at_surface']} forced")
+    check(f"{name} min dihedral floor", md.min() >= 4.0, f"{md.min():.2f} deg")
+    check(f"{name} share below 30 deg", (md < 30).mean() < 0.02, f"{(md < 30).mean() * 100:.2f}%")
+    check(f"{name} the optimiser ran and improved", r["optimise"]["below_30_after"] < r["optimise"]["below_30_before"])
 for name, f in figures.items():
     print(f"{name}: {f}")
 

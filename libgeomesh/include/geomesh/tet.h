@@ -24,12 +24,13 @@
 #include "geomesh/params.h"
 #include "geomesh/quality.h"
 #include "geomesh/sizing.h"
+#include "geomesh/tet_optimise.h"
 
 namespace geomesh {
 
 struct TetParams {
-    std::string engine = "tetgen";    ///< "tetgen"
-    double radius_edge = 1.4;         ///< TetGen -q radius-edge ratio bound (> 1.0); 0 = no
+    std::string engine = "tetgen";    ///< "tetgen" (the one engine so far)
+    double radius_edge = 1.4;         ///< -q radius-edge ratio bound (> 1.0); 0 = no
                                       ///< refinement for quality
     double min_dihedral_deg = 15.0;   ///< TetGen -q dihedral bound [deg], 0..70
     int optimise_level = 7;           ///< TetGen -O level 0..10 (flips and smoothing)
@@ -39,6 +40,7 @@ struct TetParams {
     double max_tets = 2.0e7;          ///< refuse to grow beyond this many tetrahedra
     double timeout_s = 1800.0;        ///< the engine is stopped after this many seconds
     bool check_input = true;          ///< check the surface before meshing
+    bool optimise = true;             ///< own sliver removal after the engine (flips, smoothing)
     double warn_angle_deg = 1.0;      ///< triangles with a smaller angle are reported, and turn
                                       ///< quality refinement off (see refine_bad_surface)
     bool refine_bad_surface = false;  ///< refine for quality even next to such triangles
@@ -131,8 +133,11 @@ struct TetReport {
     std::size_t dropped_tets = 0;               ///< outside the domain (universe)
     std::size_t components = 0;                 ///< tet components between surface triangles
     std::vector<std::string> warnings;
+    bool optimised = false;
+    TetOptimiseReport optimise;  ///< the own sliver removal, when run
     VolumeQuality quality;
-    double seconds_check = 0.0, seconds_engine = 0.0, seconds_label = 0.0, seconds_total = 0.0;
+    double seconds_check = 0.0, seconds_engine = 0.0, seconds_label = 0.0, seconds_optimise = 0.0,
+           seconds_total = 0.0;
 };
 nlohmann::json to_json(const TetReport& r);
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <queue>
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
@@ -81,6 +82,51 @@ std::vector<FlatTriangle> flatten(const Model& model, const NodeNumbering& nodes
     return out;
 }
 
+/// h(v) = min(known h, min over neighbours u of h(u) + g |uv|) over the tet edges (Dijkstra
+/// from the surface nodes), capped by the volume spacing.
+std::vector<double> graded_target(const VolumeMesh& vm, const PlcInput& plc, double gradation) {
+    const std::size_t n = vm.points.size();
+    std::vector<double> h(n, kInf);
+    for (std::size_t i = 0; i < n; ++i) {
+        if (i < plc.point_spacing.size()) h[i] = plc.point_spacing[i];
+        if (plc.volume_spacing) h[i] = std::min(h[i], plc.volume_spacing(vm.points[i]));
+    }
+    std::vector<std::vector<int>> adj(n);
+    for (const auto& c : vm.tets) {
+        for (int a = 0; a < 4; ++a) {
+            for (int b = a + 1; b < 4; ++b) {
+                adj[static_cast<std::size_t>(c[static_cast<std::size_t>(a)])].push_back(
+                    c[static_cast<std::size_t>(b)]);
+                adj[static_cast<std::size_t>(c[static_cast<std::size_t>(b)])].push_back(
+                    c[static_cast<std::size_t>(a)]);
+            }
+        }
+    }
+    using Item = std::pair<double, int>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (std::isfinite(h[i])) queue.emplace(h[i], static_cast<int>(i));
+    }
+    while (!queue.empty()) {
+        const auto [hv, v] = queue.top();
+        queue.pop();
+        if (hv > h[static_cast<std::size_t>(v)]) continue;
+        for (int u : adj[static_cast<std::size_t>(v)]) {
+            const double cand = hv + gradation * (vm.points[static_cast<std::size_t>(v)] -
+                                                  vm.points[static_cast<std::size_t>(u)])
+                                                     .norm();
+            if (cand < h[static_cast<std::size_t>(u)]) {
+                h[static_cast<std::size_t>(u)] = cand;
+                queue.emplace(cand, u);
+            }
+        }
+    }
+    for (double& x : h) {
+        if (!std::isfinite(x)) x = 0.0;
+    }
+    return h;
+}
+
 double signed_volume6(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
     return OpenMesh::dot(OpenMesh::cross(b - a, c - a), d - a);
 }
@@ -92,7 +138,7 @@ double signed_volume6(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d
 
 const std::vector<ParamField<TetParams>>& tet_fields() {
     static const std::vector<ParamField<TetParams>> kFields = {
-        {"engine", &TetParams::engine, "volume engine: tetgen"},
+        {"engine", &TetParams::engine, "volume engine: tetgen (TetGen 1.5 library)"},
         {"radius_edge", &TetParams::radius_edge,
          "quality bound: circumradius / shortest edge of each tet (> 1; 0 = no quality "
          "refinement)"},
@@ -107,6 +153,9 @@ const std::vector<ParamField<TetParams>>& tet_fields() {
          "interior spacing grows at most this much per unit length away from the surface"},
         {"max_tets", &TetParams::max_tets, "stop refining beyond about this many tetrahedra"},
         {"timeout_s", &TetParams::timeout_s, "stop the engine after this many seconds [s]"},
+        {"optimise", &TetParams::optimise,
+         "after the engine: remove slivers by flips (2-3, edge removal) and smoothing of "
+         "interior points, never touching the surface"},
         {"check_input", &TetParams::check_input,
          "check the surface (closed regions, self-intersections) before meshing"},
         {"warn_angle_deg", &TetParams::warn_angle_deg,
@@ -457,24 +506,37 @@ nlohmann::json to_json(const TetReport& r) {
                             {"below_warn_angle", r.check.below_warn_angle},
                             {"problems", r.check.problems},
                             {"warnings", r.check.warnings}};
-    return {{"engine", r.engine},
-            {"switches", r.switches},
-            {"input_points", r.input_points},
-            {"input_triangles", r.input_triangles},
-            {"points", r.points},
-            {"tets", r.tets},
-            {"steiner_points", r.steiner_points},
-            {"surface_triangles_missing", r.surface_triangles_missing},
-            {"dropped_tets", r.dropped_tets},
-            {"components", r.components},
-            {"check", check},
-            {"warnings", r.warnings},
-            {"quality", to_json(r.quality)},
-            {"seconds",
-             {{"check", r.seconds_check},
-              {"engine", r.seconds_engine},
-              {"label", r.seconds_label},
-              {"total", r.seconds_total}}}};
+    return {
+        {"engine", r.engine},
+        {"switches", r.switches},
+        {"input_points", r.input_points},
+        {"input_triangles", r.input_triangles},
+        {"points", r.points},
+        {"tets", r.tets},
+        {"steiner_points", r.steiner_points},
+        {"surface_triangles_missing", r.surface_triangles_missing},
+        {"dropped_tets", r.dropped_tets},
+        {"components", r.components},
+        {"check", check},
+        {"warnings", r.warnings},
+        {"optimise",
+         r.optimised ? nlohmann::json{{"flips_23", r.optimise.flips_23},
+                                      {"flips_32", r.optimise.flips_32},
+                                      {"flips_other", r.optimise.flips_other},
+                                      {"moves", r.optimise.moves},
+                                      {"insertions", r.optimise.insertions},
+                                      {"min_dihedral_before_deg", r.optimise.min_dihedral_before},
+                                      {"min_dihedral_after_deg", r.optimise.min_dihedral_after},
+                                      {"below_30_before", r.optimise.below_target_before},
+                                      {"below_30_after", r.optimise.below_target_after}}
+                     : nlohmann::json()},
+        {"quality", to_json(r.quality)},
+        {"seconds",
+         {{"check", r.seconds_check},
+          {"engine", r.seconds_engine},
+          {"label", r.seconds_label},
+          {"optimise", r.seconds_optimise},
+          {"total", r.seconds_total}}}};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -557,7 +619,7 @@ TetReport tetrahedralize(Model& model,
     rep.input_triangles = plc.triangles.size();
     rep.switches = tetgen_switches(run_params, run_params.sizing);
 
-    say("running " + params.engine + " -" + rep.switches + " on " +
+    say("running " + params.engine + " (" + rep.switches + ") on " +
         std::to_string(plc.triangles.size()) + " triangles");
     const auto t1 = Clock::now();
     const std::unique_ptr<TetEngine> engine = make_engine(params.engine);
@@ -790,11 +852,67 @@ TetReport tetrahedralize(Model& model,
     if (vm.tets.empty()) {
         throw AlgorithmFailure("every tetrahedron lies outside the model's regions");
     }
+    // The target spacing at every point, when the engine does not say: the surface nodes'
+    // spacing graded over the mesh edges, capped by the volume spacing.
+    if (target.size() != vm.points.size() && !plc.point_spacing.empty()) {
+        target = graded_target(vm, plc, run_params.gradation);
+    }
+    rep.seconds_label = seconds_since(t2);
+    if (params.optimise) {
+        say("removing slivers");
+        const auto t3 = Clock::now();
+        const std::size_t before = vm.points.size();
+        TetOptimiseParams op;
+        // Next to near-degenerate surface triangles, inserting points does not end well either
+        // (as the engine's refinement): flips and smoothing only.
+        op.insertion = run_params.radius_edge > 0.0 || params.radius_edge == 0.0;
+        rep.optimise = optimise_tets(vm, plc.triangles, op);
+        rep.optimised = true;
+        rep.seconds_optimise = seconds_since(t3);
+        if (!target.empty() && vm.points.size() > before) {
+            // New points take the mean target of the points they are joined to.
+            std::vector<double> sum(vm.points.size(), 0.0);
+            std::vector<int> count(vm.points.size(), 0);
+            for (const auto& c : vm.tets) {
+                for (int a : c) {
+                    if (static_cast<std::size_t>(a) < before) continue;
+                    for (int b : c) {
+                        if (static_cast<std::size_t>(b) >= before) continue;
+                        sum[static_cast<std::size_t>(a)] += target[static_cast<std::size_t>(b)];
+                        ++count[static_cast<std::size_t>(a)];
+                    }
+                }
+            }
+            target.resize(vm.points.size(), 0.0);
+            for (std::size_t i = before; i < vm.points.size(); ++i) {
+                target[i] = count[i] ? sum[i] / count[i] : 0.0;
+            }
+            // A new point joined only to new points: from its neighbours with a target.
+            for (int pass = 0; pass < 8; ++pass) {
+                bool missing = false;
+                for (const auto& c : vm.tets) {
+                    for (int a : c) {
+                        if (target[static_cast<std::size_t>(a)] > 0.0) continue;
+                        double s = 0.0;
+                        int k = 0;
+                        for (int b : c) {
+                            if (target[static_cast<std::size_t>(b)] > 0.0) {
+                                s += target[static_cast<std::size_t>(b)];
+                                ++k;
+                            }
+                        }
+                        if (k) target[static_cast<std::size_t>(a)] = s / k;
+                        missing = missing || !k;
+                    }
+                }
+                if (!missing) break;
+            }
+        }
+    }
     rep.points = vm.points.size();
     rep.tets = vm.tets.size();
     rep.steiner_points = vm.points.size() - plc.points.size();
     model.volume = std::move(vm);
-    rep.seconds_label = seconds_since(t2);
     say("measuring quality");
     rep.quality = measure_volume(model, target);
     rep.seconds_total = seconds_since(t0);

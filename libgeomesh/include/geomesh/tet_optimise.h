@@ -1,0 +1,81 @@
+#pragma once
+/// \file tet_optimise.h
+/// Quality optimisation of a tetrahedral mesh (sliver removal) after the volume engine, in the
+/// manner of MMG's and TetGen's optimisers: topological flips (2-3 across faces, edge removal
+/// n-to-(2n-4) around interior edges, of which 3-2 is the case n = 3, with the best
+/// triangulation of the edge's ring [Shewchuk 2002, "Two discrete optimization algorithms for
+/// the topological improvement of tetrahedral meshes"]) and smoothing of the free interior points
+/// (non-smooth steepest ascent of the smallest dihedral angle of the point's tetrahedra
+/// [Freitag & Ollivier-Gooch 1997] and damped Laplacian moves). Bad tets that these leave, e.g.
+/// slivers of four surface points, get an interior edge split at a new free point placed by the
+/// same smoothing (as MMG's and TetGen's Steiner points). The surface is kept exactly.
+
+#include <array>
+#include <vector>
+
+#include "geomesh/core/volume.h"
+#include "geomesh/params.h"
+
+namespace geomesh {
+
+struct TetOptimiseParams {
+    double target_dihedral_deg = 30.0;  ///< tets with a smaller minimum dihedral angle are worked
+                                        ///< on [deg], (0, 90]
+    int passes = 6;                     ///< sweeps of flips + smoothing, >= 0
+    bool flips = true;                  ///< 2-3, 3-2 and edge removal n-to-2n-4 flips
+    bool smoothing = true;              ///< move free (interior Steiner) points
+    int max_edge_ring = 7;  ///< edge removal considers edges with at most this many tets, 3..10
+                            ///< (3: 3-2 flips only); the best ring triangulation costs O(n^3)
+    double min_gain_deg = 1e-3;  ///< an operation must raise the smallest minimum dihedral angle
+                                 ///< of the tets it changes by more than this [deg], >= 0; keeps
+                                 ///< the process finite and away from round-off
+    bool insertion = true;  ///< when flips and smoothing are done, split an interior edge of each
+                            ///< remaining bad tet at a new free point (appended to vm.points,
+                            ///< then placed by smoothing), and sweep again; fixes slivers whose
+                            ///< four corners are fixed
+};
+/// \throws InvalidInput when a field is out of its range.
+void validate(const TetOptimiseParams& params);
+const std::vector<ParamField<TetOptimiseParams>>& tet_optimise_fields();
+nlohmann::ordered_json to_json(const TetOptimiseParams& p);
+
+/// flips_other counts the edge removals of n >= 4 tets (4-4, 5-6, ...); moves counts accepted
+/// point moves (a point may move several times); insertions counts the edge splits (new points).
+struct TetOptimiseReport {
+    std::size_t flips_23 = 0, flips_32 = 0, flips_other = 0, moves = 0, insertions = 0;
+    double min_dihedral_before = 0.0, min_dihedral_after = 0.0;  ///< [deg]
+    std::size_t below_target_before = 0, below_target_after = 0;
+};
+
+/// Improves the tetrahedra of `vm` in place without touching the surface:
+/// - points with index < `vm.surface_points` never move (they are surface nodes), and neither do
+///   points listed in `fixed_points`;
+/// - every triangle in `fixed_faces` (node index triples, any order) stays a face of the mesh;
+///   no flip may remove or cross it, and no edge of a fixed face may disappear;
+/// - a flip only combines tets of the same `tet_region`; regions keep their volume exactly;
+/// - every tet stays positively oriented (exact predicate `geomesh::orientation(a,b,c,d) > 0`
+///   from "geomesh/core/predicates.h"; it returns +1 when d lies on the side the normal
+///   (b-a)x(c-a) points to);
+/// - an operation is accepted only when it increases the smallest minimum dihedral angle among the
+///   tets it changes (strictly, by a small margin), so the worst tet never gets worse;
+/// - deterministic: same input -> same output (no unordered iteration order influencing results,
+///   no randomness without a fixed seed).
+/// Tets may be added/removed (flips change the count); `tet_region` stays parallel to `tets`.
+/// Insertion appends free points to `vm.points` (indices >= all existing ones; existing points
+/// keep their indices); it splits only edges inside one region that are no edges of fixed faces
+/// and not on the boundary.
+/// Points whose move could change the surface or a region's volume stay put as well: the
+/// vertices of fixed faces, of boundary faces (faces of one tet) and of tets of two regions.
+/// \pre `vm.tets` is a conforming, positively oriented tet mesh (each face shared by at most two
+///      tets), `vm.tet_region.size() == vm.tets.size()`, every fixed face is a face of a tet.
+/// Quality is the minimum dihedral angle (as tet_min_dihedral_deg() in quality.h). Run time is
+/// about linear in the number of tets (vertex and face adjacency, a worst-first queue per pass).
+/// \throws InvalidInput when a precondition does not hold (the message names the tet or face;
+///         `vm` is unchanged), InvariantViolation when the result fails the final consistency
+///         check (a bug; `vm` is then unspecified).
+TetOptimiseReport optimise_tets(VolumeMesh& vm,
+                                const std::vector<std::array<int, 3>>& fixed_faces,
+                                const TetOptimiseParams& params = {},
+                                const std::vector<int>& fixed_points = {});
+
+}  // namespace geomesh

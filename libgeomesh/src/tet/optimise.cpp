@@ -1,0 +1,1344 @@
+// Tetrahedral mesh optimisation: flips (2-3, edge removal n-to-2n-4), smoothing of the free
+// interior points and edge splits at new points, all accepted only when the worst tet they change
+// gets better.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <queue>
+#include <string>
+#include <utility>
+
+#include "geomesh/core/error.h"
+#include "geomesh/core/predicates.h"
+#include "geomesh/tet_optimise.h"
+
+namespace geomesh {
+
+namespace {
+
+constexpr int kNone = -1;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+constexpr int kMaxRing = 10;               // upper bound of TetOptimiseParams::max_edge_ring
+constexpr int kMaxNewTets = 2 * kMaxRing;  // edge removal makes 2n - 4 tets, a split 2n
+constexpr int kSmoothIterations = 4;       // accepted moves per point and pass at most
+constexpr double kActiveBandDeg = 0.5;     // tets this close to the worst one steer the ascent
+constexpr int kInsertionRounds = 3;        // insertion passes, each followed by sweeps
+constexpr int kSplitSmoothCalls = 4;       // smoothing rounds that place a new point
+
+// (v[o[0]], v[o[1]], v[o[2]], v[i]) is an even permutation of a tet's corners, so the face
+// opposite corner i, taken in this order, sees corner i on its normal's side.
+constexpr int kFaceOrder[4][3] = {{1, 3, 2}, {0, 2, 3}, {0, 3, 1}, {0, 1, 2}};
+// Edge (e[0], e[1]) with the two other corners (e[2], e[3]), again an even permutation.
+constexpr int kEdges[6][4] = {{0, 1, 2, 3}, {0, 2, 3, 1}, {0, 3, 1, 2},
+                              {1, 2, 0, 3}, {1, 3, 2, 0}, {2, 3, 0, 1}};
+
+using Tet = std::array<int, 4>;
+using Tri = std::array<int, 3>;
+
+Tri sorted_tri(int a, int b, int c) {
+    Tri t{a, b, c};
+    std::sort(t.begin(), t.end());
+    return t;
+}
+
+std::string tri_text(const Tri& t) {
+    return "(" + std::to_string(t[0]) + ", " + std::to_string(t[1]) + ", " + std::to_string(t[2]) +
+           ")";
+}
+
+// The largest cosine of the six dihedral angles of a tet (1 when it is degenerate): the
+// dihedral angle at the edge of faces i and j is pi minus the angle of their inward normals, and
+// the smallest angle has the largest cosine. Comparing cosines spares the inverse cosine in the
+// inner loops. Orientation-blind: an inverted tet gets the angles of its mirror image, so
+// callers check orientation separately.
+double max_dihedral_cos(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+    Vec3 n[4] = {OpenMesh::cross(d - b, c - b), OpenMesh::cross(c - a, d - a),
+                 OpenMesh::cross(d - a, b - a), OpenMesh::cross(b - a, c - a)};
+    for (Vec3& v : n) {
+        const double len = v.norm();
+        if (!(len > 0.0)) {
+            return 1.0;
+        }
+        v /= len;
+    }
+    double max_cos = -1.0;
+    for (int i = 0; i < 4; ++i) {
+        for (int j = i + 1; j < 4; ++j) {
+            max_cos = std::max(max_cos, -OpenMesh::dot(n[i], n[j]));
+        }
+    }
+    return std::isfinite(max_cos) ? std::min(max_cos, 1.0) : 1.0;
+}
+
+double cos_to_deg(double c) { return std::acos(std::clamp(c, -1.0, 1.0)) * kRadToDeg; }
+double deg_to_cos(double deg) { return std::cos(deg / kRadToDeg); }
+
+// The same quantity as tet_min_dihedral_deg() (quality.h).
+double min_dihedral_deg(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+    return cos_to_deg(max_dihedral_cos(a, b, c, d));
+}
+
+bool contains(const int* list, int n, int value) {
+    return std::find(list, list + n, value) != list + n;
+}
+
+// A change of the mesh: the tets it removes and the tets that fill the same cavity.
+struct Operation {
+    enum class Kind { none, flip23, edge_removal, split, undo } kind = Kind::none;
+    double new_min = -kInf;  // smallest minimum dihedral angle of the new tets [deg]
+    int old_count = 0;
+    std::array<int, kMaxNewTets> old_tets{};
+    int new_count = 0;
+    std::array<Tet, kMaxNewTets> new_tets{};
+};
+
+class Optimiser {
+public:
+    Optimiser(VolumeMesh& vm, const TetOptimiseParams& params)
+        : pts_(vm.points), tets_(vm.tets), region_(vm.tet_region), params_(params) {}
+
+    void setup(const VolumeMesh& vm,
+               const std::vector<Tri>& fixed_faces,
+               const std::vector<int>& fixed_points);
+    TetOptimiseReport run();
+    /// Writes the live tets back to `vm`, in slot order.
+    void compact(VolumeMesh& vm);
+
+private:
+    // Setup.
+    void check_input(const VolumeMesh& vm) const;
+    void build_adjacency(const std::vector<Tri>& fixed_faces);
+    void mark_movable(std::size_t surface_points, const std::vector<int>& fixed_points);
+
+    // Queries.
+    double quality(const Tet& t) const {
+        return min_dihedral_deg(
+            pts_[static_cast<std::size_t>(t[0])], pts_[static_cast<std::size_t>(t[1])],
+            pts_[static_cast<std::size_t>(t[2])], pts_[static_cast<std::size_t>(t[3])]);
+    }
+    bool positive(const Tet& t) const {
+        return orientation(
+                   pts_[static_cast<std::size_t>(t[0])], pts_[static_cast<std::size_t>(t[1])],
+                   pts_[static_cast<std::size_t>(t[2])], pts_[static_cast<std::size_t>(t[3])]) > 0;
+    }
+    // Worst dihedral cosine (or angle) of `t` when its corner `i` sits at `x` instead.
+    double cos_moved(const Tet& t, int i, const Vec3& x) const {
+        std::array<Vec3, 4> p;
+        for (int k = 0; k < 4; ++k) {
+            p[static_cast<std::size_t>(k)] = k == i ? x : pts_[static_cast<std::size_t>(t[k])];
+        }
+        return max_dihedral_cos(p[0], p[1], p[2], p[3]);
+    }
+    double quality_moved(const Tet& t, int i, const Vec3& x) const {
+        return cos_to_deg(cos_moved(t, i, x));
+    }
+    bool positive_moved(const Tet& t, int i, const Vec3& x) const {
+        std::array<Vec3, 4> p;
+        for (int k = 0; k < 4; ++k) {
+            p[static_cast<std::size_t>(k)] = k == i ? x : pts_[static_cast<std::size_t>(t[k])];
+        }
+        return orientation(p[0], p[1], p[2], p[3]) > 0;
+    }
+    // The worst dihedral cosine of a new tet when it is below `ceiling` (better than the angle
+    // of that cosine) and positively oriented, else +inf.
+    double new_tet_cos(const Tet& t, double ceiling) const {
+        const std::array<Vec3, 4> p = {
+            pts_[static_cast<std::size_t>(t[0])], pts_[static_cast<std::size_t>(t[1])],
+            pts_[static_cast<std::size_t>(t[2])], pts_[static_cast<std::size_t>(t[3])]};
+        const double c = max_dihedral_cos(p[0], p[1], p[2], p[3]);
+        return c < ceiling && orientation(p[0], p[1], p[2], p[3]) > 0 ? c : kInf;
+    }
+    bool is_fixed_edge(int a, int b) const;
+    int index_in(int t, int v) const {
+        const Tet& c = tets_[static_cast<std::size_t>(t)];
+        for (int i = 0; i < 4; ++i) {
+            if (c[static_cast<std::size_t>(i)] == v) {
+                return i;
+            }
+        }
+        return kNone;
+    }
+    bool alive(int t) const { return !dead_[static_cast<std::size_t>(t)]; }
+
+    // Flips.
+    std::size_t flip_pass();
+    void consider_flip23(int t, int i, Operation& best) const;
+    void consider_edge_removal(int t, int e, Operation& best) const;
+    std::array<int, kMaxNewTets> apply(const Operation& op);
+    int new_slot();
+
+    // Insertion.
+    bool edge_ring(
+        int t, int e, std::array<int, kMaxRing>& ring_tets, int& n, double& old_min) const;
+    double split_edge(
+        int a, int b, const std::array<int, kMaxRing>& ring_tets, int n, Vec3& pos, bool keep);
+    std::size_t insertion_pass();
+    std::size_t sweeps();
+
+    // Smoothing.
+    std::size_t smooth_pass();
+    bool smooth_point(int v);
+    void collect_ball(int v);
+    double ball_min_moved(const Vec3& x, double floor) const;
+    bool ascent_direction(const Vec3& x, double current_min, double h, Vec3& dir) const;
+
+    // Results.
+    void check_result() const;
+    void measure(double& min_deg, std::size_t& below) const;
+
+    std::vector<Vec3>& pts_;
+    std::vector<Tet>& tets_;
+    std::vector<int>& region_;
+    const TetOptimiseParams& params_;
+
+    std::vector<Tet> adj_;  // adj_[t][i] = 4 * u + j: face i of t is face j of u; kNone: boundary
+    std::vector<std::uint8_t> fixed_mask_;  // bit i: face i of the tet is a fixed face
+    std::vector<double> q_;                 // minimum dihedral angle per tet [deg]
+    std::vector<std::uint32_t> stamp_;      // bumped whenever a slot gets a new tet
+    std::vector<std::uint8_t> dead_;
+    std::vector<int> free_slots_;
+    std::vector<std::uint32_t> mark_;  // per tet, for ball searches
+    std::uint32_t mark_round_ = 0;
+    std::vector<int> vert_tet_;  // one live tet per point; kNone: unused point
+    std::vector<std::uint8_t> movable_;
+    std::vector<int> fixed_edge_start_, fixed_edge_to_;  // CSR: fixed-face edges per point
+    std::size_t fixed_face_bits_ = 0;
+
+    std::vector<std::pair<int, int>> ball_;  // (tet, corner index of the point)
+    std::vector<int> link_;                  // the ball's other points
+    std::vector<std::uint32_t> point_mark_;
+
+    TetOptimiseReport report_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Setup
+
+void Optimiser::check_input(const VolumeMesh& vm) const {
+    if (vm.tet_region.size() != vm.tets.size()) {
+        throw InvalidInput("optimise_tets: " + std::to_string(vm.tets.size()) + " tets but " +
+                           std::to_string(vm.tet_region.size()) + " region labels");
+    }
+    if (vm.surface_points > vm.points.size()) {
+        throw InvalidInput("optimise_tets: surface_points " + std::to_string(vm.surface_points) +
+                           " exceeds the " + std::to_string(vm.points.size()) + " points");
+    }
+    if (vm.points.size() >= static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
+        vm.tets.size() >= static_cast<std::size_t>(std::numeric_limits<int>::max() / 8)) {
+        throw InvalidInput("optimise_tets: mesh too large for 32-bit indices");
+    }
+    const int np = static_cast<int>(vm.points.size());
+    for (std::size_t t = 0; t < vm.tets.size(); ++t) {
+        const Tet& c = vm.tets[t];
+        for (int i = 0; i < 4; ++i) {
+            const int v = c[static_cast<std::size_t>(i)];
+            if (v < 0 || v >= np) {
+                throw InvalidInput("tet " + std::to_string(t) + ": point index " +
+                                   std::to_string(v) + " out of range");
+            }
+        }
+        if (!positive(c)) {
+            throw InvalidInput("tet " + std::to_string(t) + ": not positively oriented");
+        }
+    }
+}
+
+void Optimiser::build_adjacency(const std::vector<Tri>& fixed_faces) {
+    const std::size_t np = pts_.size();
+    const std::size_t nt = tets_.size();
+    // Faces bucketed by their smallest point and sorted inside the bucket: linear memory, no
+    // hashing, and a deterministic pairing.
+    struct Entry {
+        int b, c, tf;
+        bool operator<(const Entry& o) const {
+            return b != o.b ? b < o.b : (c != o.c ? c < o.c : tf < o.tf);
+        }
+    };
+    auto face_key = [&](std::size_t t, int i) {
+        const Tet& v = tets_[t];
+        const int* o = kFaceOrder[i];
+        return sorted_tri(v[static_cast<std::size_t>(o[0])], v[static_cast<std::size_t>(o[1])],
+                          v[static_cast<std::size_t>(o[2])]);
+    };
+    std::vector<std::size_t> start(np + 1, 0);
+    for (std::size_t t = 0; t < nt; ++t) {
+        for (int i = 0; i < 4; ++i) {
+            ++start[static_cast<std::size_t>(face_key(t, i)[0]) + 1];
+        }
+    }
+    for (std::size_t v = 0; v < np; ++v) {
+        start[v + 1] += start[v];
+    }
+    std::vector<Entry> entries(4 * nt);
+    {
+        std::vector<std::size_t> cursor(start.begin(), start.end() - 1);
+        for (std::size_t t = 0; t < nt; ++t) {
+            for (int i = 0; i < 4; ++i) {
+                const Tri k = face_key(t, i);
+                entries[cursor[static_cast<std::size_t>(k[0])]++] = {k[1], k[2],
+                                                                     static_cast<int>(4 * t) + i};
+            }
+        }
+    }
+    adj_.assign(nt, Tet{kNone, kNone, kNone, kNone});
+    for (std::size_t v = 0; v < np; ++v) {
+        const auto first = entries.begin() + static_cast<std::ptrdiff_t>(start[v]);
+        const auto last = entries.begin() + static_cast<std::ptrdiff_t>(start[v + 1]);
+        std::sort(first, last);
+        for (auto it = first; it != last;) {
+            auto end = it + 1;
+            while (end != last && end->b == it->b && end->c == it->c) {
+                ++end;
+            }
+            if (end - it > 2) {
+                throw InvalidInput("face " + tri_text({static_cast<int>(v), it->b, it->c}) +
+                                   " is shared by " + std::to_string(end - it) + " tets");
+            }
+            if (end - it == 2) {
+                const int f0 = it->tf;
+                const int f1 = (it + 1)->tf;
+                adj_[static_cast<std::size_t>(f0 >> 2)][static_cast<std::size_t>(f0 & 3)] = f1;
+                adj_[static_cast<std::size_t>(f1 >> 2)][static_cast<std::size_t>(f1 & 3)] = f0;
+            }
+            it = end;
+        }
+    }
+    fixed_mask_.assign(nt, 0);
+    std::vector<std::pair<int, int>> edges;
+    edges.reserve(6 * fixed_faces.size());
+    for (std::size_t f = 0; f < fixed_faces.size(); ++f) {
+        const Tri& raw = fixed_faces[f];
+        for (int v : raw) {
+            if (v < 0 || static_cast<std::size_t>(v) >= np) {
+                throw InvalidInput("fixed face " + std::to_string(f) + " " + tri_text(raw) +
+                                   ": point index out of range");
+            }
+        }
+        const Tri k = sorted_tri(raw[0], raw[1], raw[2]);
+        if (k[0] == k[1] || k[1] == k[2]) {
+            throw InvalidInput("fixed face " + std::to_string(f) + " " + tri_text(raw) +
+                               ": repeated point");
+        }
+        const auto first = entries.begin() + static_cast<std::ptrdiff_t>(start[k[0]]);
+        const auto last = entries.begin() + static_cast<std::ptrdiff_t>(start[k[0] + 1]);
+        auto it = std::lower_bound(first, last, Entry{k[1], k[2], -1});
+        if (it == last || it->b != k[1] || it->c != k[2]) {
+            throw InvalidInput("fixed face " + std::to_string(f) + " " + tri_text(raw) +
+                               " is not a face of the tets");
+        }
+        for (; it != last && it->b == k[1] && it->c == k[2]; ++it) {
+            std::uint8_t& m = fixed_mask_[static_cast<std::size_t>(it->tf >> 2)];
+            const auto bit = static_cast<std::uint8_t>(1u << (it->tf & 3));
+            if (!(m & bit)) {
+                m = static_cast<std::uint8_t>(m | bit);
+                ++fixed_face_bits_;
+            }
+        }
+        for (int i = 0; i < 3; ++i) {
+            const int a = k[static_cast<std::size_t>(i)];
+            const int b = k[static_cast<std::size_t>((i + 1) % 3)];
+            edges.emplace_back(a, b);
+            edges.emplace_back(b, a);
+        }
+    }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    fixed_edge_start_.assign(np + 1, 0);
+    fixed_edge_to_.resize(edges.size());
+    for (std::size_t e = 0; e < edges.size(); ++e) {
+        ++fixed_edge_start_[static_cast<std::size_t>(edges[e].first) + 1];
+        fixed_edge_to_[e] = edges[e].second;
+    }
+    for (std::size_t v = 0; v < np; ++v) {
+        fixed_edge_start_[v + 1] += fixed_edge_start_[v];
+    }
+}
+
+void Optimiser::mark_movable(std::size_t surface_points, const std::vector<int>& fixed_points) {
+    const std::size_t np = pts_.size();
+    movable_.assign(np, 0);
+    for (std::size_t v = surface_points; v < np; ++v) {
+        movable_[v] = 1;
+    }
+    for (std::size_t k = 0; k < fixed_points.size(); ++k) {
+        const int v = fixed_points[k];
+        if (v < 0 || static_cast<std::size_t>(v) >= np) {
+            throw InvalidInput("fixed point " + std::to_string(k) + ": index " + std::to_string(v) +
+                               " out of range");
+        }
+        movable_[static_cast<std::size_t>(v)] = 0;
+    }
+    // Points on fixed faces (which would move the surface), on the boundary (which would change
+    // the volume) and between regions (which would move volume from one to another) stay.
+    std::vector<int> first_region(np, 0);
+    vert_tet_.assign(np, kNone);
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        for (int i = 0; i < 4; ++i) {
+            const auto v = static_cast<std::size_t>(tets_[t][static_cast<std::size_t>(i)]);
+            if (vert_tet_[v] == kNone) {
+                vert_tet_[v] = static_cast<int>(t);
+                first_region[v] = region_[t];
+            } else if (first_region[v] != region_[t]) {
+                movable_[v] = 0;
+            }
+            const bool fixed_face = (fixed_mask_[t] >> i) & 1u;
+            if (fixed_face || adj_[t][static_cast<std::size_t>(i)] == kNone) {
+                for (int k : kFaceOrder[i]) {
+                    movable_[static_cast<std::size_t>(tets_[t][static_cast<std::size_t>(k)])] = 0;
+                }
+            }
+        }
+    }
+    for (std::size_t v = 0; v < np; ++v) {
+        if (vert_tet_[v] == kNone) {
+            movable_[v] = 0;
+        }
+    }
+}
+
+void Optimiser::setup(const VolumeMesh& vm,
+                      const std::vector<Tri>& fixed_faces,
+                      const std::vector<int>& fixed_points) {
+    check_input(vm);
+    build_adjacency(fixed_faces);
+    mark_movable(vm.surface_points, fixed_points);
+    const std::size_t nt = tets_.size();
+    q_.resize(nt);
+    for (std::size_t t = 0; t < nt; ++t) {
+        q_[t] = quality(tets_[t]);
+    }
+    stamp_.assign(nt, 0);
+    dead_.assign(nt, 0);
+    mark_.assign(nt, 0);
+    point_mark_.assign(pts_.size(), 0);
+}
+
+bool Optimiser::is_fixed_edge(int a, int b) const {
+    if (static_cast<std::size_t>(a) + 1 >= fixed_edge_start_.size()) {
+        return false;  // an inserted point: on no fixed face
+    }
+    const auto first = fixed_edge_to_.begin() + fixed_edge_start_[static_cast<std::size_t>(a)];
+    const auto last = fixed_edge_to_.begin() + fixed_edge_start_[static_cast<std::size_t>(a) + 1];
+    return std::binary_search(first, last, b);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Flips
+
+// 2-3 flip of tet t = (a, b, c, d) across its face (a, b, c) opposite d, whose other tet is
+// (a, b, c, e) seen from the other side: the new tets (a, b, e, d), (b, c, e, d), (c, a, e, d)
+// share the new edge (e, d), and they fill the two old ones exactly when all three are
+// positively oriented (the segment d-e crosses the triangle inside).
+void Optimiser::consider_flip23(int t, int i, Operation& best) const {
+    const auto ts = static_cast<std::size_t>(t);
+    const int nb = adj_[ts][static_cast<std::size_t>(i)];
+    if (nb == kNone || ((fixed_mask_[ts] >> i) & 1u)) {
+        return;
+    }
+    const int u = nb >> 2;
+    if (region_[static_cast<std::size_t>(u)] != region_[ts]) {
+        return;
+    }
+    const Tet& c = tets_[ts];
+    const int* o = kFaceOrder[i];
+    const int a = c[static_cast<std::size_t>(o[0])];
+    const int b = c[static_cast<std::size_t>(o[1])];
+    const int cc = c[static_cast<std::size_t>(o[2])];
+    const int d = c[static_cast<std::size_t>(i)];
+    const int e = tets_[static_cast<std::size_t>(u)][static_cast<std::size_t>(nb & 3)];
+    const double old_min = std::min(q_[ts], q_[static_cast<std::size_t>(u)]);
+    const double ceiling = deg_to_cos(std::max(old_min + params_.min_gain_deg, best.new_min));
+    const std::array<Tet, 3> fresh = {Tet{a, b, e, d}, Tet{b, cc, e, d}, Tet{cc, a, e, d}};
+    double worst = -1.0;
+    for (const Tet& n : fresh) {
+        worst = std::max(worst, new_tet_cos(n, ceiling));
+        if (worst == kInf) {
+            return;
+        }
+    }
+    best.kind = Operation::Kind::flip23;
+    best.new_min = cos_to_deg(worst);
+    best.old_count = 2;
+    best.old_tets[0] = t;
+    best.old_tets[1] = u;
+    best.new_count = 3;
+    std::copy(fresh.begin(), fresh.end(), best.new_tets.begin());
+}
+
+// Edge removal: the n tets (a, b, p_k, p_k+1) around the interior edge (a, b) are replaced by
+// the tets (p_i, p_j, p_k, b) and (p_i, p_k, p_j, a) over a triangulation of the ring p_0..p_n-1,
+// the one whose worst tet is best (dynamic programming over the ring's sub-polygons, Klincsek's
+// algorithm as in Shewchuk's edge removal). n = 3 is the 3-2 flip.
+void Optimiser::consider_edge_removal(int t, int e, Operation& best) const {
+    const auto ts = static_cast<std::size_t>(t);
+    const Tet& c = tets_[ts];
+    const int* ed = kEdges[e];
+    const int a = c[static_cast<std::size_t>(ed[0])];
+    const int b = c[static_cast<std::size_t>(ed[1])];
+    if (is_fixed_edge(a, b)) {
+        return;
+    }
+    const int region = region_[ts];
+    const int max_ring = params_.max_edge_ring;
+    std::array<int, kMaxRing> ring{};
+    std::array<int, kMaxRing> ring_tets{};
+    int n = 0;
+    // Walk around the edge: the current tet is (a, b, x, y), positively oriented; the next one
+    // is across its face (a, b, y), opposite x, and is (a, b, y, z).
+    int cur = t;
+    int x = c[static_cast<std::size_t>(ed[2])];
+    int y = c[static_cast<std::size_t>(ed[3])];
+    double old_min = kInf;
+    for (;;) {
+        if (n == max_ring) {
+            return;
+        }
+        const auto cs = static_cast<std::size_t>(cur);
+        if (region_[cs] != region) {
+            return;
+        }
+        ring[static_cast<std::size_t>(n)] = x;
+        ring_tets[static_cast<std::size_t>(n)] = cur;
+        ++n;
+        old_min = std::min(old_min, q_[cs]);
+        const int ix = index_in(cur, x);
+        if ((fixed_mask_[cs] >> ix) & 1u) {
+            return;
+        }
+        const int nb = adj_[cs][static_cast<std::size_t>(ix)];
+        if (nb == kNone) {
+            return;
+        }
+        cur = nb >> 2;
+        const int z = tets_[static_cast<std::size_t>(cur)][static_cast<std::size_t>(nb & 3)];
+        x = y;
+        y = z;
+        if (cur == t) {
+            break;
+        }
+    }
+    if (n < 3) {
+        throw InvariantViolation("edge (" + std::to_string(a) + ", " + std::to_string(b) +
+                                 ") has a ring of " + std::to_string(n) + " tets");
+    }
+    const double ceiling = deg_to_cos(std::max(old_min + params_.min_gain_deg, best.new_min));
+    // dp[i][j]: the smallest worst dihedral cosine over the triangulations of the sub-polygon
+    // p_i..p_j (i < j) closed by the chord (i, j); arg[i][j]: the apex k of that chord.
+    double dp[kMaxRing][kMaxRing];
+    int arg[kMaxRing][kMaxRing];
+    for (int i = 0; i + 1 < n; ++i) {
+        dp[i][i + 1] = -1.0;
+    }
+    for (int len = 2; len < n; ++len) {
+        for (int i = 0; i + len < n; ++i) {
+            const int j = i + len;
+            double best_c = kInf;
+            int best_k = kNone;
+            for (int k = i + 1; k < j; ++k) {
+                const double bound = std::max(dp[i][k], dp[k][j]);
+                const double cap = std::min(ceiling, best_c);
+                if (bound >= cap) {
+                    continue;
+                }
+                const auto pi = ring[static_cast<std::size_t>(i)];
+                const auto pk = ring[static_cast<std::size_t>(k)];
+                const auto pj = ring[static_cast<std::size_t>(j)];
+                const double c1 = new_tet_cos(Tet{pi, pk, pj, b}, cap);
+                if (c1 == kInf) {
+                    continue;
+                }
+                const double c2 = new_tet_cos(Tet{pi, pj, pk, a}, cap);
+                const double worst = std::max({bound, c1, c2});
+                if (worst < best_c) {
+                    best_c = worst;
+                    best_k = k;
+                }
+            }
+            dp[i][j] = best_c;
+            arg[i][j] = best_k;
+        }
+    }
+    if (!(dp[0][n - 1] < ceiling)) {
+        return;
+    }
+    best.kind = Operation::Kind::edge_removal;
+    best.new_min = cos_to_deg(dp[0][n - 1]);
+    best.old_count = n;
+    std::copy(ring_tets.begin(), ring_tets.begin() + n, best.old_tets.begin());
+    best.new_count = 0;
+    std::array<std::pair<int, int>, kMaxRing> stack{};
+    int top = 0;
+    stack[static_cast<std::size_t>(top++)] = {0, n - 1};
+    while (top > 0) {
+        const auto [i, j] = stack[static_cast<std::size_t>(--top)];
+        if (j - i < 2) {
+            continue;
+        }
+        const int k = arg[i][j];
+        const int pi = ring[static_cast<std::size_t>(i)];
+        const int pk = ring[static_cast<std::size_t>(k)];
+        const int pj = ring[static_cast<std::size_t>(j)];
+        best.new_tets[static_cast<std::size_t>(best.new_count++)] = Tet{pi, pk, pj, b};
+        best.new_tets[static_cast<std::size_t>(best.new_count++)] = Tet{pi, pj, pk, a};
+        stack[static_cast<std::size_t>(top++)] = {i, k};
+        stack[static_cast<std::size_t>(top++)] = {k, j};
+    }
+    if (best.new_count != 2 * n - 4) {
+        throw InvariantViolation("edge removal made " + std::to_string(best.new_count) +
+                                 " tets from a ring of " + std::to_string(n));
+    }
+}
+
+int Optimiser::new_slot() {
+    if (!free_slots_.empty()) {
+        const int s = free_slots_.back();
+        free_slots_.pop_back();
+        return s;
+    }
+    tets_.push_back(Tet{});
+    region_.push_back(0);
+    adj_.push_back(Tet{kNone, kNone, kNone, kNone});
+    fixed_mask_.push_back(0);
+    q_.push_back(0.0);
+    stamp_.push_back(0);
+    dead_.push_back(1);
+    mark_.push_back(0);
+    return static_cast<int>(tets_.size()) - 1;
+}
+
+// Replaces the cavity's tets by the new ones and stitches them to the tets around it: each
+// boundary face of the cavity must be a face of exactly one new tet, every other face of a new
+// tet must be shared by exactly two new tets.
+std::array<int, kMaxNewTets> Optimiser::apply(const Operation& op) {
+    struct Outer {
+        Tri key;
+        int nb;  // 4 * tet + face outside the cavity, or kNone
+        bool fixed;
+        bool used;
+    };
+    std::array<Outer, 4 * kMaxNewTets> outer{};
+    int n_outer = 0;
+    const int* old = op.old_tets.data();
+    for (int k = 0; k < op.old_count; ++k) {
+        const auto o = static_cast<std::size_t>(old[k]);
+        for (int i = 0; i < 4; ++i) {
+            const int nb = adj_[o][static_cast<std::size_t>(i)];
+            const bool fixed = (fixed_mask_[o] >> i) & 1u;
+            if (nb != kNone && contains(old, op.old_count, nb >> 2)) {
+                if (fixed) {
+                    throw InvariantViolation("flip would remove fixed face of tet " +
+                                             std::to_string(o));
+                }
+                continue;
+            }
+            const int* f = kFaceOrder[i];
+            outer[static_cast<std::size_t>(n_outer++)] = {
+                sorted_tri(tets_[o][static_cast<std::size_t>(f[0])],
+                           tets_[o][static_cast<std::size_t>(f[1])],
+                           tets_[o][static_cast<std::size_t>(f[2])]),
+                nb, fixed, false};
+        }
+    }
+    const int region = region_[static_cast<std::size_t>(old[0])];
+    std::array<int, kMaxNewTets> slot{};
+    for (int k = 0; k < op.old_count; ++k) {
+        dead_[static_cast<std::size_t>(old[k])] = 1;
+    }
+    for (int k = 0; k < op.new_count; ++k) {
+        slot[static_cast<std::size_t>(k)] = k < op.old_count ? old[k] : new_slot();
+    }
+    for (int k = op.new_count; k < op.old_count; ++k) {
+        free_slots_.push_back(old[k]);
+    }
+    std::array<Tri, 4 * kMaxNewTets> keys{};
+    for (int k = 0; k < op.new_count; ++k) {
+        const auto s = static_cast<std::size_t>(slot[static_cast<std::size_t>(k)]);
+        const Tet& c = op.new_tets[static_cast<std::size_t>(k)];
+        tets_[s] = c;
+        region_[s] = region;
+        adj_[s] = Tet{kNone, kNone, kNone, kNone};
+        fixed_mask_[s] = 0;
+        q_[s] = quality(c);
+        ++stamp_[s];
+        dead_[s] = 0;
+        for (int i = 0; i < 4; ++i) {
+            const int* f = kFaceOrder[i];
+            keys[static_cast<std::size_t>(4 * k + i)] =
+                sorted_tri(c[static_cast<std::size_t>(f[0])], c[static_cast<std::size_t>(f[1])],
+                           c[static_cast<std::size_t>(f[2])]);
+            vert_tet_[static_cast<std::size_t>(c[static_cast<std::size_t>(i)])] =
+                static_cast<int>(s);
+        }
+    }
+    const int n_faces = 4 * op.new_count;
+    std::array<bool, 4 * kMaxNewTets> done{};
+    for (int f = 0; f < n_faces; ++f) {
+        if (done[static_cast<std::size_t>(f)]) {
+            continue;
+        }
+        const auto s = static_cast<std::size_t>(slot[static_cast<std::size_t>(f / 4)]);
+        const int here = static_cast<int>(4 * s) + f % 4;
+        const Tri& key = keys[static_cast<std::size_t>(f)];
+        bool matched = false;
+        for (int g = f + 1; g < n_faces && !matched; ++g) {
+            if (!done[static_cast<std::size_t>(g)] && keys[static_cast<std::size_t>(g)] == key) {
+                const auto s2 = static_cast<std::size_t>(slot[static_cast<std::size_t>(g / 4)]);
+                const int there = static_cast<int>(4 * s2) + g % 4;
+                adj_[s][static_cast<std::size_t>(f % 4)] = there;
+                adj_[s2][static_cast<std::size_t>(g % 4)] = here;
+                done[static_cast<std::size_t>(g)] = true;
+                matched = true;
+            }
+        }
+        for (int h = 0; h < n_outer && !matched; ++h) {
+            Outer& out = outer[static_cast<std::size_t>(h)];
+            if (!out.used && out.key == key) {
+                out.used = true;
+                matched = true;
+                adj_[s][static_cast<std::size_t>(f % 4)] = out.nb;
+                if (out.nb != kNone) {
+                    adj_[static_cast<std::size_t>(out.nb >> 2)]
+                        [static_cast<std::size_t>(out.nb & 3)] = here;
+                }
+                if (out.fixed) {
+                    fixed_mask_[s] = static_cast<std::uint8_t>(fixed_mask_[s] | (1u << (f % 4)));
+                }
+            }
+        }
+        if (!matched) {
+            throw InvariantViolation("flip: new face " + tri_text(key) +
+                                     " matches no face of the cavity");
+        }
+        done[static_cast<std::size_t>(f)] = true;
+    }
+    for (int h = 0; h < n_outer; ++h) {
+        if (!outer[static_cast<std::size_t>(h)].used) {
+            throw InvariantViolation("flip: cavity face " +
+                                     tri_text(outer[static_cast<std::size_t>(h)].key) + " lost");
+        }
+    }
+    switch (op.kind) {
+        case Operation::Kind::flip23:
+            ++report_.flips_23;
+            break;
+        case Operation::Kind::edge_removal:
+            if (op.old_count == 3) {
+                ++report_.flips_32;
+            } else {
+                ++report_.flips_other;
+            }
+            break;
+        case Operation::Kind::split:
+            ++report_.insertions;
+            break;
+        case Operation::Kind::none:
+        case Operation::Kind::undo:
+            break;
+    }
+    return slot;
+}
+
+std::size_t Optimiser::flip_pass() {
+    struct Item {
+        double q;
+        int t;
+        std::uint32_t stamp;
+        // std::priority_queue pops the largest: the worst tet, then the smallest index.
+        bool operator<(const Item& o) const { return q != o.q ? q > o.q : t > o.t; }
+    };
+    std::priority_queue<Item> queue;
+    const double target = params_.target_dihedral_deg;
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        if (!dead_[t] && q_[t] < target) {
+            queue.push({q_[t], static_cast<int>(t), stamp_[t]});
+        }
+    }
+    std::size_t done = 0;
+    while (!queue.empty()) {
+        const Item item = queue.top();
+        queue.pop();
+        const auto ts = static_cast<std::size_t>(item.t);
+        if (dead_[ts] || stamp_[ts] != item.stamp) {
+            continue;
+        }
+        Operation best;
+        for (int i = 0; i < 4; ++i) {
+            consider_flip23(item.t, i, best);
+        }
+        for (int e = 0; e < 6; ++e) {
+            consider_edge_removal(item.t, e, best);
+        }
+        if (best.kind == Operation::Kind::none) {
+            continue;
+        }
+        const std::array<int, kMaxNewTets> slots = apply(best);
+        ++done;
+        for (int k = 0; k < best.new_count; ++k) {
+            const auto s = static_cast<std::size_t>(slots[static_cast<std::size_t>(k)]);
+            if (q_[s] < target) {
+                queue.push({q_[s], static_cast<int>(s), stamp_[s]});
+            }
+        }
+    }
+    return done;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Smoothing
+
+void Optimiser::collect_ball(int v) {
+    if (++mark_round_ == 0) {
+        std::fill(mark_.begin(), mark_.end(), 0);
+        std::fill(point_mark_.begin(), point_mark_.end(), 0);
+        mark_round_ = 1;
+    }
+    ball_.clear();
+    link_.clear();
+    const int t0 = vert_tet_[static_cast<std::size_t>(v)];
+    if (t0 == kNone || !alive(t0) || index_in(t0, v) == kNone) {
+        throw InvariantViolation("point " + std::to_string(v) + ": stale incident tet");
+    }
+    mark_[static_cast<std::size_t>(t0)] = mark_round_;
+    point_mark_[static_cast<std::size_t>(v)] = mark_round_;
+    ball_.emplace_back(t0, index_in(t0, v));
+    // The tets around an interior point are connected through the faces that contain it.
+    for (std::size_t h = 0; h < ball_.size(); ++h) {
+        const auto [t, iv] = ball_[h];
+        const auto ts = static_cast<std::size_t>(t);
+        for (int j = 0; j < 4; ++j) {
+            if (j == iv) {
+                continue;
+            }
+            const int w = tets_[ts][static_cast<std::size_t>(j)];
+            if (point_mark_[static_cast<std::size_t>(w)] != mark_round_) {
+                point_mark_[static_cast<std::size_t>(w)] = mark_round_;
+                link_.push_back(w);
+            }
+            const int nb = adj_[ts][static_cast<std::size_t>(j)];
+            if (nb == kNone) {
+                throw InvariantViolation("point " + std::to_string(v) +
+                                         " is movable but on the boundary");
+            }
+            const int u = nb >> 2;
+            if (mark_[static_cast<std::size_t>(u)] != mark_round_) {
+                mark_[static_cast<std::size_t>(u)] = mark_round_;
+                ball_.emplace_back(u, index_in(u, v));
+            }
+        }
+    }
+}
+
+// Smallest quality of the ball with its centre at x, or -inf when a tet is not above `floor`
+// or not positively oriented.
+double Optimiser::ball_min_moved(const Vec3& x, double floor) const {
+    const double ceiling = deg_to_cos(floor);
+    double worst = -1.0;
+    for (const auto& [t, iv] : ball_) {
+        const double c = cos_moved(tets_[static_cast<std::size_t>(t)], iv, x);
+        if (!(c < ceiling)) {
+            return -kInf;
+        }
+        worst = std::max(worst, c);
+    }
+    for (const auto& [t, iv] : ball_) {
+        if (!positive_moved(tets_[static_cast<std::size_t>(t)], iv, x)) {
+            return -kInf;
+        }
+    }
+    return cos_to_deg(worst);
+}
+
+// Steepest ascent of the smallest quality of the ball (a non-smooth maximin problem): the point
+// of the convex hull of the gradients of the nearly worst tets that is closest to the origin
+// [Freitag & Ollivier-Gooch], found with Gilbert's algorithm. False at a stationary point.
+bool Optimiser::ascent_direction(const Vec3& x, double current_min, double h, Vec3& dir) const {
+    constexpr std::size_t kMaxActive = 16;
+    std::array<Vec3, kMaxActive> grads;
+    std::size_t n = 0;
+    for (const auto& [t, iv] : ball_) {
+        const auto ts = static_cast<std::size_t>(t);
+        if (q_[ts] > current_min + kActiveBandDeg || n == kMaxActive) {
+            continue;
+        }
+        Vec3 g(0.0, 0.0, 0.0);
+        for (int k = 0; k < 3; ++k) {
+            Vec3 plus = x;
+            Vec3 minus = x;
+            plus[k] += h;
+            minus[k] -= h;
+            g[k] = (quality_moved(tets_[ts], iv, plus) - quality_moved(tets_[ts], iv, minus)) /
+                   (2.0 * h);
+        }
+        grads[n++] = g;
+    }
+    if (n == 0) {
+        return false;
+    }
+    Vec3 d = grads[0];
+    for (std::size_t i = 1; i < n; ++i) {
+        if (grads[i].sqrnorm() < d.sqrnorm()) {
+            d = grads[i];
+        }
+    }
+    for (int it = 0; it < 64; ++it) {
+        std::size_t best = 0;
+        for (std::size_t i = 1; i < n; ++i) {
+            if (OpenMesh::dot(d, grads[i]) < OpenMesh::dot(d, grads[best])) {
+                best = i;
+            }
+        }
+        const Vec3 step = grads[best] - d;
+        const double gap = -OpenMesh::dot(d, step);
+        if (gap <= 1e-12 * d.sqrnorm() || step.sqrnorm() == 0.0) {
+            break;
+        }
+        d += std::min(1.0, gap / step.sqrnorm()) * step;
+    }
+    if (!(d.norm() > 1e-9)) {
+        return false;
+    }
+    dir = d / d.norm();
+    return true;
+}
+
+bool Optimiser::smooth_point(int v) {
+    collect_ball(v);
+    const auto vs = static_cast<std::size_t>(v);
+    Vec3 x = pts_[vs];
+    double cur = kInf;
+    for (const auto& tv : ball_) {
+        cur = std::min(cur, q_[static_cast<std::size_t>(tv.first)]);
+    }
+    Vec3 centroid(0.0, 0.0, 0.0);
+    for (int w : link_) {
+        centroid += pts_[static_cast<std::size_t>(w)];
+    }
+    centroid /= static_cast<double>(link_.size());
+    double scale = 0.0;
+    for (int w : link_) {
+        scale += (pts_[static_cast<std::size_t>(w)] - x).norm();
+    }
+    scale /= static_cast<double>(link_.size());
+    if (!(scale > 0.0)) {
+        return false;
+    }
+    bool moved = false;
+    for (int it = 0; it < kSmoothIterations; ++it) {
+        double best_q = cur + params_.min_gain_deg;
+        Vec3 best_x = x;
+        bool found = false;
+        auto consider = [&](const Vec3& y) {
+            const double q = ball_min_moved(y, best_q);
+            if (q > best_q) {
+                best_q = q;
+                best_x = y;
+                found = true;
+                return true;
+            }
+            return false;
+        };
+        // Damped Laplacian moves: cheap and often enough for a point that strayed.
+        for (double s : {1.0, 0.5, 0.25}) {
+            consider(x + s * (centroid - x));
+        }
+        Vec3 dir;
+        if (ascent_direction(x, cur, 1e-6 * scale, dir)) {
+            // Backtracking from a quarter of the star's size, on while shorter steps do better.
+            double alpha = 0.25 * scale;
+            bool hit = false;
+            for (int k = 0; k < 10; ++k, alpha *= 0.5) {
+                const bool better = consider(x + alpha * dir);
+                if (hit && !better) {
+                    break;
+                }
+                hit = hit || better;
+            }
+        }
+        if (!found) {
+            break;
+        }
+        x = best_x;
+        pts_[vs] = x;
+        cur = kInf;
+        for (const auto& [t, iv] : ball_) {
+            const auto ts = static_cast<std::size_t>(t);
+            q_[ts] = quality(tets_[ts]);
+            cur = std::min(cur, q_[ts]);
+        }
+        ++report_.moves;
+        moved = true;
+    }
+    return moved;
+}
+
+std::size_t Optimiser::smooth_pass() {
+    // The free points of bad tets, worst tet first (ties by index: deterministic).
+    std::vector<std::pair<double, int>> order;
+    std::vector<double> key(pts_.size(), kInf);
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        if (dead_[t] || !(q_[t] < params_.target_dihedral_deg)) {
+            continue;
+        }
+        for (int v : tets_[t]) {
+            const auto vs = static_cast<std::size_t>(v);
+            if (movable_[vs]) {
+                key[vs] = std::min(key[vs], q_[t]);
+            }
+        }
+    }
+    for (std::size_t v = 0; v < pts_.size(); ++v) {
+        if (key[v] < kInf) {
+            order.emplace_back(key[v], static_cast<int>(v));
+        }
+    }
+    std::sort(order.begin(), order.end());
+    std::size_t moved = 0;
+    for (const auto& [k, v] : order) {
+        moved += smooth_point(v) ? 1 : 0;
+    }
+    return moved;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Insertion
+
+// The tets around edge e of tet t when the edge can be split: not an edge of a fixed face,
+// inside the mesh (the ring closes), all in one region, at most kMaxRing of them. old_min gets
+// their smallest quality.
+bool Optimiser::edge_ring(
+    int t, int e, std::array<int, kMaxRing>& ring_tets, int& n, double& old_min) const {
+    const auto ts = static_cast<std::size_t>(t);
+    const Tet& c = tets_[ts];
+    const int* ed = kEdges[e];
+    const int a = c[static_cast<std::size_t>(ed[0])];
+    const int b = c[static_cast<std::size_t>(ed[1])];
+    if (is_fixed_edge(a, b)) {
+        return false;
+    }
+    const int region = region_[ts];
+    int cur = t;
+    int x = c[static_cast<std::size_t>(ed[2])];
+    n = 0;
+    old_min = kInf;
+    for (;;) {
+        if (n == kMaxRing) {
+            return false;
+        }
+        const auto cs = static_cast<std::size_t>(cur);
+        if (region_[cs] != region) {
+            return false;
+        }
+        ring_tets[static_cast<std::size_t>(n++)] = cur;
+        old_min = std::min(old_min, q_[cs]);
+        const int ix = index_in(cur, x);
+        if ((fixed_mask_[cs] >> ix) & 1u) {
+            return false;
+        }
+        const int nb = adj_[cs][static_cast<std::size_t>(ix)];
+        if (nb == kNone) {
+            return false;
+        }
+        // The next tet is (a, b, y, z) across the face (a, b, y) opposite x.
+        const int y =
+            tets_[cs][static_cast<std::size_t>(6 - ix - index_in(cur, a) - index_in(cur, b))];
+        cur = nb >> 2;
+        x = y;
+        if (cur == t) {
+            break;
+        }
+    }
+    return n >= 3;
+}
+
+// Splits the edge (a, b) with the ring `ring_tets` at a new point, appended to the points, at
+// `pos`: every tet (.., a, .., b, ..) becomes the two with b, resp. a, replaced by the new point.
+// Unless `keep`, the new point is then placed by smoothing, `pos` gets its final position and the
+// split is undone. Returns the smallest quality of the new tets, or -inf when one would not be
+// positively oriented (nothing changed then).
+double Optimiser::split_edge(
+    int a, int b, const std::array<int, kMaxRing>& ring_tets, int n, Vec3& pos, bool keep) {
+    const int m = static_cast<int>(pts_.size());
+    pts_.push_back(pos);
+    movable_.push_back(1);
+    vert_tet_.push_back(kNone);
+    point_mark_.push_back(0);
+    auto drop_point = [&] {
+        pts_.pop_back();
+        movable_.pop_back();
+        vert_tet_.pop_back();
+        point_mark_.pop_back();
+    };
+    Operation op;
+    op.kind = keep ? Operation::Kind::split : Operation::Kind::undo;
+    Operation undo;
+    undo.kind = Operation::Kind::undo;
+    op.old_count = n;
+    op.new_count = 2 * n;
+    undo.old_count = 2 * n;
+    undo.new_count = n;
+    for (int k = 0; k < n; ++k) {
+        const int t = ring_tets[static_cast<std::size_t>(k)];
+        const Tet& c = tets_[static_cast<std::size_t>(t)];
+        Tet c1 = c;
+        Tet c2 = c;
+        c1[static_cast<std::size_t>(index_in(t, b))] = m;
+        c2[static_cast<std::size_t>(index_in(t, a))] = m;
+        if (!positive(c1) || !positive(c2)) {
+            drop_point();
+            return -kInf;
+        }
+        op.old_tets[static_cast<std::size_t>(k)] = t;
+        op.new_tets[static_cast<std::size_t>(2 * k)] = c1;
+        op.new_tets[static_cast<std::size_t>(2 * k + 1)] = c2;
+        undo.new_tets[static_cast<std::size_t>(k)] = c;
+    }
+    const std::array<int, kMaxNewTets> slots = apply(op);
+    if (!keep) {
+        const std::size_t moves = report_.moves;
+        for (int r = 0; r < kSplitSmoothCalls && params_.smoothing; ++r) {
+            if (!smooth_point(m)) {
+                break;
+            }
+        }
+        report_.moves = moves;
+        pos = pts_[static_cast<std::size_t>(m)];
+    }
+    double worst = kInf;
+    for (int k = 0; k < 2 * n; ++k) {
+        worst = std::min(worst, q_[static_cast<std::size_t>(slots[static_cast<std::size_t>(k)])]);
+    }
+    if (!keep) {
+        std::copy(slots.begin(), slots.begin() + 2 * n, undo.old_tets.begin());
+        apply(undo);
+        drop_point();
+    }
+    return worst;
+}
+
+// For each tet below the target, worst first: the split of one of its edges (with the new point
+// placed by smoothing) whose worst new tet is best, when that beats the worst tet around the
+// edge by min_gain_deg.
+std::size_t Optimiser::insertion_pass() {
+    struct Item {
+        double q;
+        int t;
+        std::uint32_t stamp;
+        bool operator<(const Item& o) const { return q != o.q ? q < o.q : t < o.t; }
+    };
+    std::vector<Item> items;
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        if (!dead_[t] && q_[t] < params_.target_dihedral_deg) {
+            items.push_back({q_[t], static_cast<int>(t), stamp_[t]});
+        }
+    }
+    std::sort(items.begin(), items.end());
+    std::size_t done = 0;
+    for (const Item& item : items) {
+        const auto ts = static_cast<std::size_t>(item.t);
+        if (dead_[ts] || stamp_[ts] != item.stamp) {
+            continue;
+        }
+        double best_q = -kInf;
+        int best_a = kNone;
+        int best_b = kNone;
+        Vec3 best_pos(0.0, 0.0, 0.0);
+        std::array<int, kMaxRing> best_ring{};
+        int best_n = 0;
+        for (int e = 0; e < 6; ++e) {
+            std::array<int, kMaxRing> ring{};
+            int n = 0;
+            double old_min = kInf;
+            if (!edge_ring(item.t, e, ring, n, old_min)) {
+                continue;
+            }
+            const Tet c = tets_[ts];
+            const int a = c[static_cast<std::size_t>(kEdges[e][0])];
+            const int b = c[static_cast<std::size_t>(kEdges[e][1])];
+            Vec3 pos =
+                0.5 * (pts_[static_cast<std::size_t>(a)] + pts_[static_cast<std::size_t>(b)]);
+            const double q = split_edge(a, b, ring, n, pos, false);
+            if (q > old_min + params_.min_gain_deg && q > best_q) {
+                best_q = q;
+                best_a = a;
+                best_b = b;
+                best_pos = pos;
+                best_ring = ring;
+                best_n = n;
+            }
+        }
+        if (best_a == kNone) {
+            continue;
+        }
+        // An undone trial puts the ring's tets back into their slots: best_ring still holds.
+        split_edge(best_a, best_b, best_ring, best_n, best_pos, true);
+        ++done;
+    }
+    return done;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Results
+
+void Optimiser::check_result() const {
+    std::size_t fixed_bits = 0;
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        if (dead_[t]) {
+            continue;
+        }
+        const Tet& c = tets_[t];
+        if (!positive(c)) {
+            throw InvariantViolation("optimise_tets: tet slot " + std::to_string(t) +
+                                     " is not positively oriented");
+        }
+        for (int i = 0; i < 4; ++i) {
+            fixed_bits += (fixed_mask_[t] >> i) & 1u;
+            const int nb = adj_[t][static_cast<std::size_t>(i)];
+            if (nb == kNone) {
+                continue;
+            }
+            const auto u = static_cast<std::size_t>(nb >> 2);
+            const int* f = kFaceOrder[i];
+            const int* g = kFaceOrder[nb & 3];
+            const Tri mine =
+                sorted_tri(c[static_cast<std::size_t>(f[0])], c[static_cast<std::size_t>(f[1])],
+                           c[static_cast<std::size_t>(f[2])]);
+            const Tri theirs = sorted_tri(tets_[u][static_cast<std::size_t>(g[0])],
+                                          tets_[u][static_cast<std::size_t>(g[1])],
+                                          tets_[u][static_cast<std::size_t>(g[2])]);
+            if (dead_[u] ||
+                adj_[u][static_cast<std::size_t>(nb & 3)] != static_cast<int>(4 * t) + i ||
+                mine != theirs) {
+                throw InvariantViolation("optimise_tets: tet slot " + std::to_string(t) +
+                                         ", face " + tri_text(mine) + ": broken adjacency");
+            }
+        }
+    }
+    if (fixed_bits != fixed_face_bits_) {
+        throw InvariantViolation("optimise_tets: " + std::to_string(fixed_face_bits_) +
+                                 " fixed tet faces before, " + std::to_string(fixed_bits) +
+                                 " after");
+    }
+}
+
+void Optimiser::measure(double& min_deg, std::size_t& below) const {
+    min_deg = tets_.empty() ? 0.0 : kInf;
+    below = 0;
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        if (!dead_[t]) {
+            min_deg = std::min(min_deg, q_[t]);
+            below += q_[t] < params_.target_dihedral_deg ? 1 : 0;
+        }
+    }
+}
+
+void Optimiser::compact(VolumeMesh& vm) {
+    std::vector<Tet> tets;
+    std::vector<int> region;
+    tets.reserve(tets_.size() - free_slots_.size());
+    region.reserve(tets.capacity());
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        if (!dead_[t]) {
+            tets.push_back(tets_[t]);
+            region.push_back(region_[t]);
+        }
+    }
+    vm.tets = std::move(tets);
+    vm.tet_region = std::move(region);
+}
+
+std::size_t Optimiser::sweeps() {
+    std::size_t total = 0;
+    for (int pass = 0; pass < params_.passes; ++pass) {
+        std::size_t changes = 0;
+        if (params_.flips) {
+            changes += flip_pass();
+        }
+        if (params_.smoothing) {
+            changes += smooth_pass();
+        }
+        if (changes == 0) {
+            break;
+        }
+        total += changes;
+    }
+    return total;
+}
+
+TetOptimiseReport Optimiser::run() {
+    measure(report_.min_dihedral_before, report_.below_target_before);
+    sweeps();
+    if (params_.insertion && params_.passes > 0) {
+        for (int round = 0; round < kInsertionRounds; ++round) {
+            if (insertion_pass() == 0) {
+                break;
+            }
+            sweeps();
+        }
+    }
+    check_result();
+    measure(report_.min_dihedral_after, report_.below_target_after);
+    return report_;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Parameters
+
+const std::vector<ParamField<TetOptimiseParams>>& tet_optimise_fields() {
+    static const std::vector<ParamField<TetOptimiseParams>> kFields = {
+        {"target_dihedral_deg", &TetOptimiseParams::target_dihedral_deg,
+         "tets with a smaller minimum dihedral angle are improved [deg], (0, 90]"},
+        {"passes", &TetOptimiseParams::passes, "sweeps of flips and smoothing, >= 0"},
+        {"flips", &TetOptimiseParams::flips, "2-3 flips and edge removal (3-2 and n-to-2n-4)"},
+        {"smoothing", &TetOptimiseParams::smoothing, "move the free interior points"},
+        {"max_edge_ring", &TetOptimiseParams::max_edge_ring,
+         "edge removal considers edges with at most this many tets, 3..10"},
+        {"min_gain_deg", &TetOptimiseParams::min_gain_deg,
+         "smallest accepted gain of the worst changed tet's minimum dihedral angle [deg], "
+         ">= 0"},
+        {"insertion", &TetOptimiseParams::insertion,
+         "split interior edges of the remaining bad tets at new free points"},
+    };
+    return kFields;
+}
+
+nlohmann::ordered_json to_json(const TetOptimiseParams& p) {
+    return params_to_json(p, tet_optimise_fields());
+}
+
+void validate(const TetOptimiseParams& p) {
+    if (!(p.target_dihedral_deg > 0.0 && p.target_dihedral_deg <= 90.0)) {
+        throw InvalidInput("target_dihedral_deg must be in (0, 90], not " +
+                           std::to_string(p.target_dihedral_deg));
+    }
+    if (p.passes < 0 || p.passes > 1000) {
+        throw InvalidInput("passes must be in [0, 1000], not " + std::to_string(p.passes));
+    }
+    if (p.max_edge_ring < 3 || p.max_edge_ring > kMaxRing) {
+        throw InvalidInput("max_edge_ring must be in [3, " + std::to_string(kMaxRing) + "], not " +
+                           std::to_string(p.max_edge_ring));
+    }
+    if (!(p.min_gain_deg >= 0.0 && p.min_gain_deg <= 10.0)) {
+        throw InvalidInput("min_gain_deg must be in [0, 10], not " +
+                           std::to_string(p.min_gain_deg));
+    }
+}
+
+TetOptimiseReport optimise_tets(VolumeMesh& vm,
+                                const std::vector<std::array<int, 3>>& fixed_faces,
+                                const TetOptimiseParams& params,
+                                const std::vector<int>& fixed_points) {
+    validate(params);
+    Optimiser opt(vm, params);
+    opt.setup(vm, fixed_faces, fixed_points);
+    const TetOptimiseReport report = opt.run();
+    opt.compact(vm);
+    return report;
+}
+
+}  // namespace geomesh
