@@ -18,8 +18,8 @@ using detail::xml_escape;
 void write_vtu(const Model& model, std::ostream& out) {
     const NodeNumbering nodes = number_nodes(model);
     // gm-tet's volume starts with the surface nodes: then the points are written once.
-    const bool shared = model.volume.surface_points > 0 &&
-                        model.volume.surface_points == nodes.points.size();
+    const bool shared =
+        model.volume.surface_points > 0 && model.volume.surface_points == nodes.points.size();
     const std::size_t n_surf_pts = shared ? 0 : nodes.points.size();
     const std::size_t n_pts = n_surf_pts + model.volume.points.size();
     const std::size_t n_tri = model.face_count();
@@ -172,8 +172,8 @@ void write_msh(const Model& model, std::ostream& out) {
     }
     // gm-tet's volume starts with the surface nodes: they keep their tags, so that surface and
     // volume elements share nodes; only the interior points are volume nodes.
-    const bool shared = model.volume.surface_points > 0 &&
-                        model.volume.surface_points == nodes.points.size();
+    const bool shared =
+        model.volume.surface_points > 0 && model.volume.surface_points == nodes.points.size();
     const std::size_t first_own = shared ? model.volume.surface_points : 0;
     std::map<int, std::vector<int>> vblock;
     std::vector<char> vseen(model.volume.points.size(), 0);
