@@ -24,6 +24,7 @@ add_library(geomesh
   src/tet/isolated.cpp
   src/tet/tet.cpp
   src/tet/tetgen_engine.cpp
+  src/tet/hxt_engine.cpp
   src/tet/optimise.cpp
 )
 add_library(geomesh::geomesh ALIAS geomesh)
@@ -37,6 +38,10 @@ target_compile_definitions(geomesh PUBLIC _USE_MATH_DEFINES)
 # TetGen (AGPL-3.0): only src/tet/tetgen_engine.cpp includes its header.
 target_include_directories(geomesh SYSTEM PRIVATE ${TETGEN_INCLUDE_DIR})
 target_link_libraries(geomesh PRIVATE ${TETGEN_LIBRARY})
+# Gmsh (GPL-2.0+) for the hxt engine: its C header only; the library is dlopen()ed by the engine
+# process (src/tet/hxt_engine.cpp says why).
+target_include_directories(geomesh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})
+target_link_libraries(geomesh PRIVATE ${CMAKE_DL_LIBS})
 if(GEOMESH_EXPENSIVE_CHECKS)
   target_compile_definitions(geomesh PUBLIC GEOMESH_EXPENSIVE_CHECKS)
 endif()

@@ -8,7 +8,7 @@ packages=(
   cmake g++ make pkg-config
   # libraries
   libopenmesh-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev nlohmann-json3-dev
-  libgtest-dev libcli11-dev libtet1.5-dev libsegyio-dev
+  libgtest-dev libcli11-dev libtet1.5-dev libgmsh-dev libsegyio-dev
   # real clients used by the tests
   python3 python3-meshio gmsh calculix-ccx tetgen
 )

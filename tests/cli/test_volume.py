@@ -88,6 +88,66 @@ if not os.path.isdir(RING):
     sys.exit(0)
 
 # --- A1, A2, A4: remesh, fill, check. -----------------------------------------------------------
+def check_volume(name, engine, surf, regions):
+    """gm-tet with `engine` on the remeshed model, checked independently of its report."""
+    key = name if engine == "tetgen" else f"{name} {engine}"
+    vol = path(f"{name}_{engine}_volume.inp")
+    rep = path(f"{name}_{engine}_tet.json")
+    rc, _, err = run("gm-tet", surf, "--engine", engine, "-o", vol, "--report", rep, "-q")
+    check(f"{key} gm-tet runs", rc == 0, err[-800:])
+    if rc != 0:
+        return
+
+    r = json.load(open(rep))["tet"]
+    q = r["quality"]
+    m = meshio.read(vol)
+    s = meshio.read(surf)
+    P, T = m.points, tets_of(m)
+    # The region count matches the model's REGION list (which counts the universe).
+    check(f"{key} regions", len(q["regions"]) + 1 == regions,
+          f"{len(q['regions'])} tet regions + universe != {regions}")
+    check(f"{key} every region has tets", all(x["tets"] > 0 for x in q["regions"]))
+    # Orientation and volumes, recomputed.
+    A, B, C, D = (P[T[:, i]] for i in range(4))
+    vol6 = np.einsum("ij,ij->i", np.cross(B - A, C - A), D - A)
+    check(f"{key} no inverted or zero-volume tet", (vol6 > 0).all() and q["inverted"] == 0,
+          f"{int((vol6 <= 0).sum())} tets with volume <= 0")
+    total = vol6.sum() / 6.0
+    check(f"{key} tet volume = enclosed volume", abs(total - q["surface_volume"]) <= 1e-9 * abs(total),
+          f"{total} vs {q['surface_volume']}")
+    for x in q["regions"]:
+        check(f"{key} region {x['name']} volume", abs(x["volume"] - x["surface_volume"]) <= 1e-8 * abs(total),
+              f"{x['volume']} vs {x['surface_volume']}")
+    # Every triangle of the remeshed surface is a face of the tet mesh (by coordinates).
+    index = {tuple(p): i for i, p in enumerate(P)}
+    tris = np.vstack([c.data for c in s.cells if c.type == "triangle"])
+    missing = 0
+    keys = face_keys(T)
+    for t in tris:
+        k = tuple(sorted(index.get(tuple(s.points[v]), -1) for v in t))
+        missing += k not in keys
+    check(f"{key} every surface triangle is a tet face", missing == 0, f"{missing} of {len(tris)} missing")
+    # Dihedral angles, recomputed.
+    md = min_dihedral_deg(P, T)
+    check(f"{key} min dihedral agrees with the report", abs(md.min() - q["min_dihedral_deg"]["min"]) < 1e-6,
+          f"{md.min()} vs {q['min_dihedral_deg']['min']}")
+    figures[key] = dict(tets=len(T), min_dihedral=round(float(md.min()), 2),
+                         below_30=round(float((md < 30).mean() * 100), 2),
+                         below_10=int((md < 10).sum()), forced=q["below_10_deg_at_surface"],
+                         seconds=r["seconds"]["total"])
+    # TetGen's refinement and gm-tet's own sliver removal: no tet below 10 degrees except where
+    # two of its faces are surface triangles (the kept surface forces the angle), and under 2%
+    # below 30 degrees (A1 reaches 0.004%, A4 0.3%, A2 1.5%: its remeshed surface keeps
+    # triangles of 6 degrees).
+    check(f"{key} below 10 deg only where the surface forces it",
+          int((md < 10).sum()) == q["below_10_deg_at_surface"],
+          f"{int((md < 10).sum())} below 10 deg, {q['below_10_deg_at_surface']} forced")
+    check(f"{key} min dihedral floor", md.min() >= 4.0, f"{md.min():.2f} deg")
+    check(f"{key} share below 30 deg", (md < 30).mean() < (0.02 if engine == "tetgen" else 0.03),
+          f"{(md < 30).mean() * 100:.2f}%")
+    check(f"{key} the optimiser ran and improved", r["optimise"]["below_30_after"] < r["optimise"]["below_30_before"])
+
+
 MODELS = [("A1", 300, 5), ("A2", 300, 13), ("A4", 300, 9)]
 figures = {}
 for name, spacing, regions in MODELS:
@@ -99,59 +159,10 @@ for name, spacing, regions in MODELS:
     check(f"{name} remesh", rc == 0, err[-500:])
     if rc != 0:
         continue
-    rc, _, err = run("gm-tet", surf, "-o", vol, "--report", rep, "-q")
-    check(f"{name} gm-tet runs", rc == 0, err[-800:])
-    if rc != 0:
-        continue
-    r = json.load(open(rep))["tet"]
-    q = r["quality"]
-    m = meshio.read(vol)
-    s = meshio.read(surf)
-    P, T = m.points, tets_of(m)
-    # The region count matches the model's REGION list (which counts the universe).
-    check(f"{name} regions", len(q["regions"]) + 1 == regions,
-          f"{len(q['regions'])} tet regions + universe != {regions}")
-    check(f"{name} every region has tets", all(x["tets"] > 0 for x in q["regions"]))
-    # Orientation and volumes, recomputed.
-    A, B, C, D = (P[T[:, i]] for i in range(4))
-    vol6 = np.einsum("ij,ij->i", np.cross(B - A, C - A), D - A)
-    check(f"{name} no inverted or zero-volume tet", (vol6 > 0).all() and q["inverted"] == 0,
-          f"{int((vol6 <= 0).sum())} tets with volume <= 0")
-    total = vol6.sum() / 6.0
-    check(f"{name} tet volume = enclosed volume", abs(total - q["surface_volume"]) <= 1e-9 * abs(total),
-          f"{total} vs {q['surface_volume']}")
-    for x in q["regions"]:
-        check(f"{name} region {x['name']} volume", abs(x["volume"] - x["surface_volume"]) <= 1e-8 * abs(total),
-              f"{x['volume']} vs {x['surface_volume']}")
-    # Every triangle of the remeshed surface is a face of the tet mesh (by coordinates).
-    index = {tuple(p): i for i, p in enumerate(P)}
-    tris = np.vstack([c.data for c in s.cells if c.type == "triangle"])
-    missing = 0
-    keys = face_keys(T)
-    for t in tris:
-        k = tuple(sorted(index.get(tuple(s.points[v]), -1) for v in t))
-        missing += k not in keys
-    check(f"{name} every surface triangle is a tet face", missing == 0, f"{missing} of {len(tris)} missing")
-    # Dihedral angles, recomputed.
-    md = min_dihedral_deg(P, T)
-    check(f"{name} min dihedral agrees with the report", abs(md.min() - q["min_dihedral_deg"]["min"]) < 1e-6,
-          f"{md.min()} vs {q['min_dihedral_deg']['min']}")
-    figures[name] = dict(tets=len(T), min_dihedral=round(float(md.min()), 2),
-                         below_30=round(float((md < 30).mean() * 100), 2),
-                         below_10=int((md < 10).sum()), forced=q["below_10_deg_at_surface"],
-                         seconds=r["seconds"]["total"])
-    # TetGen's refinement and gm-tet's own sliver removal: no tet below 10 degrees except where
-    # two of its faces are surface triangles (the kept surface forces the angle), and under 2%
-    # below 30 degrees (A1 reaches 0.004%, A4 0.3%, A2 1.5%: its remeshed surface keeps
-    # triangles of 6 degrees).
-    check(f"{name} below 10 deg only where the surface forces it",
-          int((md < 10).sum()) == q["below_10_deg_at_surface"],
-          f"{int((md < 10).sum())} below 10 deg, {q['below_10_deg_at_surface']} forced")
-    check(f"{name} min dihedral floor", md.min() >= 4.0, f"{md.min():.2f} deg")
-    check(f"{name} share below 30 deg", (md < 30).mean() < 0.02, f"{(md < 30).mean() * 100:.2f}%")
-    check(f"{name} the optimiser ran and improved", r["optimise"]["below_30_after"] < r["optimise"]["below_30_before"])
-for name, f in figures.items():
-    print(f"{name}: {f}")
+    for engine in ("tetgen", "hxt"):
+        check_volume(name, engine, surf, regions)
+for key, f in figures.items():
+    print(f"{key}: {f}")
 
 # --- A1 in CalculiX: gravity with rollers on the sides and base. ---------------------------------
 CCX = shutil.which("ccx")
@@ -316,6 +327,10 @@ check("unknown region in the material table: exit 2", rc == 2 and "no region is 
 rc1, _, _ = run("gm-tet", path("A1_surface.inp"), "-o", path("det1.inp"), "-q")
 rc2, _, _ = run("gm-tet", path("A1_surface.inp"), "-o", path("det2.inp"), "-q")
 check("deterministic output", rc1 == 0 and rc2 == 0 and open(path("det1.inp"), "rb").read() == open(path("det2.inp"), "rb").read())
+rc1, _, _ = run("gm-tet", path("A1_surface.inp"), "--engine", "hxt", "-o", path("deth1.inp"), "-q")
+rc2, _, _ = run("gm-tet", path("A1_surface.inp"), "--engine", "hxt", "-o", path("deth2.inp"), "-q")
+check("deterministic output (hxt, one thread)",
+      rc1 == 0 and rc2 == 0 and open(path("deth1.inp"), "rb").read() == open(path("deth2.inp"), "rb").read())
 
 print(f"{passed} passed, {failed} failed, {skipped} skipped")
 if not args.keep:

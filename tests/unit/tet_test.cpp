@@ -154,6 +154,21 @@ TEST(Tetrahedralize, layered_box_keeps_the_surface_and_labels_the_regions) {
     }
 }
 
+TEST(Tetrahedralize, hxt_engine_keeps_the_surface_and_labels_the_regions) {
+    Model model = layered_box();
+    TetParams params;
+    params.engine = "hxt";
+    const TetReport rep = tetrahedralize(model, params);
+    EXPECT_EQ(rep.surface_triangles_missing, 0U);
+    EXPECT_EQ(rep.quality.inverted, 0U);
+    ASSERT_EQ(rep.quality.regions.size(), 2U);
+    EXPECT_NEAR(region_volume(rep.quality, "lower"), 0.5, 1e-12);
+    EXPECT_NEAR(region_volume(rep.quality, "upper"), 0.5, 1e-12);
+    // HXT meshes region by region: a model without regions is refused with a reason.
+    Model plain = layered_box(false);
+    EXPECT_THROW(tetrahedralize(plain, params), InvalidInput);
+}
+
 TEST(Tetrahedralize, is_deterministic) {
     Model a = layered_box(), b = layered_box();
     tetrahedralize(a, TetParams{});

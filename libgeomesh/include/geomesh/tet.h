@@ -29,7 +29,8 @@
 namespace geomesh {
 
 struct TetParams {
-    std::string engine = "tetgen";    ///< "tetgen" (the one engine so far)
+    std::string engine = "tetgen";    ///< "tetgen" or "hxt" (Gmsh's parallel Delaunay)
+    int threads = 1;                  ///< threads of the hxt engine
     double radius_edge = 1.4;         ///< -q radius-edge ratio bound (> 1.0); 0 = no
                                       ///< refinement for quality
     double min_dihedral_deg = 15.0;   ///< TetGen -q dihedral bound [deg], 0..70
@@ -102,6 +103,14 @@ struct PlcInput {
     /// Target spacing in the volume (+inf where the surface spacing alone decides); empty
     /// function = none.
     std::function<double(const Vec3&)> volume_spacing;
+    /// Patches and regions, for engines that mesh region by region (HXT): the patch of each
+    /// triangle, and per region the patches bounding it once and those inside it (both sides).
+    std::vector<int> triangle_patch;
+    struct Volume {
+        int region = 0;
+        std::vector<int> boundary, inside;
+    };
+    std::vector<Volume> volumes;
 };
 struct EngineResult {
     std::vector<Vec3> points;  ///< the input points first, in order, then Steiner points

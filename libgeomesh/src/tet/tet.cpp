@@ -138,7 +138,10 @@ double signed_volume6(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d
 
 const std::vector<ParamField<TetParams>>& tet_fields() {
     static const std::vector<ParamField<TetParams>> kFields = {
-        {"engine", &TetParams::engine, "volume engine: tetgen (TetGen 1.5 library)"},
+        {"engine", &TetParams::engine,
+         "volume engine: tetgen (TetGen 1.5 library) or hxt (Gmsh 4.8's HXT)"},
+        {"threads", &TetParams::threads,
+         "threads of the hxt engine, 1..64 (more than 1 is faster but not deterministic)"},
         {"radius_edge", &TetParams::radius_edge,
          "quality bound: circumradius / shortest edge of each tet (> 1; 0 = no quality "
          "refinement)"},
@@ -170,8 +173,11 @@ const std::vector<ParamField<TetParams>>& tet_fields() {
 nlohmann::ordered_json to_json(const TetParams& p) { return params_to_json(p, tet_fields()); }
 
 void validate(const TetParams& p) {
-    if (p.engine != "tetgen") {
-        throw InvalidInput("engine must be 'tetgen', not '" + p.engine + "'");
+    if (p.engine != "tetgen" && p.engine != "hxt") {
+        throw InvalidInput("engine must be 'tetgen' or 'hxt', not '" + p.engine + "'");
+    }
+    if (p.threads < 1 || p.threads > 64) {
+        throw InvalidInput("threads must be in 1..64, not " + std::to_string(p.threads));
     }
     if (p.radius_edge != 0.0 && !(p.radius_edge > 1.0 && p.radius_edge < 100.0)) {
         throw InvalidInput("radius_edge must be 0 (off) or in (1, 100), not " +
@@ -615,9 +621,23 @@ TetReport tetrahedralize(Model& model,
             plc.volume_spacing = [sizing](const Vec3& p) { return sizing->volume_at(p); };
         }
     }
+    plc.triangle_patch.reserve(tris.size());
+    for (const FlatTriangle& t : tris) plc.triangle_patch.push_back(t.patch);
+    for (const Region& r : model.regions) {
+        if (r.is_universe) continue;
+        std::map<int, int> sides;  // patch -> bit 1 front, 2 back
+        for (const RegionSide& side : r.sides) sides[side.patch] |= side.front ? 1 : 2;
+        PlcInput::Volume v;
+        v.region = r.id;
+        for (const auto& [patch, bits] : sides)
+            (bits == 3 ? v.inside : v.boundary).push_back(patch);
+        plc.volumes.push_back(std::move(v));
+    }
     rep.input_points = plc.points.size();
     rep.input_triangles = plc.triangles.size();
-    rep.switches = tetgen_switches(run_params, run_params.sizing);
+    rep.switches = run_params.engine == "tetgen" ? tetgen_switches(run_params, run_params.sizing)
+                                                 : "Mesh.Algorithm3D=10 General.NumThreads=" +
+                                                       std::to_string(run_params.threads);
 
     say("running " + params.engine + " (" + rep.switches + ") on " +
         std::to_string(plc.triangles.size()) + " triangles");

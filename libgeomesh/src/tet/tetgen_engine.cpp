@@ -253,11 +253,16 @@ std::string tetgen_switches(const TetParams& p, bool sized) {
     return TetGenEngine::switches(p, true, sized);
 }
 
+std::unique_ptr<TetEngine> make_hxt_engine();  // hxt_engine.cpp
+
 std::unique_ptr<TetEngine> make_engine(const std::string& name) {
     if (name == "tetgen") {
         return std::make_unique<TetGenEngine>();
     }
-    throw InvalidInput("unknown volume engine '" + name + "' (known: tetgen)");
+    if (name == "hxt") {
+        return make_hxt_engine();
+    }
+    throw InvalidInput("unknown volume engine '" + name + "' (known: tetgen, hxt)");
 }
 
 }  // namespace geomesh
