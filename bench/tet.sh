@@ -4,7 +4,7 @@
 # switches, in the same run. Inputs: RING model A1 remeshed by gm-remesh at two spacings (about
 # 100k and 2M tets). gm-tet runs with --sizing false --optimise false so that both run the
 # identical -pYq<r>/<d>O<l>/7 refinement; the binary gets the surface as .off (-F: no .face
-# file). Then gm-tet as it runs by default (sizing, own sliver removal).
+# file). Then gm-tet as it runs by default (sizing, own sliver removal) with each engine.
 # The volume quality of both is measured by the same numpy code (dihedral angles).
 # Usage: bench/tet.sh BUILD_DIR   (Markdown on stdout)
 # Environment: GEOMESH_SHARED_DATA (default ../shared/data), SPACINGS ("300 100").
@@ -76,8 +76,11 @@ for h in $spacings; do
   line "tetgen binary" "$tg_s" "$tg_kb" "$tg_n" "$tg_min" "$tg_30"
   echo "| | **ratio gm-tet / tetgen** | | **$(awk -v a="$gm_s" -v b="$tg_s" 'BEGIN{printf "%.2f", a/b}')** | | **$(awk -v a="$gm_kb" -v b="$tg_kb" 'BEGIN{printf "%.2f", a/b}')** | | |"
   # The engines as gm-tet runs them by default (sizing on, own sliver removal on).
-  /usr/bin/time -f "%e %M" -o "$tmp/t_e" "$bin/gm-tet" "$surf" -o "$tmp/e_$h.inp" -q
-  read -r e_s e_kb < "$tmp/t_e"
-  read -r e_n e_min e_30 <<< "$(quality "$tmp/e_$h.inp")"
-  line "gm-tet (defaults: sizing, own sliver removal)" "$e_s" "$e_kb" "$e_n" "$e_min" "$e_30"
+  for engine in "tetgen" "hxt" "hxt --threads 2"; do
+    # shellcheck disable=SC2086
+    /usr/bin/time -f "%e %M" -o "$tmp/t_e" "$bin/gm-tet" "$surf" --engine $engine -o "$tmp/e_$h.inp" -q
+    read -r e_s e_kb < "$tmp/t_e"
+    read -r e_n e_min e_30 <<< "$(quality "$tmp/e_$h.inp")"
+    line "gm-tet --engine $engine (sizing, own sliver removal)" "$e_s" "$e_kb" "$e_n" "$e_min" "$e_30"
+  done
 done
