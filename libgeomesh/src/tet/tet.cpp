@@ -159,6 +159,8 @@ const std::vector<ParamField<TetParams>>& tet_fields() {
         {"optimise", &TetParams::optimise,
          "after the engine: remove slivers by flips (2-3, edge removal) and smoothing of "
          "interior points, never touching the surface"},
+        {"optimise_passes", &TetParams::optimise_passes,
+         "sweeps of the sliver removal (flips, smoothing, insertion), 1..100"},
         {"check_input", &TetParams::check_input,
          "check the surface (closed regions, self-intersections) before meshing"},
         {"warn_angle_deg", &TetParams::warn_angle_deg,
@@ -190,6 +192,10 @@ void validate(const TetParams& p) {
     if (p.optimise_level < 0 || p.optimise_level > 10) {
         throw InvalidInput("optimise_level must be in 0..10, not " +
                            std::to_string(p.optimise_level));
+    }
+    if (p.optimise_passes < 1 || p.optimise_passes > 100) {
+        throw InvalidInput("optimise_passes must be in 1..100, not " +
+                           std::to_string(p.optimise_passes));
     }
     if (!(p.gradation > 0.0 && p.gradation <= 10.0)) {
         throw InvalidInput("gradation must be in (0, 10], not " + std::to_string(p.gradation));
@@ -883,6 +889,7 @@ TetReport tetrahedralize(Model& model,
         const auto t3 = Clock::now();
         const std::size_t before = vm.points.size();
         TetOptimiseParams op;
+        op.passes = params.optimise_passes;
         // Next to near-degenerate surface triangles, inserting points does not end well either
         // (as the engine's refinement): flips and smoothing only.
         op.insertion = run_params.radius_edge > 0.0 || params.radius_edge == 0.0;
