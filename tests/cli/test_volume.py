@@ -164,6 +164,19 @@ for name, spacing, regions in MODELS:
 for key, f in figures.items():
     print(f"{key}: {f}")
 
+# --- gm-quality reads a gm-tet .inp back: the volume figures and the regions by name. -----------
+if "A1" in figures:
+    p = subprocess.run([os.path.join(BIN, "gm-quality"), path("A1_tetgen_volume.inp"), "-q"], capture_output=True,
+                       timeout=300)
+    try:
+        v = json.loads(p.stdout)["volume"]
+        check("gm-quality reports the volume of a gm-tet .inp",
+              v["tets"] == figures["A1"]["tets"] and abs(v["min_dihedral_deg"]["min"] - figures["A1"]["min_dihedral"]) < 0.01
+              and sorted(r["name"] for r in v["regions"]) == ["Region_1", "Region_2", "Region_3", "h1_model1_1"],
+              json.dumps(v)[:300])
+    except (ValueError, KeyError) as e:
+        check("gm-quality reports the volume of a gm-tet .inp", False, f"{e}: {p.stderr.decode()[-300:]}")
+
 # --- A1 in CalculiX: gravity with rollers on the sides and base. ---------------------------------
 CCX = shutil.which("ccx")
 if CCX and "A1" in figures:
@@ -327,10 +340,8 @@ check("unknown region in the material table: exit 2", rc == 2 and "no region is 
 rc1, _, _ = run("gm-tet", path("A1_surface.inp"), "-o", path("det1.inp"), "-q")
 rc2, _, _ = run("gm-tet", path("A1_surface.inp"), "-o", path("det2.inp"), "-q")
 check("deterministic output", rc1 == 0 and rc2 == 0 and open(path("det1.inp"), "rb").read() == open(path("det2.inp"), "rb").read())
-rc1, _, _ = run("gm-tet", path("A1_surface.inp"), "--engine", "hxt", "-o", path("deth1.inp"), "-q")
-rc2, _, _ = run("gm-tet", path("A1_surface.inp"), "--engine", "hxt", "-o", path("deth2.inp"), "-q")
-check("deterministic output (hxt, one thread)",
-      rc1 == 0 and rc2 == 0 and open(path("deth1.inp"), "rb").read() == open(path("deth2.inp"), "rb").read())
+# (hxt is not byte-deterministic: Gmsh orders some internal sets by memory address, so its mesh
+# can change with the heap layout, e.g. the length of the output path. Not tested as such.)
 
 print(f"{passed} passed, {failed} failed, {skipped} skipped")
 if not args.keep:

@@ -8,6 +8,7 @@
 #include "geomesh/core/error.h"
 #include "geomesh/quality.h"
 #include "geomesh/remesh.h"
+#include "geomesh/tet.h"
 
 using namespace geomesh;
 using namespace geomesh::tools;
@@ -45,6 +46,9 @@ int main(int argc, char** argv) {
         Model model = read_input(inputs, format, strict, common, &repairs);
         const QualityReport report = measure_quality(model, params);
         nlohmann::json j = to_json(report);
+        if (!model.volume.empty()) {
+            j["volume"] = to_json(measure_volume(model));  // tets: dihedral angles, regions
+        }
         if (!reference.empty()) {
             const Model ref = read_input({reference}, "", false, common);
             j["hausdorff"] = hausdorff_distance(model, ref);

@@ -83,6 +83,7 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
     std::map<std::string, std::map<std::string, std::string>> surface_meta;  // by elset
     std::map<std::string, std::map<std::string, std::string>> region_meta;   // by surface name
     std::map<std::string, int> region_of_elset;  // C3D4 ELSET -> region id
+    std::vector<std::string> tet_set_names;      // by region id, as written
     std::map<std::string, std::vector<long long>> elsets;
     std::map<std::string, std::vector<std::pair<std::string, bool>>> surfaces_kw;  // *SURFACE
     std::vector<std::string> surface_kw_order;
@@ -196,6 +197,7 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
                     if (it == region_of_elset.end()) {
                         it = region_of_elset.emplace(key, static_cast<int>(region_of_elset.size()))
                                  .first;
+                        tet_set_names.emplace_back(set);
                     }
                     tet_region = it->second;
                 }
@@ -375,6 +377,15 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
             reg.sides.push_back(RegionSide{it->second, front});
         }
         raw.regions.push_back(std::move(reg));
+    }
+    // A finite-element file (tets, no region sides): each C3D4 element set is a region.
+    if (raw.regions.empty()) {
+        for (std::size_t i = 0; i < tet_set_names.size(); ++i) {
+            Region reg;
+            reg.id = static_cast<int>(i);
+            reg.name = tet_set_names[i];
+            raw.regions.push_back(std::move(reg));
+        }
     }
     return raw;
 }

@@ -4,6 +4,10 @@
 // discrete surface meshes as they are; the volume mesh size is interpolated from the surface
 // nodes, capped by the volume spacing (a size callback) when one is given.
 //
+// Not byte-deterministic: Gmsh orders some of its internal sets by memory address, so the mesh
+// can change with the heap layout of the process (measured: with the length of the output
+// path), also on one thread. TetGen stays the default engine for that reason too.
+//
 // Like TetGen, Gmsh runs in a child process (run_isolated). Gmsh carries its own modified copy of
 // TetGen's classes (for HXT's boundary recovery) under the same symbol names as the TetGen
 // library: linked into one program, one of the two would call the other's code. So libgmsh is

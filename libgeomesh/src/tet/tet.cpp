@@ -139,9 +139,9 @@ double signed_volume6(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d
 const std::vector<ParamField<TetParams>>& tet_fields() {
     static const std::vector<ParamField<TetParams>> kFields = {
         {"engine", &TetParams::engine,
-         "volume engine: tetgen (TetGen 1.5 library) or hxt (Gmsh 4.8's HXT)"},
-        {"threads", &TetParams::threads,
-         "threads of the hxt engine, 1..64 (more than 1 is faster but not deterministic)"},
+         "volume engine: tetgen (TetGen 1.5 library, deterministic) or hxt (Gmsh 4.8's HXT: "
+         "not byte-deterministic, its mesh can change with the memory layout)"},
+        {"threads", &TetParams::threads, "threads of the hxt engine, 1..64"},
         {"radius_edge", &TetParams::radius_edge,
          "quality bound: circumradius / shortest edge of each tet (> 1; 0 = no quality "
          "refinement)"},
