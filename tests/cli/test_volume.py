@@ -136,19 +136,21 @@ def check_volume(name, engine, surf, regions):
                          below_10=int((md < 10).sum()), forced=q["below_10_deg_at_surface"],
                          seconds=r["seconds"]["total"])
     # TetGen's refinement and gm-tet's own sliver removal: no tet below 10 degrees except where
-    # two of its faces are surface triangles (the kept surface forces the angle), and under 2%
-    # below 30 degrees (A1 reaches 0.004%, A4 0.3%, A2 1.5%: its remeshed surface keeps
-    # triangles of 6 degrees).
+    # two of its faces are surface triangles (the kept surface forces the angle: A4 has one, where
+    # a fault meets a horizon at 5 degrees), and under 1% below 30 degrees (A1 0.004%, A2 0.2%,
+    # A4 0.3%); HXT under 3%.
     check(f"{key} below 10 deg only where the surface forces it",
           int((md < 10).sum()) == q["below_10_deg_at_surface"],
           f"{int((md < 10).sum())} below 10 deg, {q['below_10_deg_at_surface']} forced")
     check(f"{key} min dihedral floor", md.min() >= 4.0, f"{md.min():.2f} deg")
-    check(f"{key} share below 30 deg", (md < 30).mean() < (0.02 if engine == "tetgen" else 0.03),
+    check(f"{key} share below 30 deg", (md < 30).mean() < (0.01 if engine == "tetgen" else 0.03),
           f"{(md < 30).mean() * 100:.2f}%")
     check(f"{key} the optimiser ran and improved", r["optimise"]["below_30_after"] < r["optimise"]["below_30_before"])
 
 
-MODELS = [("A1", 300, 5), ("A2", 300, 13), ("A4", 300, 9)]
+# Spacings of the remeshed surfaces: 300 m for A1 and A4; 200 m for A2, whose 300 m surface keeps
+# triangles of 6 degrees next to which 1.5% of the tets stay below 30 degrees (0.2% at 200 m).
+MODELS = [("A1", 300, 5), ("A2", 200, 13), ("A4", 300, 9)]
 figures = {}
 for name, spacing, regions in MODELS:
     src = os.path.join(RING, f"model{name}.ml")
