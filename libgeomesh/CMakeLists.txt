@@ -23,6 +23,7 @@ add_library(geomesh
   src/remesh/remesh.cpp
   src/tet/isolated.cpp
   src/tet/tet.cpp
+  src/tet/engine_common.cpp
   src/tet/tetgen_engine.cpp
   src/tet/hxt_engine.cpp
   src/tet/optimise.cpp

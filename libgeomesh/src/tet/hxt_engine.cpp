@@ -25,29 +25,13 @@
 #include <limits>
 #include <map>
 
+#include "engine_common.h"
 #include "geomesh/core/error.h"
 #include "geomesh/tet.h"
 
 namespace geomesh {
 
 namespace {
-
-template <class T>
-void put(std::FILE* f, const T* data, std::size_t count) {
-    if (count && std::fwrite(data, sizeof(T), count, f) != count) {
-        throw std::runtime_error("cannot write the engine result");
-    }
-}
-
-template <class T>
-const char* get(const char* p, const char* end, T* data, std::size_t count) {
-    const std::size_t bytes = sizeof(T) * count;
-    if (static_cast<std::size_t>(end - p) < bytes) {
-        throw AlgorithmFailure("the engine's result is truncated");
-    }
-    if (bytes) std::memcpy(data, p, bytes);
-    return p + bytes;
-}
 
 /// The C API of the dlopen()ed libgmsh.
 struct Gmsh {
@@ -268,13 +252,8 @@ public:
                 g.gmshFree(nodes_p);
             }
             g.gmshFinalize(&ierr);
-            const std::uint64_t np = pts.size() / 3, nt = tets.size() / 4, zero = 0;
-            put(out, &np, 1);
-            put(out, &nt, 1);
-            put(out, &zero, 1);
-            put(out, &zero, 1);
-            put(out, pts.data(), pts.size());
-            put(out, tets.data(), tets.size());
+            const std::uint64_t np = pts.size() / 3, nt = tets.size() / 4;
+            detail::write_engine_result(out, pts.data(), np, tets.data(), nt, nullptr, nullptr);
             return 0;
         };
         IsolatedRun run = run_isolated(
@@ -293,23 +272,8 @@ public:
             throw AlgorithmFailure("Gmsh HXT " + run.describe() +
                                    (tail.empty() ? std::string() : "; it said:\n" + tail));
         }
-        EngineResult r;
+        EngineResult r = detail::read_engine_result(run.data);
         r.log = run.log;
-        const char* p = run.data.data();
-        const char* end = p + run.data.size();
-        std::uint64_t np = 0, nt = 0, nm = 0, nn = 0;
-        p = get(p, end, &np, 1);
-        p = get(p, end, &nt, 1);
-        p = get(p, end, &nm, 1);
-        p = get(p, end, &nn, 1);
-        std::vector<double> coords(np * 3);
-        p = get(p, end, coords.data(), coords.size());
-        r.points.resize(np);
-        for (std::size_t i = 0; i < np; ++i) {
-            r.points[i] = Vec3(coords[3 * i], coords[3 * i + 1], coords[3 * i + 2]);
-        }
-        r.tets.resize(nt);
-        get(p, end, r.tets.data()->data(), nt * 4);
         return r;
     }
 };

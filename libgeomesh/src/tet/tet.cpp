@@ -7,11 +7,11 @@
 #include <cmath>
 #include <map>
 #include <numbers>
-#include <queue>
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
 
+#include "engine_common.h"
 #include "geomesh/core/error.h"
 #include "geomesh/core/predicates.h"
 
@@ -80,51 +80,6 @@ std::vector<FlatTriangle> flatten(const Model& model, const NodeNumbering& nodes
         }
     }
     return out;
-}
-
-/// h(v) = min(known h, min over neighbours u of h(u) + g |uv|) over the tet edges (Dijkstra
-/// from the surface nodes), capped by the volume spacing.
-std::vector<double> graded_target(const VolumeMesh& vm, const PlcInput& plc, double gradation) {
-    const std::size_t n = vm.points.size();
-    std::vector<double> h(n, kInf);
-    for (std::size_t i = 0; i < n; ++i) {
-        if (i < plc.point_spacing.size()) h[i] = plc.point_spacing[i];
-        if (plc.volume_spacing) h[i] = std::min(h[i], plc.volume_spacing(vm.points[i]));
-    }
-    std::vector<std::vector<int>> adj(n);
-    for (const auto& c : vm.tets) {
-        for (int a = 0; a < 4; ++a) {
-            for (int b = a + 1; b < 4; ++b) {
-                adj[static_cast<std::size_t>(c[static_cast<std::size_t>(a)])].push_back(
-                    c[static_cast<std::size_t>(b)]);
-                adj[static_cast<std::size_t>(c[static_cast<std::size_t>(b)])].push_back(
-                    c[static_cast<std::size_t>(a)]);
-            }
-        }
-    }
-    using Item = std::pair<double, int>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
-    for (std::size_t i = 0; i < n; ++i) {
-        if (std::isfinite(h[i])) queue.emplace(h[i], static_cast<int>(i));
-    }
-    while (!queue.empty()) {
-        const auto [hv, v] = queue.top();
-        queue.pop();
-        if (hv > h[static_cast<std::size_t>(v)]) continue;
-        for (int u : adj[static_cast<std::size_t>(v)]) {
-            const double cand = hv + gradation * (vm.points[static_cast<std::size_t>(v)] -
-                                                  vm.points[static_cast<std::size_t>(u)])
-                                                     .norm();
-            if (cand < h[static_cast<std::size_t>(u)]) {
-                h[static_cast<std::size_t>(u)] = cand;
-                queue.emplace(cand, u);
-            }
-        }
-    }
-    for (double& x : h) {
-        if (!std::isfinite(x)) x = 0.0;
-    }
-    return h;
 }
 
 double signed_volume6(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
@@ -881,7 +836,10 @@ TetReport tetrahedralize(Model& model,
     // The target spacing at every point, when the engine does not say: the surface nodes'
     // spacing graded over the mesh edges, capped by the volume spacing.
     if (target.size() != vm.points.size() && !plc.point_spacing.empty()) {
-        target = graded_target(vm, plc, run_params.gradation);
+        static_assert(sizeof(Vec3) == 3 * sizeof(double));
+        target = detail::graded_spacing(vm.points.data()->data(), vm.points.size(),
+                                        vm.tets.data()->data(), vm.tets.size(), plc,
+                                        run_params.gradation);
     }
     rep.seconds_label = seconds_since(t2);
     if (params.optimise) {

@@ -16,17 +16,15 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
-#include <queue>
 #include <sstream>
 
+#include "engine_common.h"
 #include "geomesh/core/error.h"
 #include "geomesh/tet.h"
 
 namespace geomesh {
 
 namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::string format_number(double v) {
     std::ostringstream s;
@@ -60,72 +58,6 @@ void fill_plc(tetgenio& io, const PlcInput& in) {
     }
 }
 
-double distance(const REAL* a, const REAL* b) {
-    const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
-    return std::sqrt(dx * dx + dy * dy + dz * dz);
-}
-
-/// Target spacing at every node of `mesh` (a tetgenio output with tets): the known values,
-/// then h(v) = min over u (h(u) + g * |uv|) along its edges (multi-source Dijkstra).
-std::vector<double> graded_spacing(const tetgenio& mesh, const PlcInput& in, double gradation) {
-    const auto n = static_cast<std::size_t>(mesh.numberofpoints);
-    std::vector<double> h(n, kInf);
-    for (std::size_t i = 0; i < n; ++i) {
-        if (i < in.point_spacing.size()) h[i] = in.point_spacing[i];
-        if (in.volume_spacing) {
-            const REAL* p = &mesh.pointlist[3 * i];
-            h[i] = std::min(h[i], in.volume_spacing(Vec3(p[0], p[1], p[2])));
-        }
-    }
-    // Adjacency over tet edges (compressed rows; duplicates are harmless).
-    std::vector<std::vector<int>> adj(n);
-    for (int t = 0; t < mesh.numberoftetrahedra; ++t) {
-        const int* c = &mesh.tetrahedronlist[4 * t];
-        for (int a = 0; a < 4; ++a) {
-            for (int b = a + 1; b < 4; ++b) {
-                adj[static_cast<std::size_t>(c[a])].push_back(c[b]);
-                adj[static_cast<std::size_t>(c[b])].push_back(c[a]);
-            }
-        }
-    }
-    using Item = std::pair<double, int>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
-    for (std::size_t i = 0; i < n; ++i) {
-        if (std::isfinite(h[i])) queue.emplace(h[i], static_cast<int>(i));
-    }
-    while (!queue.empty()) {
-        const auto [hv, v] = queue.top();
-        queue.pop();
-        if (hv > h[static_cast<std::size_t>(v)]) continue;
-        for (int u : adj[static_cast<std::size_t>(v)]) {
-            const double cand =
-                hv + gradation * distance(&mesh.pointlist[3 * v], &mesh.pointlist[3 * u]);
-            if (cand < h[static_cast<std::size_t>(u)]) {
-                h[static_cast<std::size_t>(u)] = cand;
-                queue.emplace(cand, u);
-            }
-        }
-    }
-    return h;
-}
-
-template <class T>
-void put(std::FILE* f, const T* data, std::size_t count) {
-    if (count && std::fwrite(data, sizeof(T), count, f) != count) {
-        throw std::runtime_error("cannot write the engine result");
-    }
-}
-
-template <class T>
-const char* get(const char* p, const char* end, T* data, std::size_t count) {
-    const std::size_t bytes = sizeof(T) * count;
-    if (static_cast<std::size_t>(end - p) < bytes) {
-        throw AlgorithmFailure("the engine's result is truncated");
-    }
-    if (bytes) std::memcpy(data, p, bytes);
-    return p + bytes;
-}
-
 class TetGenEngine : public TetEngine {
 public:
     std::string name() const override { return "tetgen"; }
@@ -155,13 +87,16 @@ public:
             if (sized) {
                 std::string s1 = switches(params, false, false) + "Q";
                 tetrahedralize(s1.data(), &plc, &pass1);
-                const std::vector<double> h = graded_spacing(pass1, in, params.gradation);
+                const std::vector<double> h = detail::graded_spacing(
+                    pass1.pointlist, static_cast<std::size_t>(pass1.numberofpoints),
+                    pass1.tetrahedronlist, static_cast<std::size_t>(pass1.numberoftetrahedra), in,
+                    params.gradation);
                 pass1.numberofpointmtrs = 1;
                 pass1.pointmtrlist = new REAL[h.size()];
                 plc.numberofpointmtrs = 1;
                 plc.pointmtrlist = new REAL[in.points.size()];
                 for (std::size_t i = 0; i < h.size(); ++i) {
-                    pass1.pointmtrlist[i] = std::isfinite(h[i]) ? h[i] : 0.0;
+                    pass1.pointmtrlist[i] = h[i];
                     if (i < in.points.size()) plc.pointmtrlist[i] = pass1.pointmtrlist[i];
                 }
                 bgm = &pass1;
@@ -176,14 +111,9 @@ public:
                 std::fprintf(stderr, "unexpected %d corners\n", result.numberofcorners);
                 return 101;
             }
-            put(out, &np, 1);
-            put(out, &nt, 1);
-            put(out, &nm, 1);
-            put(out, &nn, 1);
-            put(out, result.pointlist, np * 3);
-            put(out, result.tetrahedronlist, nt * 4);
-            if (nn) put(out, result.neighborlist, nt * 4);
-            if (nm) put(out, result.pointmtrlist, np);
+            detail::write_engine_result(out, result.pointlist, np, result.tetrahedronlist, nt,
+                                        nn ? result.neighborlist : nullptr,
+                                        nm ? result.pointmtrlist : nullptr);
             return 0;
         };
         IsolatedRun run = run_isolated(job, params.timeout_s);
@@ -218,31 +148,8 @@ public:
             throw AlgorithmFailure("TetGen (-" + final_switches + ") " + why +
                                    (tail.empty() ? std::string() : "; it said:\n" + tail));
         }
-        EngineResult r;
+        EngineResult r = detail::read_engine_result(run.data);
         r.log = run.log;
-        const char* p = run.data.data();
-        const char* end = p + run.data.size();
-        std::uint64_t np = 0, nt = 0, nm = 0, nn = 0;
-        p = get(p, end, &np, 1);
-        p = get(p, end, &nt, 1);
-        p = get(p, end, &nm, 1);
-        p = get(p, end, &nn, 1);
-        std::vector<double> coords(np * 3);
-        p = get(p, end, coords.data(), coords.size());
-        r.points.resize(np);
-        for (std::size_t i = 0; i < np; ++i)
-            r.points[i] = Vec3(coords[3 * i], coords[3 * i + 1], coords[3 * i + 2]);
-        r.tets.resize(nt);
-        p = get(p, end, r.tets.data()->data(), nt * 4);
-        if (nn) {
-            r.neighbours.resize(nt);
-            p = get(p, end, r.neighbours.data()->data(), nt * 4);
-        }
-        if (nm) {
-            r.point_spacing.resize(np);
-            p = get(p, end, r.point_spacing.data(), np);
-        }
-        static_assert(sizeof(std::array<int, 4>) == 4 * sizeof(int));
         return r;
     }
 };
