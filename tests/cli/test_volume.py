@@ -94,6 +94,11 @@ def check_volume(name, engine, surf, regions):
     vol = path(f"{name}_{engine}_volume.inp")
     rep = path(f"{name}_{engine}_tet.json")
     rc, _, err = run("gm-tet", surf, "--engine", engine, "-o", vol, "--report", rep, "-q")
+    if rc != 0 and "not available in a sanitizer build" in err:
+        global skipped
+        skipped += 1
+        print(f"SKIP {key}: {err.strip()}")
+        return
     check(f"{key} gm-tet runs", rc == 0, err[-800:])
     if rc != 0:
         return

@@ -155,6 +155,9 @@ TEST(Tetrahedralize, layered_box_keeps_the_surface_and_labels_the_regions) {
 }
 
 TEST(Tetrahedralize, hxt_engine_keeps_the_surface_and_labels_the_regions) {
+#ifdef __SANITIZE_ADDRESS__
+    GTEST_SKIP() << "AddressSanitizer cannot dlopen Gmsh with RTLD_DEEPBIND";
+#endif
     Model model = layered_box();
     TetParams params;
     params.engine = "hxt";

@@ -113,6 +113,14 @@ public:
     std::string name() const override { return "hxt"; }
 
     EngineResult run(const PlcInput& in, const TetParams& params) const override {
+#ifdef __SANITIZE_ADDRESS__
+        // AddressSanitizer refuses dlopen(RTLD_DEEPBIND) (google/sanitizers#611).
+        (void)in;
+        (void)params;
+        throw AlgorithmFailure(
+            "the hxt engine is not available in a sanitizer build (AddressSanitizer cannot load "
+            "Gmsh with RTLD_DEEPBIND)");
+#endif
         if (in.volumes.empty() || in.triangle_patch.size() != in.triangles.size()) {
             throw InvalidInput(
                 "the hxt engine meshes region by region: the model needs regions (patch sides); "
