@@ -4,3 +4,7 @@
 add_executable(bench_cgal_remesh EXCLUDE_FROM_ALL cgal_remesh.cpp)
 target_link_libraries(bench_cgal_remesh PRIVATE geomesh::geomesh CGAL::CGAL CLI11::CLI11
   nlohmann_json::nlohmann_json geomesh_warnings geomesh_sanitize)
+# The peer of gm-intersect (bench/intersect.sh): pairwise CGAL corefinement with Epeck.
+add_executable(bench_cgal_corefine EXCLUDE_FROM_ALL cgal_corefine.cpp)
+target_link_libraries(bench_cgal_corefine PRIVATE geomesh::geomesh CGAL::CGAL CLI11::CLI11
+  nlohmann_json::nlohmann_json geomesh_warnings geomesh_sanitize)

@@ -6,7 +6,8 @@ INPUTS := layered/horizons.ts layered/fault.ts
 
 all: $(OUT)/.dir $(OUT)/layered.inp $(OUT)/layered.vtu $(OUT)/layered.msh $(OUT)/layered_quality.json \
      $(OUT)/layered_150m.vtu $(OUT)/layered_150m_quality.json \
-     $(OUT)/box_tet.inp $(OUT)/box_tet.vtu $(OUT)/box_tet.msh
+     $(OUT)/box_tet.inp $(OUT)/box_tet.vtu $(OUT)/box_tet.msh \
+     $(OUT)/layered_tet.vtu
 
 # 1. Separate surfaces -> one model file (names, kinds, ids kept; repairs reported).
 $(OUT)/layered.inp: $(INPUTS) | $(OUT)/.dir
@@ -36,6 +37,16 @@ $(OUT)/box_tet.inp: $(OUT)/box_150m.inp box/materials.json
 	$(BIN)/gm-tet $< --materials box/materials.json -o $@ --report $(OUT)/box_tet.json -q
 $(OUT)/box_tet.vtu $(OUT)/box_tet.msh: $(OUT)/box_150m.inp
 	$(BIN)/gm-tet $< -o $@ -q
+
+# 6. The whole chain from the separate surfaces: intersect them inside a box (curves shared,
+#    outside removed, regions found and named), remesh the conforming model, fill it.
+$(OUT)/layered_box.inp: $(INPUTS) | $(OUT)/.dir
+	$(BIN)/gm-intersect $^ --box 100,100,-1900,3900,2900,-600 --spacing 150 -o $@ \
+	  --report $(OUT)/layered_box_intersect.json -q
+$(OUT)/layered_box_150m.inp: $(OUT)/layered_box.inp
+	$(BIN)/gm-remesh $< --spacing 150 -o $@ -q
+$(OUT)/layered_tet.vtu: $(OUT)/layered_box_150m.inp
+	$(BIN)/gm-tet $< -o $@ --report $(OUT)/layered_tet.json -q
 
 .PHONY: all
 

@@ -27,6 +27,9 @@ add_library(geomesh
   src/tet/tetgen_engine.cpp
   src/tet/hxt_engine.cpp
   src/tet/optimise.cpp
+  src/intersect/corefine.cpp
+  src/intersect/intersect.cpp
+  src/intersect/regions.cpp
 )
 add_library(geomesh::geomesh ALIAS geomesh)
 target_include_directories(geomesh

@@ -14,6 +14,7 @@ add_executable(geomesh_tests
   unit/remesh_test.cpp
   unit/tet_test.cpp
   unit/tet_optimise_test.cpp
+  unit/intersect_test.cpp
 )
 target_link_libraries(geomesh_tests PRIVATE geomesh::geomesh GTest::gtest_main geomesh_warnings
   geomesh_sanitize)
@@ -32,3 +33,7 @@ add_test(NAME volume_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_volume.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(volume_pipeline PROPERTIES LABELS cli TIMEOUT 1200)
+add_test(NAME intersect_pipeline
+  COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_intersect.py
+          --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(intersect_pipeline PROPERTIES LABELS cli TIMEOUT 900)

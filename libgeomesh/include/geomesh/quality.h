@@ -103,6 +103,13 @@ std::size_t count_self_intersections(const Model& model,
                                      std::size_t* within_surfaces = nullptr,
                                      std::vector<std::size_t>* per_surface = nullptr);
 
+/// Whether two non-degenerate triangles meet anywhere other than in the nodes they share (node
+/// ids decide what is shared), exactly.
+bool triangles_meet(const std::array<Vec3, 3>& a,
+                    const std::array<int, 3>& a_nodes,
+                    const std::array<Vec3, 3>& b,
+                    const std::array<int, 3>& b_nodes);
+
 nlohmann::json to_json(const Distribution& d);
 nlohmann::json to_json(const QualityReport& r);
 

@@ -106,6 +106,20 @@ bool faces_intersect(const FaceRecord& a, const FaceRecord& b) {
 
 }  // namespace
 
+bool triangles_meet(const std::array<Vec3, 3>& a,
+                    const std::array<int, 3>& a_nodes,
+                    const std::array<Vec3, 3>& b,
+                    const std::array<int, 3>& b_nodes) {
+    FaceRecord ra, rb;
+    for (int i = 0; i < 3; ++i) {
+        ra.p[i] = to_point(a[i]);
+        rb.p[i] = to_point(b[i]);
+        ra.node[i] = static_cast<std::uint32_t>(a_nodes[i]);
+        rb.node[i] = static_cast<std::uint32_t>(b_nodes[i]);
+    }
+    return faces_intersect(ra, rb);
+}
+
 std::size_t count_self_intersections(const Model& model,
                                      std::vector<std::array<std::size_t, 4>>* examples,
                                      std::size_t max_examples,

@@ -1,0 +1,118 @@
+#pragma once
+/// \file intersect.h
+/// Surface intersection, domain bounding and region identification (paper sec. 3.1-3.3,
+/// Algorithm 1). Separately made surfaces that cross or touch each other without sharing nodes
+/// become one conforming non-manifold model: surfaces are inserted one at a time (faults first),
+/// each refined exactly along its intersections with the ones before it (CGAL corefinement with
+/// exact constructions); the intersection curves become shared edges of the link layer. A box or
+/// a vertically extruded polygon bounds the domain: its faces are triangulated at a spacing and
+/// inserted like any other surface, and every piece of the other surfaces outside it is removed.
+/// The curves split the surfaces into patches; the regions are the connected volumes between
+/// patch sides, found by sorting the faces around every shared edge with exact predicates.
+
+#include <array>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "geomesh/core/model.h"
+#include "geomesh/params.h"
+
+namespace geomesh {
+
+struct IntersectParams {
+    std::string box;      ///< "XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX": the domain is this box
+    std::string polygon;  ///< file of a simple polygon in the horizontal plane (x y [z] lines;
+                          ///< Irap/RMS .pol with its 999 terminator), extruded from bottom to top
+    double top = 0.0;     ///< with `polygon`: the two z levels of the extrusion (either order)
+    double bottom = 0.0;
+    double spacing = 0.0;  ///< > 0: edge length of the bounding faces; 0 = the median edge length
+                           ///< of the input surfaces
+    std::string order;     ///< comma-separated surface names inserted first, in this order; the
+                           ///< others follow: faults, then the rest, bounding faces last
+    bool repair_self_intersections = false;  ///< resolve a surface's own self-intersections
+                                             ///< (CGAL autorefine) instead of refusing it
+    bool allow_outside = false;   ///< drop surfaces wholly outside the domain instead of refusing
+    double snap_tolerance = 0.0;  ///< >= 0: a vertex closer than this to another surface becomes a
+                                  ///< vertex of both before the exact intersection; 0 = 1e-7 of
+                                  ///< the model's bounding diagonal. Never more than a quarter
+                                  ///< of the vertex's shortest edge.
+    bool cleanup = true;          ///< remove the slivers and tiny edges the intersection leaves
+    double sliver_angle_deg = 5.0;  ///< (0,30): cleanup works on triangles below this angle
+    double tiny_edge_rel = 0.02;    ///< (0,0.5): and on edges shorter than this fraction of the
+                                    ///< surface's median edge length
+    /// Region names by automatic name or id ("between_h1_and_h2" or "3" -> "reservoir"); JSON
+    /// key "region_names".
+    std::map<std::string, std::string> region_names;
+};
+
+void validate(const IntersectParams& params);
+const std::vector<ParamField<IntersectParams>>& intersect_fields();
+nlohmann::ordered_json to_json(const IntersectParams& p);
+/// \throws InvalidInput for an unknown key or a wrong type.
+void intersect_from_json(IntersectParams& p, const nlohmann::json& j);
+
+/// The domain of interest.
+struct Domain {
+    enum class Kind { none, box, polygon } kind = Kind::none;
+    Vec3 lo{0, 0, 0}, hi{0, 0, 0};               ///< the box; for a polygon its bounding box
+    std::vector<std::array<double, 2>> polygon;  ///< counter-clockwise seen from +z, not closed
+};
+
+/// The domain named by the parameters (reads the polygon file). \throws InvalidInput for a
+/// malformed box, an unreadable polygon file, a polygon that is not simple (the crossing edges
+/// are named) or an empty extrusion.
+Domain make_domain(const IntersectParams& params);
+
+/// Reads a polygon file (x y [z] per line; '#' comments; a line "999 999 999" ends it).
+std::vector<std::array<double, 2>> read_polygon(const std::string& path);
+
+/// The bounding faces of a domain, triangulated at `spacing`, normals pointing into the domain
+/// (surfaces "domain_xmin" .. "domain_zmax" for a box; "domain_wall_<i>", "domain_zmin",
+/// "domain_zmax" for a polygon), as a model of their own (not yet intersected).
+Model bounding_surfaces(const Domain& domain, double spacing);
+
+/// What intersect() found and did.
+struct IntersectReport {
+    std::size_t input_surfaces = 0, input_triangles = 0;
+    std::size_t output_triangles = 0;
+    std::size_t pairs_overlapping = 0, pairs_intersecting = 0;
+    double snap_tolerance = 0.0;        ///< used [model units]
+    std::size_t snapped_vertices = 0;   ///< vertices made common to two surfaces by snapping
+    std::size_t covered_triangles = 0;  ///< dropped: lying exactly on an earlier surface
+    std::size_t removed_outside = 0;    ///< triangles outside the domain, removed
+    std::size_t curves = 0;             ///< curves of the link layer (between branch points)
+    std::size_t curve_edges = 0;        ///< shared edges
+    std::size_t non_manifold_edges = 0;
+    std::size_t open_edges = 0;  ///< edges with one face left in the domain (fault tips)
+    std::size_t self_intersecting_pairs = 0;  ///< of the result (exact; 0 expected)
+    std::size_t collapses = 0, flips = 0;     ///< cleanup
+    double min_angle_deg = 0.0;               ///< smallest triangle angle of the result
+    std::vector<std::string> insertion_order;
+    std::vector<std::string> dropped_surfaces;  ///< wholly outside the domain (allow_outside)
+    std::vector<std::string> warnings;
+    double seconds_corefine = 0.0, seconds_regions = 0.0, seconds_total = 0.0;
+};
+nlohmann::ordered_json to_json(const IntersectReport& r, const Model& model);
+
+using IntersectProgress = std::function<void(const std::string&)>;
+
+/// Intersects the surfaces of `model` with each other and with the domain's bounding faces,
+/// removes what lies outside the domain, and rebuilds the model's patches and regions (the
+/// input's patches and regions are replaced). Surfaces of kind `boundary` in the input bound
+/// the domain too (normals into it). \throws InvalidInput naming the surface (and triangle) for
+/// a degenerate triangle, a self-intersecting surface (unless repair_self_intersections), a
+/// surface wholly outside the domain (unless allow_outside) or nothing inside it.
+IntersectReport intersect(Model& model,
+                          const IntersectParams& params,
+                          const IntersectProgress& progress = {});
+
+/// Region identification alone, on a conforming model (every crossing already a shared curve):
+/// recomputes the patches (connected pieces of each surface between shared edges) and the
+/// regions (connected volumes between patch sides; id 0 is the universe). Names regions after
+/// the horizons above and below them (or `names`).
+void identify_regions(Model& model, const std::map<std::string, std::string>& names = {});
+
+}  // namespace geomesh

@@ -1,0 +1,201 @@
+#!/usr/bin/env python3
+"""gm-intersect tests (issue: gm-intersect): the RING models A2 and A4 taken apart into separate,
+re-triangulated surfaces (tests/cli/make_apart.py) and put back together with their bounding box;
+the result is checked from the written .inp independently of gm-intersect's report (no open
+edge inside the domain except A4's fault tip, no node outside the box, region count of the
+model's REGION list, every region closed), and by gm-quality (no self-intersection). Then bad
+input: a self-intersecting surface, inconsistent orientation, an empty intersection with the
+domain, a polygon that is not simple, a malformed box: a clear message naming the surface or file,
+a non-zero exit code, no output file.
+
+Run by CTest with Debian's /usr/bin/python3 (numpy)."""
+import argparse
+import collections
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--bin", required=True)
+ap.add_argument("--source", required=True)
+ap.add_argument("--keep", action="store_true")
+args = ap.parse_args()
+BIN = args.bin
+DATA = os.environ.get("GEOMESH_SHARED_DATA", os.path.join(args.source, "..", "shared", "data"))
+RING = os.path.join(DATA, "ringmesh-models")
+tmp = tempfile.mkdtemp(prefix="geomesh_intersect_")
+passed = failed = skipped = 0
+
+
+def run(tool, *argv, timeout=900):
+    p = subprocess.run([os.path.join(BIN, tool), *argv], capture_output=True, timeout=timeout)
+    return p.returncode, p.stdout.decode(errors="replace"), p.stderr.decode(errors="replace")
+
+
+def check(name, cond, detail=""):
+    global passed, failed
+    if cond:
+        passed += 1
+    else:
+        failed += 1
+        print(f"FAIL {name}: {detail}")
+
+
+def path(name):
+    return os.path.join(tmp, name)
+
+
+def read_inp_surface(p):
+    """Nodes and S3 triangles (by surface ELSET) of a geomesh surface .inp."""
+    nodes, tris, mode, surf = {}, collections.defaultdict(list), None, None
+    for line in open(p):
+        line = line.strip()
+        if not line or line.startswith("**"):
+            continue
+        if line.startswith("*"):
+            kw = line.upper()
+            if kw.startswith("*NODE"):
+                mode = "node"
+            elif kw.startswith("*ELEMENT"):
+                mode = "elem"
+                surf = [t.split("=")[1] for t in line.split(",") if "ELSET=" in t.upper()][0]
+            else:
+                mode = None
+            continue
+        v = [t.strip() for t in line.split(",")]
+        if mode == "node":
+            nodes[int(v[0])] = tuple(float(x) for x in v[1:4])
+        elif mode == "elem":
+            tris[surf].append(tuple(int(x) for x in v[1:4]))
+    return nodes, tris
+
+
+def reassemble(model, expected_open_surfaces):
+    name = os.path.basename(model).split(".")[0]
+    out = path(name + "_apart")
+    rc = subprocess.run(["/usr/bin/python3", os.path.join(args.source, "tests", "cli", "make_apart.py"),
+                         model, out, "--gm-convert", os.path.join(BIN, "gm-convert")],
+                        capture_output=True).returncode
+    check(f"{name} taken apart", rc == 0)
+    if rc != 0:
+        return
+    expected = json.load(open(os.path.join(out, "expected.json")))
+    box = open(os.path.join(out, "box.txt")).read().strip()
+    inputs = sorted(os.path.join(out, f) for f in os.listdir(out) if f.endswith(".obj"))
+    res = path(name + "_together.inp")
+    rep = path(name + "_together.json")
+    rc, _, err = run("gm-intersect", *inputs, "--box", box, "--spacing", "400", "-o", res,
+                     "--report", rep)
+    check(f"{name} gm-intersect exit 0", rc == 0, err[-800:])
+    if rc != 0:
+        return
+    r = json.load(open(rep))
+    check(f"{name} regions as in the REGION list", len(r["regions"]) == expected["regions"],
+          f'{len(r["regions"])} != {expected["regions"]}')
+    check(f"{name} reported: no self-intersection", r["self_intersecting_pairs"] == 0,
+          r["self_intersecting_pairs"])
+    check(f"{name} curves found", r["curves"] > 0)
+    # Independent checks on the file.
+    nodes, tris = read_inp_surface(res)
+    lo = [float(x) for x in box.split(",")[:3]]
+    hi = [float(x) for x in box.split(",")[3:]]
+    outside = [p for p in nodes.values() if any(p[k] < lo[k] or p[k] > hi[k] for k in range(3))]
+    check(f"{name} no node outside the box", not outside, outside[:3])
+    fan = collections.Counter()
+    owner = collections.defaultdict(set)
+    for s, ts in tris.items():
+        for t in ts:
+            for a, b in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0])):
+                e = (min(a, b), max(a, b))
+                fan[e] += 1
+                owner[e].add(s)
+    open_edges = [e for e, n in fan.items() if n == 1]
+    open_surfaces = set().union(*[owner[e] for e in open_edges]) if open_edges else set()
+    check(f"{name} open edges only at the fault tips {expected_open_surfaces}",
+          open_surfaces <= set(expected_open_surfaces), sorted(open_surfaces))
+    if not expected_open_surfaces:
+        check(f"{name} no open edge", not open_edges, len(open_edges))
+    check(f"{name} curves shared by three or more faces",
+          sum(1 for n in fan.values() if n > 2) > 100)
+    rc, qout, err = run("gm-quality", res)
+    check(f"{name} gm-quality reads it", rc == 0, err[-300:])
+    if rc == 0:
+        q = json.loads(qout)
+        check(f"{name} gm-quality: no self-intersection", q["self_intersecting_pairs"] == 0,
+              q["self_intersecting_pairs"])
+        check(f"{name} gm-quality: regions read back", q["regions"] == expected["regions"],
+              q["regions"])
+    # Deterministic.
+    res2 = path(name + "_together2.inp")
+    rc, _, _ = run("gm-intersect", *inputs, "--box", box, "--spacing", "400", "-o", res2, "-q")
+    check(f"{name} deterministic", rc == 0 and open(res).read() == open(res2).read())
+    print(f"{name}: {len(r['regions'])} regions, {r['curves']} curves, {len(open_edges)} open edges, "
+          f"{r['output_triangles']} triangles, {r['seconds_total']:.1f} s")
+
+
+def write(name, text):
+    with open(path(name), "w") as f:
+        f.write(text)
+    return path(name)
+
+
+def expect_refused(label, argv, words, code=3):
+    out = path(label + ".inp")
+    rc, _, err = run("gm-intersect", *argv, "-o", out)
+    check(f"{label}: exit {code}", rc == code, f"rc={rc} {err[-300:]}")
+    for w in words:
+        check(f"{label}: message names '{w}'", w in err, err[-300:])
+    check(f"{label}: no output", not os.path.exists(out))
+    check(f"{label}: no temp file", not [f for f in os.listdir(tmp) if f.startswith(label + ".inp")])
+
+
+def bad_input():
+    sheet = "v 0 0 0.5\nv 1 0 0.5\nv 1 1 0.5\nv 0 1 0.5\nf 1 2 3\nf 1 3 4\n"
+    good = write("good.obj", "# geomesh surface id=0 kind=horizon name=good\ng good\n" + sheet)
+    # Two triangles of one surface crossing each other.
+    crossing = write("crossing.obj", "# geomesh surface id=0 kind=horizon name=crossing\ng crossing\n"
+                     "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0.2 0.2 -1\nv 0.3 0.2 1\nv 0.2 0.3 1\n"
+                     "f 1 2 3\nf 4 5 6\n")
+    expect_refused("selfint", [crossing, "--box", "-1,-1,-1,2,2,2"], ["'crossing' intersects itself"])
+    flipped = write("flipped.obj", "# geomesh surface id=0 kind=horizon name=flipped\ng flipped\n"
+                    "v 0 0 0.5\nv 1 0 0.5\nv 1 1 0.5\nv 0 1 0.5\nf 1 2 3\nf 1 4 3\n")
+    expect_refused("orientation", [flipped, "--box", "0,0,0,1,1,1"], ["inconsistent orientation", "flipped"])
+    expect_refused("empty", [good, "--box", "5,5,5,6,6,6"], ["no input surface reaches into the domain"])
+    bowtie = write("bowtie.pol", "0 0\n1 1\n1 0\n0 1\n")
+    expect_refused("bowtie", [good, "--polygon", bowtie, "--top", "1", "--bottom", "0"],
+                   ["not simple", "bowtie.pol"], code=2)
+    expect_refused("badbox", [good, "--box", "0,0,0,1,1"], ["six numbers"], code=2)
+    expect_refused("flatbox", [good, "--box", "0,0,1,1,1,1"], ["below maximum Z"], code=2)
+    expect_refused("nopoly", [good, "--polygon", path("missing.pol"), "--top", "1", "--bottom", "0"],
+                   ["missing.pol"], code=2)
+    expect_refused("badorder", [good, "--box", "0,0,0,1,1,1", "--order", "nosuch"], ["nosuch"])
+    expect_refused("badsnap", [good, "--box", "0,0,0,1,1,1", "--snap-tolerance", "-1"], ["snap_tolerance"],
+                   code=2)
+    # A good run for contrast: two regions in the unit box.
+    out = path("good_out.inp")
+    rc, _, err = run("gm-intersect", good, "--box", "0,0,0,1,1,1", "--spacing", "0.25", "-o", out,
+                     "--report", path("good.json"))
+    check("good: exit 0", rc == 0, err[-300:])
+    if rc == 0:
+        r = json.load(open(path("good.json")))
+        check("good: universe + 2 regions", len(r["regions"]) == 3, len(r["regions"]))
+        check("good: regions named after the horizon",
+              sorted(x["name"] for x in r["regions"]) == ["above_good", "below_good", "universe"],
+              [x["name"] for x in r["regions"]])
+
+
+bad_input()
+if os.path.isdir(RING):
+    reassemble(os.path.join(RING, "modelA2.ml"), [])
+    reassemble(os.path.join(RING, "modelA4.ml"), ["F1fault"])
+else:
+    skipped += 1
+    print(f"SKIP RING reassembly: {RING} is absent")
+
+print(f"test_intersect: {passed} passed, {failed} failed, {skipped} skipped")
+if not args.keep:
+    shutil.rmtree(tmp, ignore_errors=True)
+sys.exit(1 if failed else 0)
