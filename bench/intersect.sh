@@ -152,7 +152,7 @@ bench_case() {
   if ! have_gm; then
     echo "| $label | gm-intersect: not built | | | | | | | | | |"
   elif timed "$id.gm" "$bin/gm-intersect" "$@" --box "$box" --spacing "$spacing" \
-      -o "$tmp/$id.gm.inp" --report "$tmp/$id.gm.json" -q; then
+      "${gm_extra[@]}" -o "$tmp/$id.gm.inp" --report "$tmp/$id.gm.json" -q; then
     row "$label" "gm-intersect" "$id.gm" "$id.cgal"
   else
     echo "| $label | gm-intersect | failed (exit $?): $(tail -n 1 "$tmp/$id.gm.err") | | | | | | | | |"
@@ -221,9 +221,13 @@ echo "(500 m inside the footprint, cutting the faults' top and bottom); box face
 echo "$sheets_spacing."
 echo
 header
+gm_extra=()
 if [[ -n $cfm_box ]]; then
+  # Two CFM faults intersect themselves in the data, and the box leaves some faults outside.
+  gm_extra=(--repair-self-intersections true --allow-outside true)
   bench_case cfm "CFM ${#cfm[@]} faults (native .ts)" "$cfm_box" "$cfm_spacing" "${cfm[@]}"
 fi
+gm_extra=()
 # The scaling sizes, smallest first, then the main case (its rows are the last of the scaling).
 sizes=$(printf '%s\n' $scaling "$sheets_triangles" | sort -n -u)
 for tri in $sizes; do

@@ -30,6 +30,7 @@ add_library(geomesh
   src/intersect/corefine.cpp
   src/intersect/intersect.cpp
   src/intersect/regions.cpp
+  src/intersect/snap.cpp
 )
 add_library(geomesh::geomesh ALIAS geomesh)
 target_include_directories(geomesh

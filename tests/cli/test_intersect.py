@@ -73,6 +73,21 @@ def read_inp_surface(p):
     return nodes, tris
 
 
+def open_edges_of(inp):
+    """Edges with one face in the whole model, and the surfaces holding them."""
+    _, tris = read_inp_surface(inp)
+    fan = collections.Counter()
+    owner = collections.defaultdict(set)
+    for s, ts in tris.items():
+        for t in ts:
+            for a, b in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0])):
+                e = (min(a, b), max(a, b))
+                fan[e] += 1
+                owner[e].add(s)
+    edges = [e for e, n in fan.items() if n == 1]
+    return edges, set().union(*[owner[e] for e in edges]) if edges else set()
+
+
 def reassemble(model, expected_open_surfaces):
     name = os.path.basename(model).split(".")[0]
     out = path(name + "_apart")
@@ -187,6 +202,57 @@ def bad_input():
               [x["name"] for x in r["regions"]])
 
 
+def cfm():
+    """The 77 crossing SCEC CFM faults bounded by a box that cuts most of them."""
+    native = os.path.join(DATA, "scec-cfm7-wtra", "native")
+    files = sorted(os.path.join(native, f) for f in os.listdir(native) if f.endswith(".ts"))
+    rep = path("cfm.json")
+    rc, _, err = run("gm-intersect", *files, "--box", "166000,3744000,-20000,456500,3850000,0",
+                     "--spacing", "2000", "--repair-self-intersections", "true", "-o", path("cfm.inp"),
+                     "--report", rep)
+    check("cfm: exit 0", rc == 0, err[-500:])
+    if rc != 0:
+        return
+    r = json.load(open(rep))
+    check("cfm: all 77 faults kept", sum(1 for s in r["surfaces"] if s["kind"] != "boundary") == 77,
+          [s["kind"] for s in r["surfaces"]][:5])
+    check("cfm: no self-intersection", r["self_intersecting_pairs"] == 0, r["self_intersecting_pairs"])
+    check("cfm: curves found", r["curves"] > 500, r["curves"])
+    check("cfm: parts outside the box removed", r["removed_outside_triangles"] > 0)
+    rc, qout, _ = run("gm-quality", path("cfm.inp"))
+    check("cfm: gm-quality finds no self-intersection",
+          rc == 0 and json.loads(qout)["self_intersecting_pairs"] == 0)
+    print(f"cfm: {r['curves']} curves, {r['non_manifold_edges']} non-manifold edges, "
+          f"{r['output_triangles']} triangles, {r['seconds_total']:.1f} s")
+
+
+def drogon():
+    """Drogon's four horizon grids and fault F5 in the field outline, extruded vertically."""
+    d = os.path.join(DATA, "equinor-drogon")
+    grids = sorted(os.path.join(d, "surfaces", "drogon", "1", f)
+                   for f in os.listdir(os.path.join(d, "surfaces", "drogon", "1")) if f.endswith(".gri"))
+    rep = path("drogon.json")
+    rc, _, err = run("gm-intersect", *grids, os.path.join(d, "surfaces", "drogon", "3", "F5.ts"),
+                     "--polygon", os.path.join(d, "polygons", "drogon", "1", "outline.pol"),
+                     "--top", "1500", "--bottom", "2100", "--spacing", "200", "-o", path("drogon.inp"),
+                     "--report", rep)
+    check("drogon: exit 0", rc == 0, err[-500:])
+    if rc != 0:
+        return
+    r = json.load(open(rep))
+    names = [x["name"] for x in r["regions"]]
+    # Depth positive down: the layers from the top of the box to its bottom.
+    for layer in ["above_01_topvolantis", "between_01_topvolantis_and_02_toptherys",
+                  "between_02_toptherys_and_03_topvolon", "between_03_topvolon_and_04_basevolantis",
+                  "below_04_basevolantis"]:
+        check(f"drogon: layer region {layer}", layer in names, names[:8])
+    check("drogon: no self-intersection", r["self_intersecting_pairs"] == 0, r["self_intersecting_pairs"])
+    _, open_surfaces = open_edges_of(path("drogon.inp"))
+    check("drogon: open edges only at the tips of F5", open_surfaces <= {"F5"}, sorted(open_surfaces))
+    print(f"drogon: {len(names)} regions (the five layers and pinch-out lenses where horizons touch), "
+          f"{r['open_edges']} open edges (F5's tips), {r['seconds_total']:.1f} s")
+
+
 bad_input()
 if os.path.isdir(RING):
     reassemble(os.path.join(RING, "modelA2.ml"), [])
@@ -194,6 +260,13 @@ if os.path.isdir(RING):
 else:
     skipped += 1
     print(f"SKIP RING reassembly: {RING} is absent")
+
+for name, fn, folder in [("cfm", cfm, "scec-cfm7-wtra"), ("drogon", drogon, "equinor-drogon")]:
+    if os.path.isdir(os.path.join(DATA, folder)):
+        fn()
+    else:
+        skipped += 1
+        print(f"SKIP {name}: {os.path.join(DATA, folder)} is absent")
 
 print(f"test_intersect: {passed} passed, {failed} failed, {skipped} skipped")
 if not args.keep:

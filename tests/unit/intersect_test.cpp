@@ -137,9 +137,8 @@ TEST(IntersectTest, shallow_crossing_angle) {
     EXPECT_EQ(regions_without_universe(m), 4);
 }
 
-// KNOWN FAILING (disabled until fixed, see the issue notes): the result keeps 7 self-intersecting
 // pairs where the overlap's border meets the box.
-TEST(IntersectTest, DISABLED_coplanar_overlap_keeps_one_copy) {
+TEST(IntersectTest, coplanar_overlap_keeps_one_copy) {
     RawModel raw;
     add_sheet(raw, "a", SurfaceKind::horizon, 8, horizontal(-0.2, 0.7, -0.2, 1.2, 0.5));
     add_sheet(raw, "b", SurfaceKind::horizon, 11, horizontal(0.3, 1.2, -0.2, 1.2, 0.5));
@@ -162,9 +161,8 @@ TEST(IntersectTest, surface_ending_exactly_on_another) {
     EXPECT_EQ(regions_without_universe(m), 3);
 }
 
-// KNOWN FAILING (disabled until fixed, see the issue notes): 191 self-intersecting pairs and 3
 // regions instead of 6 (faces coplanar along the common line).
-TEST(IntersectTest, DISABLED_three_surfaces_through_one_line) {
+TEST(IntersectTest, three_surfaces_through_one_line) {
     RawModel raw;
     for (int k = 0; k < 3; ++k) {
         const double a = k * M_PI / 3.0;
@@ -181,9 +179,8 @@ TEST(IntersectTest, DISABLED_three_surfaces_through_one_line) {
     EXPECT_GT(r.non_manifold_edges, 0u);
 }
 
-// KNOWN FAILING (disabled until fixed, see the issue notes): surfaces 1e-9 apart make CGAL report a
 // self-intersection after snapping.
-TEST(IntersectTest, DISABLED_nearly_parallel_surfaces) {
+TEST(IntersectTest, nearly_parallel_surfaces) {
     RawModel raw;
     add_sheet(raw, "a", SurfaceKind::horizon, 8, horizontal(-0.1, 1.1, -0.1, 1.1, 0.5));
     add_sheet(raw, "b", SurfaceKind::horizon, 9, horizontal(-0.1, 1.1, -0.1, 1.1, 0.5 + 1e-9));
@@ -213,7 +210,7 @@ TEST(IntersectTest, polygon_domain) {
     const IntersectReport r = intersect(m, p);
     expect_conforming(m, r);
     EXPECT_EQ(regions_without_universe(m), 2);
-    EXPECT_GE(m.find_surface("domain_wall_4"), 0);
+    EXPECT_GE(m.find_surface("domain_walls"), 0);
     EXPECT_GE(m.find_surface("domain_zmax"), 0);
     // Below and above the horizon: with z up, the region under it is "below_h".
     bool below = false, above = false;

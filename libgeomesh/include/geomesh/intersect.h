@@ -70,7 +70,7 @@ Domain make_domain(const IntersectParams& params);
 std::vector<std::array<double, 2>> read_polygon(const std::string& path);
 
 /// The bounding faces of a domain, triangulated at `spacing`, normals pointing into the domain
-/// (surfaces "domain_xmin" .. "domain_zmax" for a box; "domain_wall_<i>", "domain_zmin",
+/// (surfaces "domain_xmin" .. "domain_zmax" for a box; "domain_walls", "domain_zmin",
 /// "domain_zmax" for a polygon), as a model of their own (not yet intersected).
 Model bounding_surfaces(const Domain& domain, double spacing);
 
@@ -88,8 +88,9 @@ struct IntersectReport {
     std::size_t non_manifold_edges = 0;
     std::size_t open_edges = 0;  ///< edges with one face left in the domain (fault tips)
     std::size_t self_intersecting_pairs = 0;  ///< of the result (exact; 0 expected)
-    std::size_t collapses = 0, flips = 0;     ///< cleanup
-    double min_angle_deg = 0.0;               ///< smallest triangle angle of the result
+    std::size_t micro_collapses = 0;  ///< edges shorter than 1% of the snap tolerance collapsed
+    std::size_t collapses = 0, flips = 0;  ///< cleanup
+    double min_angle_deg = 0.0;            ///< smallest triangle angle of the result
     std::vector<std::string> insertion_order;
     std::vector<std::string> dropped_surfaces;  ///< wholly outside the domain (allow_outside)
     std::vector<std::string> warnings;

@@ -20,6 +20,7 @@
 #include "geomesh/core/topology_ops.h"
 #include "geomesh/quality.h"
 #include "intersect/corefine.h"
+#include "intersect/snap.h"
 
 namespace geomesh {
 
@@ -316,11 +317,15 @@ Model bounding_surfaces(const Domain& domain, double spacing) {
         const int n = int(poly.size());
         const int nz = divisions(hi[2] - lo[2], spacing);
         std::vector<std::array<double, 2>> ring;  // cap boundary = the walls' rows
+        // One surface for all the walls (welded along the polygon's corners): a wall per edge
+        // would multiply the intersection work by the number of edges.
+        const std::size_t walls = raw.surfaces.size();
+        surface("domain_walls");
         for (int e = 0; e < n; ++e) {
             const auto& p = poly[e];
             const auto& q = poly[(e + 1) % n];
             const int nh = divisions(std::hypot(q[0] - p[0], q[1] - p[1]), spacing);
-            RawSurface& s = surface("domain_wall_" + std::to_string(e + 1));
+            RawSurface& s = raw.surfaces[walls];
             // i along z, j along the edge: z x edge points to the left = inside (ccw polygon).
             add_grid(raw, s, nz, nh, [&](int i, int j) {
                 return Vec3(lerp(p[0], q[0], j, nh), lerp(p[1], q[1], j, nh),
@@ -436,163 +441,6 @@ std::vector<char> check_inputs(const Model& model,
     return self;
 }
 
-/// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5) and
-/// the feature it lies on: 0-2 the vertex a, b, c; 3 the edge ab, 4 bc, 5 ca;
-/// 6 the interior.
-std::pair<Vec3, int> closest_on_triangle(const Vec3& p,
-                                         const Vec3& a,
-                                         const Vec3& b,
-                                         const Vec3& c) {
-    const Vec3 ab = b - a, ac = c - a, ap = p - a;
-    const double d1 = ab | ap, d2 = ac | ap;
-    if (d1 <= 0.0 && d2 <= 0.0) return {a, 0};
-    const Vec3 bp = p - b;
-    const double d3 = ab | bp, d4 = ac | bp;
-    if (d3 >= 0.0 && d4 <= d3) return {b, 1};
-    const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return {a + ab * (d1 / (d1 - d3)), 3};
-    const Vec3 cp = p - c;
-    const double d5 = ab | cp, d6 = ac | cp;
-    if (d6 >= 0.0 && d5 <= d6) return {c, 2};
-    const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return {a + ac * (d2 / (d2 - d6)), 5};
-    const double va = d3 * d6 - d5 * d4;
-    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
-        return {b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))), 4};
-    }
-    const double denom = 1.0 / (va + vb + vc);
-    return {a + ab * (vb * denom) + ac * (vc * denom), 6};
-}
-
-/// Makes every vertex of surface `src` that lies within `tol` of surface `dst` (and not exactly
-/// on one of its vertices) a vertex of both: moved onto the nearest vertex of `dst` within
-/// `tol`, or else inserted into the nearest edge or face of `dst`. Surfaces that end on another
-/// one a few rounding errors away (every real model; the RING models' box sides are float32)
-/// would otherwise leave micro-curves, slivers and open edges along the contact.
-std::size_t snap_onto(Model& model, int src, int dst, double tol) {
-    Surface& t = model.surfaces[dst];
-    double cell = 0.0;
-    for (auto e : t.mesh.edges()) cell += t.mesh.calc_edge_length(e);
-    cell = std::max(cell / double(std::max<std::size_t>(t.mesh.n_edges(), 1)), 10.0 * tol);
-    BoxIndex index(cell);
-    for (auto f : t.mesh.faces()) index.insert(std::uint64_t(f.idx()), face_box(t.mesh, f));
-    auto reindex = [&](VertexHandle v) {
-        for (auto f : t.mesh.vf_range(v)) {
-            if (index.contains(std::uint64_t(f.idx()))) {
-                index.update(std::uint64_t(f.idx()), face_box(t.mesh, f));
-            } else {
-                index.insert(std::uint64_t(f.idx()), face_box(t.mesh, f));
-            }
-        }
-    };
-    std::size_t snapped = 0;
-    const std::size_t nv = model.surfaces[src].mesh.n_vertices();
-    for (std::size_t vi = 0; vi < nv; ++vi) {
-        Surface& s = model.surfaces[src];
-        const VertexHandle v{int(vi)};
-        const Vec3 p = s.mesh.point(v);
-        // Never farther than a quarter of the vertex's shortest edge: snapping may not fold
-        // the surface.
-        double local = tol;
-        for (auto h : s.mesh.voh_range(v))
-            local = std::min(local, 0.25 * s.mesh.calc_edge_length(h));
-        Box3 q;
-        q.extend(p);
-        q.inflate(local);
-        double best_v = local, best_e = local, best_f = local;
-        VertexHandle near_v;
-        HalfedgeHandle near_e;
-        FaceHandle near_f;
-        bool exact = false;
-        Vec3 on_edge(0, 0, 0), on_face(0, 0, 0);
-        for (std::uint64_t id : index.query(q)) {
-            const FaceHandle f{int(id)};
-            std::array<VertexHandle, 3> c;
-            int k = 0;
-            for (auto u : t.mesh.fv_range(f)) c[k++] = u;
-            const Vec3 pc[3] = {t.mesh.point(c[0]), t.mesh.point(c[1]), t.mesh.point(c[2])};
-            // A point inserted into this face may not fold it either.
-            const double shortest =
-                std::min({(pc[1] - pc[0]).norm(), (pc[2] - pc[1]).norm(), (pc[0] - pc[2]).norm()});
-            for (int j = 0; j < 3; ++j) {
-                const double d = (pc[j] - p).norm();
-                if (d == 0.0) exact = true;
-                if (d <= best_v) {
-                    best_v = d;
-                    near_v = c[j];
-                }
-                // Distance to the edge (c[j], c[j+1]) as a segment.
-                const Vec3 ab = pc[(j + 1) % 3] - pc[j];
-                const double l2 = ab.sqrnorm();
-                const double u = l2 > 0.0 ? std::clamp(((p - pc[j]) | ab) / l2, 0.0, 1.0) : 0.0;
-                const double de = (pc[j] + ab * u - p).norm();
-                if (de <= best_e && 4.0 * de <= shortest && u > 0.0 && u < 1.0) {
-                    best_e = de;
-                    near_e = t.mesh.find_halfedge(c[j], c[(j + 1) % 3]);
-                    on_edge = pc[j] + ab * u;
-                }
-            }
-            const auto [x, feature] = closest_on_triangle(p, pc[0], pc[1], pc[2]);
-            const double df = (x - p).norm();
-            if (feature == 6 && df <= best_f && 4.0 * df <= shortest) {
-                best_f = df;
-                near_f = f;
-                on_face = x;
-            }
-        }
-        if (exact) continue;
-        // The destination keeps its shape: the new vertex goes where its surface already is,
-        // and the source vertex moves there.
-        const int node = s.mesh.property(s.prop.node, v);
-        if (near_v.is_valid()) {
-            move_node(model, node, t.mesh.point(near_v));
-        } else if (near_e.is_valid()) {
-            split_edge(model, dst, t.mesh.edge_handle(near_e), on_edge);
-            reindex(VertexHandle(int(t.mesh.n_vertices()) - 1));
-            move_node(model, node, on_edge);
-        } else if (near_f.is_valid()) {
-            split_face(model, dst, near_f, on_face);
-            reindex(VertexHandle(int(t.mesh.n_vertices()) - 1));
-            move_node(model, node, on_face);
-        } else {
-            continue;
-        }
-        ++snapped;
-    }
-    return snapped;
-}
-
-double bounding_diagonal(const Model& model) {
-    Box3 b;
-    for (const Surface& s : model.surfaces) {
-        for (auto v : s.mesh.vertices()) b.extend(s.mesh.point(v));
-    }
-    return b.empty() ? 0.0 : b.diagonal();
-}
-
-Box3 surface_box(const Surface& s) {
-    Box3 b;
-    for (auto v : s.mesh.vertices()) b.extend(s.mesh.point(v));
-    return b;
-}
-
-/// Snaps, in insertion order, every surface onto the ones before it and those onto it.
-std::size_t snap_surfaces(Model& model, const std::vector<std::size_t>& order, double tol) {
-    std::size_t snapped = 0;
-    model.rebuild_links();
-    for (std::size_t k = 1; k < order.size(); ++k) {
-        for (std::size_t i = 0; i < k; ++i) {
-            const int a = int(order[k]), b = int(order[i]);
-            Box3 ba = surface_box(model.surfaces[a]), bb = surface_box(model.surfaces[b]);
-            ba.inflate(tol);
-            if (!ba.overlaps(bb)) continue;
-            snapped += snap_onto(model, a, b, tol);
-            snapped += snap_onto(model, b, a, tol);
-        }
-    }
-    return snapped;
-}
-
 std::vector<std::size_t> insertion_order(const Model& model, const std::string& order) {
     std::vector<std::size_t> out;
     std::vector<char> used(model.surfaces.size(), 0);
@@ -648,6 +496,44 @@ detail::SoupSurface to_soup(const Surface& s) {
         out.triangles.push_back(t);
     }
     return out;
+}
+
+/// Exact intersection points rounded to doubles: where surfaces touch or cross at a grazing
+/// angle, the curve is made of segments a few rounding errors long, and rounding folds the tiny
+/// triangles around them. Every edge shorter than `eps` is collapsed, in every surface that holds
+/// it (the link layer), onto its more shared end.
+std::size_t collapse_micro_edges(Model& model, double eps) {
+    std::size_t collapsed = 0;
+    for (int pass = 0; pass < 5; ++pass) {
+        std::size_t changed = 0;
+        model.rebuild_links();
+        for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+            TriMesh& m = model.surfaces[si].mesh;
+            const auto& node = model.surfaces[si].prop.node;
+            for (auto e : m.edges()) {
+                if (m.status(e).deleted() || m.calc_edge_length(e) >= eps) continue;
+                HalfedgeHandle h = m.halfedge_handle(e, 0);
+                // The end that occurs in fewer surfaces goes; ties: the larger node id.
+                auto weight = [&](VertexHandle v) {
+                    const int n = m.property(node, v);
+                    return std::pair<std::size_t, int>(model.links.occurrences(n).size(), -n);
+                };
+                if (weight(m.from_vertex_handle(h)) > weight(m.to_vertex_handle(h))) {
+                    h = m.opposite_halfedge_handle(h);
+                }
+                for (int k = 0; k < 2; ++k, h = m.opposite_halfedge_handle(h)) {
+                    if (!can_collapse(model, int(si), h)) continue;
+                    collapse_edge(model, int(si), h, m.point(m.to_vertex_handle(h)));
+                    ++changed;
+                    break;
+                }
+            }
+        }
+        model.garbage_collection();
+        collapsed += changed;
+        if (changed == 0) break;
+    }
+    return collapsed;
 }
 
 /// Cleanup (paper sec. 3.3: "local mesh improvement using edge swap and edge collapse ... in the
@@ -857,10 +743,10 @@ IntersectReport intersect(Model& model,
 
     // Algorithm 1: insert the surfaces one at a time.
     const std::vector<std::size_t> order = insertion_order(model, params.order);
-    const double tol =
-        params.snap_tolerance > 0.0 ? params.snap_tolerance : 1e-7 * bounding_diagonal(model);
+    const double tol = params.snap_tolerance > 0.0 ? params.snap_tolerance
+                                                   : 1e-7 * detail::bounding_diagonal(model);
     report.snap_tolerance = tol;
-    report.snapped_vertices = snap_surfaces(model, order, tol);
+    report.snapped_vertices = detail::snap_surfaces(model, order, tol);
     model.garbage_collection();
     std::vector<detail::SoupSurface> soups;
     for (std::size_t i : order) {
@@ -913,6 +799,7 @@ IntersectReport intersect(Model& model,
     Model out = assemble(std::move(raw), opt, &repairs);
     for (const std::string& w : repairs.warnings)
         report.warnings.push_back("after intersection: " + w);
+    report.micro_collapses = collapse_micro_edges(out, 0.01 * tol);
 
     // Remove what lies outside the domain: pieces of non-bounding surfaces with the universe on
     // both sides.
@@ -1045,7 +932,9 @@ nlohmann::ordered_json to_json(const IntersectReport& r, const Model& model) {
     j["open_edges"] = r.open_edges;
     j["self_intersecting_pairs"] = r.self_intersecting_pairs;
     j["min_angle_deg"] = r.min_angle_deg;
-    j["cleanup"] = {{"collapses", r.collapses}, {"flips", r.flips}};
+    j["cleanup"] = {{"micro_edge_collapses", r.micro_collapses},
+                    {"collapses", r.collapses},
+                    {"flips", r.flips}};
     // Surfaces with their patches; patches with their two sides' regions.
     std::map<int, std::array<int, 2>> side_region;
     for (const Region& reg : model.regions) {
