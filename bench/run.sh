@@ -11,3 +11,6 @@ bash "$here/remesh.sh" "$build"
 echo
 echo "## Volume meshing (bench/tet.sh)"
 bash "$here/tet.sh" "$build"
+echo
+echo "## Surface intersection (bench/intersect.sh)"
+bash "$here/intersect.sh" "$build"

@@ -81,6 +81,15 @@ void expect_conforming(const Model& m, const IntersectReport& r) {
             EXPECT_TRUE(owner.emplace(std::pair{s.patch, s.front}, reg.id).second);
     }
     EXPECT_EQ(owner.size(), 2 * m.patches.size());
+    // Every shared edge is flagged as a curve and a ridge in every surface through it.
+    for (const auto& [key, refs] : m.links.shared_edges()) {
+        (void)key;
+        for (const EdgeRef& e : refs) {
+            const Surface& s = m.surfaces[e.surface];
+            const auto flags = s.mesh.property(s.prop.edge_flags, e.edge);
+            EXPECT_TRUE((flags & kEdgeCurve) && (flags & kEdgeRidge));
+        }
+    }
 }
 
 IntersectParams unit_box(double spacing = 0.125) {

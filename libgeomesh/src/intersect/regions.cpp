@@ -135,7 +135,12 @@ void identify_regions(Model& model, const std::map<std::string, std::string>& na
     std::set<std::pair<int, int>> shared;
     for (const auto& [key, refs] : model.links.shared_edges()) {
         (void)key;
-        for (const EdgeRef& r : refs) shared.insert({r.surface, r.edge.idx()});
+        for (const EdgeRef& r : refs) {
+            shared.insert({r.surface, r.edge.idx()});
+            // The intersection curves are ridges of every surface through them.
+            Surface& s = model.surfaces[r.surface];
+            s.mesh.property(s.prop.edge_flags, r.edge) |= kEdgeCurve | kEdgeRidge;
+        }
     }
     model.patches.clear();
     for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
