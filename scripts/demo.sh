@@ -14,3 +14,6 @@ echo "Open $out/layered.vtu (as read) and $out/layered_150m.vtu (remeshed to 150
 echo "cell data: surface_id, patch, region_front/back. Quality: $out/*_quality.json, $out/svg*/."
 echo "Volume: $out/box_tet.vtu (tetrahedra, cell data region), $out/box_tet.inp (Abaqus/CalculiX:"
 echo "C3D4 per layer, node sets and surfaces per input surface, materials), report $out/box_tet.json."
+echo "Whole chain: $out/layered_box.inp (the layered example's separate surfaces intersected in a"
+echo "box by gm-intersect, regions named; report $out/layered_box_intersect.json), remeshed to"
+echo "150 m and filled: $out/layered_tet.vtu."
