@@ -247,6 +247,30 @@ def drogon():
                   "below_04_basevolantis"]:
         check(f"drogon: layer region {layer}", layer in names, names[:8])
     check("drogon: no self-intersection", r["self_intersecting_pairs"] == 0, r["self_intersecting_pairs"])
+    # Nothing outside the extruded outline (nodes on the walls count as inside).
+    import numpy as np
+    poly = []
+    for line in open(os.path.join(d, "polygons", "drogon", "1", "outline.pol")):
+        v = [float(t) for t in line.split()]
+        if len(v) >= 2 and not (v[0] == 999 and v[1] == 999):
+            poly.append(v[:2])
+    if poly[0] == poly[-1]:
+        poly.pop()
+    P = np.array(poly)
+    nodes, _ = read_inp_surface(path("drogon.inp"))
+    X = np.array(list(nodes.values()))
+    inside = np.zeros(len(X), bool)
+    near = np.zeros(len(X), bool)
+    for a, b in zip(P, np.roll(P, -1, axis=0)):
+        crosses = (a[1] > X[:, 1]) != (b[1] > X[:, 1])
+        xint = (b[0] - a[0]) * (X[:, 1] - a[1]) / np.where(b[1] != a[1], b[1] - a[1], 1) + a[0]
+        inside ^= crosses & (X[:, 0] < xint)
+        ab = b - a
+        t = np.clip(((X[:, :2] - a) @ ab) / (ab @ ab), 0, 1)
+        near |= np.linalg.norm(X[:, :2] - (a + t[:, None] * ab), axis=1) < 1e-3
+    z_ok = (X[:, 2] >= 1500 - 1e-6) & (X[:, 2] <= 2100 + 1e-6)
+    bad = ~((inside | near) & z_ok)
+    check("drogon: no node outside the extruded outline", not bad.any(), X[bad][:3])
     _, open_surfaces = open_edges_of(path("drogon.inp"))
     check("drogon: open edges only at the tips of F5", open_surfaces <= {"F5"}, sorted(open_surfaces))
     print(f"drogon: {len(names)} regions (the five layers and pinch-out lenses where horizons touch), "

@@ -132,6 +132,24 @@ TEST(IntersectTest, layers_and_a_fault_in_a_box) {
     }
 }
 
+TEST(IntersectTest, volumes_closed_outside_the_domain_are_removed) {
+    // Two horizons that cross just outside the box enclose a lens there with the box's face.
+    RawModel raw;
+    add_sheet(raw, "h1", SurfaceKind::horizon, 10, horizontal(-0.2, 1.3, -0.2, 1.2, 0.4));
+    add_sheet(raw, "h2", SurfaceKind::horizon, 11, [](double u, double v) {
+        const double x = -0.2 + 1.5 * u;
+        return Vec3(x, -0.2 + 1.4 * v, 0.6 - (0.2 / 0.9) * (x - 0.2));
+    });
+    Model m = build(std::move(raw));
+    const IntersectReport r = intersect(m, unit_box());
+    expect_conforming(m, r);
+    EXPECT_EQ(regions_without_universe(m), 3);
+    for (const Surface& s : m.surfaces) {
+        // (A grid node at x = -0.2 + 1.5 * 0.8 is 1 + 2e-16 in doubles: within rounding.)
+        for (auto v : s.mesh.vertices()) EXPECT_LE(s.mesh.point(v)[0], 1.0 + 1e-12) << s.name;
+    }
+}
+
 TEST(IntersectTest, shallow_crossing_angle) {
     RawModel raw;
     add_sheet(raw, "a", SurfaceKind::horizon, 10, horizontal(-0.1, 1.1, -0.1, 1.1, 0.5));

@@ -37,8 +37,8 @@ struct IntersectParams {
     bool allow_outside = false;   ///< drop surfaces wholly outside the domain instead of refusing
     double snap_tolerance = 0.0;  ///< >= 0: a vertex closer than this to another surface becomes a
                                   ///< vertex of both before the exact intersection; 0 = 1e-7 of
-                                  ///< the model's bounding diagonal. Never more than a quarter
-                                  ///< of the vertex's shortest edge.
+                                  ///< the model's bounding diagonal. A snap that would make a
+                                  ///< degenerate or turned face or a self-intersection is skipped.
     bool cleanup = true;          ///< remove the slivers and tiny edges the intersection leaves
     double sliver_angle_deg = 5.0;  ///< (0,30): cleanup works on triangles below this angle
     double tiny_edge_rel = 0.02;    ///< (0,0.5): and on edges shorter than this fraction of the

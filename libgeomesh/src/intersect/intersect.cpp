@@ -42,8 +42,8 @@ const std::vector<ParamField<IntersectParams>>& intersect_fields() {
          "drop surfaces wholly outside the domain (with a warning) instead of refusing"},
         {"snap_tolerance", &P::snap_tolerance,
          "vertices closer than this to another surface become common vertices [model units]; "
-         "0 = 1e-7 of the model's bounding diagonal (at most a quarter of a vertex's shortest "
-         "edge)"},
+         "0 = 1e-7 of the model's bounding diagonal; every snap is checked not to fold a face "
+         "or make the surface intersect itself"},
         {"cleanup", &P::cleanup, "remove slivers and tiny edges left by the intersection"},
         {"sliver_angle_deg", &P::sliver_angle_deg,
          "(0,30): cleanup acts on triangles with an angle below this [deg]"},
@@ -272,6 +272,24 @@ bool inside_polygon(const std::vector<std::array<double, 2>>& poly, double x, do
         }
     }
     return in;
+}
+
+/// Whether p lies in the closed domain (points within a relative 1e-9 of its boundary count as
+/// inside).
+bool inside_domain(const Domain& d, const Vec3& p) {
+    const double eps = 1e-9 * (d.hi - d.lo).norm();
+    for (int k = 0; k < 3; ++k) {
+        if (p[k] < d.lo[k] - eps || p[k] > d.hi[k] + eps) return false;
+    }
+    if (d.kind != Domain::Kind::polygon) return true;
+    if (inside_polygon(d.polygon, p[0], p[1])) return true;
+    for (std::size_t e = 0; e < d.polygon.size(); ++e) {
+        if (point_segment_distance({p[0], p[1]}, d.polygon[e],
+                                   d.polygon[(e + 1) % d.polygon.size()]) <= eps) {
+            return true;
+        }
+    }
+    return false;
 }
 
 }  // namespace
@@ -687,13 +705,14 @@ void cleanup(Model& model, const IntersectParams& params, IntersectReport& repor
 
 }  // namespace
 
-IntersectReport intersect(Model& model,
+IntersectReport intersect(Model& input,
                           const IntersectParams& params,
                           const IntersectProgress& progress) {
     validate(params);
     const auto t0 = std::chrono::steady_clock::now();
     IntersectReport report;
-    if (model.surfaces.empty()) throw InvalidInput("no surface to intersect");
+    if (input.surfaces.empty()) throw InvalidInput("no surface to intersect");
+    Model model = input;  // the caller's model changes only when everything succeeded
     report.input_surfaces = model.surfaces.size();
     report.input_triangles = model.face_count();
     for (const Surface& s : model.surfaces) {
@@ -801,8 +820,11 @@ IntersectReport intersect(Model& model,
         report.warnings.push_back("after intersection: " + w);
     report.micro_collapses = collapse_micro_edges(out, 0.01 * tol);
 
-    // Remove what lies outside the domain: pieces of non-bounding surfaces with the universe on
-    // both sides.
+    // Remove what lies outside the domain. The intersection cut every surface at the domain's
+    // faces, so each patch lies wholly inside or outside: a box or polygon domain decides by a
+    // point of the patch's largest face (on the boundary = inside: a surface lying on a domain
+    // face is kept, the face gave way); bounding surfaces from the input decide by the regions
+    // (a patch with the outside on both sides).
     const auto t_regions = std::chrono::steady_clock::now();
     identify_regions(out, {});
     if (bounded) {
@@ -812,13 +834,34 @@ IntersectReport intersect(Model& model,
             for (const RegionSide& side : r.sides)
                 universe_side[side.patch][side.front ? 0 : 1] = true;
         }
+        std::map<int, bool> patch_outside;
+        if (domain.kind != Domain::Kind::none) {
+            std::map<int, std::pair<double, Vec3>> largest;  // patch -> (area, centroid)
+            for (const Surface& s : out.surfaces) {
+                if (s.kind == SurfaceKind::boundary) continue;
+                for (auto f : s.mesh.faces()) {
+                    auto it = s.mesh.cfv_iter(f);
+                    const Vec3 a = s.mesh.point(*it), b = s.mesh.point(*++it),
+                               c = s.mesh.point(*++it);
+                    const double area = ((b - a) % (c - a)).norm();
+                    auto& best = largest[s.mesh.property(s.prop.patch, f)];
+                    if (area > best.first) best = {area, (a + b + c) / 3.0};
+                }
+            }
+            for (const auto& [patch, best] : largest) {
+                patch_outside[patch] = !inside_domain(domain, best.second);
+            }
+        } else {
+            for (const auto& [patch, sides] : universe_side)
+                patch_outside[patch] = sides[0] && sides[1];
+        }
         std::vector<std::string> emptied;
         for (Surface& s : out.surfaces) {
             if (s.kind == SurfaceKind::boundary) continue;
             std::size_t removed = 0;
             for (auto f : s.mesh.faces()) {
-                const auto it = universe_side.find(s.mesh.property(s.prop.patch, f));
-                if (it != universe_side.end() && it->second[0] && it->second[1]) {
+                const auto it = patch_outside.find(s.mesh.property(s.prop.patch, f));
+                if (it != patch_outside.end() && it->second) {
                     s.mesh.delete_face(f, true);
                     ++removed;
                 }
@@ -907,7 +950,7 @@ IntersectReport intersect(Model& model,
         report.warnings.push_back(std::to_string(report.self_intersecting_pairs) +
                                   " pairs of triangles of the result intersect (" + ex + ")");
     }
-    model = std::move(out);
+    input = std::move(out);
     report.seconds_total =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return report;

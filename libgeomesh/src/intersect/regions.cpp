@@ -103,7 +103,10 @@ Hit vertical_ray(const Model& model, double x, double y, double z, int dir, cons
             const double l2 =
                 ((p[1][0] - p[0][0]) * (y - p[0][1]) - (x - p[0][0]) * (p[1][1] - p[0][1])) / d;
             const double l0 = 1.0 - l1 - l2;
-            if (l0 < 0.0 || l1 < 0.0 || l2 < 0.0) continue;
+            // A ray through a shared edge may not slip between its two faces: accept a hair's
+            // breadth outside (the ray's foot is chosen off the grid lines, see below).
+            constexpr double slack = -1e-12;
+            if (l0 < slack || l1 < slack || l2 < slack) continue;
             const double zh = l0 * p[0][2] + l1 * p[1][2] + l2 * p[2][2];
             const double dist = dir > 0 ? zh - z : z - zh;
             if (dist < 0.0 || dist >= best_d) continue;
@@ -249,7 +252,9 @@ void identify_regions(Model& model, const std::map<std::string, std::string>& na
                 const double d = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) -
                                  (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
                 if (d == 0.0) continue;
-                const Vec3 c = (p[0] + p[1] + p[2]) / 3.0;
+                // Not the centroid: on structured grids it lies on the diagonals of the next
+                // cells, and a ray through an edge is ambiguous.
+                const Vec3 c = 0.31 * p[0] + 0.27 * p[1] + 0.42 * p[2];
                 if (c[2] > top_z) {
                     top_z = c[2];
                     top_s = int(si);
@@ -264,7 +269,9 @@ void identify_regions(Model& model, const std::map<std::string, std::string>& na
         const Surface& os = model.surfaces[outer.surface];
         const int outer_side =
             side(os.mesh.property(os.prop.patch, outer.face), normal_up(os, outer.face));
-        const Hit around = vertical_ray(model, top_c[0], top_c[1], top_c[2], +1,
+        // Up from the piece's highest point at (x, y), not from its top face: the piece may
+        // overhang itself there.
+        const Hit around = vertical_ray(model, top_c[0], top_c[1], outer.z, +1,
                                         [&](int si, FaceHandle f) { return !in_piece(si, f); });
         if (around.surface < 0) {
             sides.join(outer_side, universe);

@@ -1,7 +1,8 @@
 // Snapping of near contacts before the exact intersection (see snap.h). Distances are measured
 // in doubles against a tolerance (that is what a near contact is); whether a change is allowed
-// is decided exactly: the faces it makes must not be degenerate, must not turn over, and must
-// not meet any other face of their surface (triangles_meet, exact).
+// is decided by checks: the faces it makes must not be degenerate (exact), must not turn over
+// (against the old normal, in doubles), and must not meet any other face of their surface
+// (triangles_meet, exact). Nodes shared with other surfaces are never moved.
 
 #include "intersect/snap.h"
 
@@ -249,8 +250,11 @@ std::size_t snap_vertices(Model& model, int src, int dst, double tol) {
         }
         if (exact) continue;
         const int node = s.mesh.property(s.prop.node, v);
+        // A node held by several surfaces would move in all of them, and the checks below look
+        // at this one only: such a node may become a vertex of `dst` where it is, not move.
+        const bool movable = !model.links.is_linked(node);
         bool done = false;
-        if (near_v.is_valid()) {
+        if (near_v.is_valid() && movable) {
             const Vec3 x = t.mesh.point(near_v);
             if (can_move(s, src_faces, v, x)) {
                 move_node(model, node, x);
@@ -262,7 +266,7 @@ std::size_t snap_vertices(Model& model, int src, int dst, double tol) {
             const Vec3 a = t.mesh.point(t.mesh.from_vertex_handle(near_e));
             const Vec3 b = t.mesh.point(t.mesh.to_vertex_handle(near_e));
             const Vec3 x = collinear(a, b, p) ? p : on_edge;
-            if (can_split_edge(t, dst_faces, near_e, x) &&
+            if ((x == p || movable) && can_split_edge(t, dst_faces, near_e, x) &&
                 (x == p || can_move(s, src_faces, v, x))) {
                 split_edge(model, dst, t.mesh.edge_handle(near_e), x);
                 dst_faces.refresh(VertexHandle(int(t.mesh.n_vertices()) - 1));
@@ -277,7 +281,7 @@ std::size_t snap_vertices(Model& model, int src, int dst, double tol) {
             auto it = t.mesh.cfv_iter(near_f);
             const Vec3 a = t.mesh.point(*it), b = t.mesh.point(*++it), c = t.mesh.point(*++it);
             const Vec3 x = orientation(a, b, c, p) == 0 ? p : on_face;
-            if (can_split_face(t, dst_faces, near_f, x) &&
+            if ((x == p || movable) && can_split_face(t, dst_faces, near_f, x) &&
                 (x == p || can_move(s, src_faces, v, x))) {
                 split_face(model, dst, near_f, x);
                 dst_faces.refresh(VertexHandle(int(t.mesh.n_vertices()) - 1));
@@ -341,6 +345,11 @@ std::size_t split_near_crossings(Model& model, int src, int dst, double tol) {
             }
         }
         if (!near_g.is_valid()) continue;
+        // An edge held by other surfaces too would bend in all of them: left alone.
+        const NodePair key =
+            NodePair::make(s.mesh.property(s.prop.node, s.mesh.from_vertex_handle(he)),
+                           s.mesh.property(s.prop.node, s.mesh.to_vertex_handle(he)));
+        if (model.links.edge_occurrences(model, key).size() > 1) continue;
         if (!can_split_edge(t, dst_faces, near_g, at) || !can_split_edge(s, src_faces, he, at)) {
             continue;
         }

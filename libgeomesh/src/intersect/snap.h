@@ -2,8 +2,8 @@
 // Snapping before the exact intersection (src/intersect/snap.cpp): near contacts between
 // surfaces (a vertex or an edge a few rounding errors from another surface) become common
 // vertices, so that exact arithmetic does not resolve them into slivers too thin to survive
-// rounding to doubles. Every change is checked with exact predicates first: it may not fold or
-// degenerate a face, nor make the surface intersect itself.
+// rounding to doubles. Every change is checked first: it may not degenerate a face (exact), turn
+// one over, nor make the surface intersect itself (exact).
 
 #include <cstddef>
 #include <vector>
