@@ -73,9 +73,8 @@ def read_inp_surface(p):
     return nodes, tris
 
 
-def open_edges_of(inp):
-    """Edges with one face in the whole model, and the surfaces holding them."""
-    _, tris = read_inp_surface(inp)
+def edge_fans(tris):
+    """Faces around each edge of the model (by node ids), and the surfaces holding it."""
     fan = collections.Counter()
     owner = collections.defaultdict(set)
     for s, ts in tris.items():
@@ -84,8 +83,17 @@ def open_edges_of(inp):
                 e = (min(a, b), max(a, b))
                 fan[e] += 1
                 owner[e].add(s)
+    return fan, owner
+
+
+def open_edges(fan, owner):
+    """Edges with one face in the whole model, and the surfaces holding them."""
     edges = [e for e, n in fan.items() if n == 1]
     return edges, set().union(*[owner[e] for e in edges]) if edges else set()
+
+
+def open_edges_of(inp):
+    return open_edges(*edge_fans(read_inp_surface(inp)[1]))
 
 
 def reassemble(model, expected_open_surfaces):
@@ -119,20 +127,12 @@ def reassemble(model, expected_open_surfaces):
     hi = [float(x) for x in box.split(",")[3:]]
     outside = [p for p in nodes.values() if any(p[k] < lo[k] or p[k] > hi[k] for k in range(3))]
     check(f"{name} no node outside the box", not outside, outside[:3])
-    fan = collections.Counter()
-    owner = collections.defaultdict(set)
-    for s, ts in tris.items():
-        for t in ts:
-            for a, b in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0])):
-                e = (min(a, b), max(a, b))
-                fan[e] += 1
-                owner[e].add(s)
-    open_edges = [e for e, n in fan.items() if n == 1]
-    open_surfaces = set().union(*[owner[e] for e in open_edges]) if open_edges else set()
+    fan, owner = edge_fans(tris)
+    open_list, open_surfaces = open_edges(fan, owner)
     check(f"{name} open edges only at the fault tips {expected_open_surfaces}",
           open_surfaces <= set(expected_open_surfaces), sorted(open_surfaces))
     if not expected_open_surfaces:
-        check(f"{name} no open edge", not open_edges, len(open_edges))
+        check(f"{name} no open edge", not open_list, len(open_list))
     check(f"{name} curves shared by three or more faces",
           sum(1 for n in fan.values() if n > 2) > 100)
     rc, qout, err = run("gm-quality", res)
@@ -147,7 +147,7 @@ def reassemble(model, expected_open_surfaces):
     res2 = path(name + "_together2.inp")
     rc, _, _ = run("gm-intersect", *inputs, "--box", box, "--spacing", "400", "-o", res2, "-q")
     check(f"{name} deterministic", rc == 0 and open(res).read() == open(res2).read())
-    print(f"{name}: {len(r['regions'])} regions, {r['curves']} curves, {len(open_edges)} open edges, "
+    print(f"{name}: {len(r['regions'])} regions, {r['curves']} curves, {len(open_list)} open edges, "
           f"{r['output_triangles']} triangles, {r['seconds_total']:.1f} s")
 
 
