@@ -246,6 +246,15 @@ check("gm-quality: two right isosceles triangles", rc == 0 and abs(o["min_angle_
 check("gm-quality: 5 edges, 4 open", o["edges"]["edges"] == 5 and o["edges"]["open"] == 4)
 check("gm-quality: normalised lengths 1 and sqrt 2 in band", o["edge_length"]["share_in_band"] == 1.0, str(o["edge_length"]))
 check("gm-quality: svg figures", all(os.path.exists(os.path.join(tmp, "svg", f)) for f in ["edge_length.svg", "node_ratio.svg", "min_angle.svg"]))
+# --reference: the same square with its corner (1, 1) raised by 0.3: the largest deviation is
+# at that node of the reference, 0.3 above the input's plane.
+sq_up = write("square_up.obj", "o square\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0.3\nf 1 2 4\nf 1 4 3\n")
+rc, out, err = run("gm-quality", sq, "--reference", sq_up)
+q = json.loads(out) if rc == 0 else {}
+at = q.get("hausdorff_at", {})
+check("gm-quality --reference: Hausdorff distance and where it is",
+      rc == 0 and abs(q["hausdorff"] - 0.3) < 1e-9 and at.get("on") == "reference"
+      and all(abs(a - b) < 1e-9 for a, b in zip(at.get("point", []), [1, 1, 0.3])), str(out[:400]) + str(err))
 
 shutil.rmtree(tmp, ignore_errors=True)
 print(f"{passed} passed, {failed} failed, {skipped} skipped")

@@ -46,6 +46,35 @@ Model stretched_cylinder() {
     return assemble(raw);
 }
 
+// A 20 x 20 sheet on a fine jittered grid (cells 0.25) with a narrow bump (height 0.6, width
+// 0.5) at (7, 7) and a saw-tooth on its y = 0 border (teeth 0.5 apart, 0.3 deep): details
+// that edges of length 2 cannot follow.
+Model bumpy_sheet() {
+    RawModel raw;
+    raw.source = "bumpy";
+    const int n = 80;
+    for (int j = 0; j <= n; ++j) {
+        for (int i = 0; i <= n; ++i) {
+            const double x = 20.0 * i / n;
+            double y = 20.0 * j / n;
+            if (j == 0) y = (i % 2) ? -0.3 : 0.0;
+            const double r2 = (x - 7.0) * (x - 7.0) + (y - 7.0) * (y - 7.0);
+            raw.points.emplace_back(x, y, 0.6 * std::exp(-r2 / (2.0 * 0.25 * 0.25)));
+        }
+    }
+    RawSurface s;
+    s.name = "bumpy";
+    for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) {
+            const int a = j * (n + 1) + i;
+            s.triangles.push_back({a, a + 1, a + n + 2});
+            s.triangles.push_back({a, a + n + 2, a + n + 1});
+        }
+    }
+    raw.surfaces.push_back(s);
+    return assemble(raw);
+}
+
 RemeshParams uniform(double h) {
     RemeshParams p;
     p.sizing.spacing = h;
@@ -156,6 +185,48 @@ TEST(RemeshTest, bad_parameters_are_refused) {
     EXPECT_EQ(q.smooth_iterations, 3);
 }
 
+// The Hausdorff guard: no operation may leave a node or face centroid of the input farther
+// than max_deviation_rel x spacing from the result (nor a new face centroid from the input).
+TEST(RemeshTest, hausdorff_guard_keeps_bumps_and_jagged_borders) {
+    RemeshParams p = uniform(2.0);
+    Model guarded = bumpy_sheet();
+    const RemeshReport r = remesh(guarded, p);
+    test::expect_valid(guarded);
+    EXPECT_LE(r.hausdorff, 0.05 * 2.0 * (1.0 + 1e-9));
+    EXPECT_GT(r.refused_by_deviation, 0u);
+    EXPECT_EQ(count_self_intersections(guarded), 0u);
+    // The bump's top node and the teeth survive.
+    bool top = false;
+    std::size_t teeth = 0;
+    for (auto v : guarded.surfaces[0].mesh.vertices()) {
+        const Vec3 q = guarded.surfaces[0].mesh.point(v);
+        top = top || q[2] > 0.6 - 0.1;
+        teeth += q[1] < -0.3 + 0.1;
+    }
+    EXPECT_TRUE(top);
+    EXPECT_GE(teeth, 20u);
+    // Without the guard the same run cuts them off: the test can fail.
+    p.max_deviation_rel = 0.0;
+    Model free = bumpy_sheet();
+    const RemeshReport rf = remesh(free, p);
+    EXPECT_GT(rf.hausdorff, 2.0 * r.hausdorff);
+    EXPECT_EQ(rf.refused_by_deviation, 0u);
+    // Away from the details the guard changes nothing: the edges there are in the band.
+    const TriMesh& mesh = guarded.surfaces[0].mesh;
+    std::size_t away = 0, in_band = 0;
+    for (auto e : mesh.edges()) {
+        auto h = mesh.halfedge_handle(e, 0);
+        const Vec3 mid =
+            0.5 * (mesh.point(mesh.from_vertex_handle(h)) + mesh.point(mesh.to_vertex_handle(h)));
+        if (mid[1] < 3.0 || (mid - Vec3(7.0, 7.0, 0.0)).norm() < 3.0) continue;
+        ++away;
+        const double l = mesh.calc_edge_length(e) / 2.0;
+        in_band += l >= 1.0 / std::numbers::sqrt2 && l <= std::numbers::sqrt2;
+    }
+    EXPECT_GT(away, 100u);
+    EXPECT_GE(static_cast<double>(in_band), 0.95 * static_cast<double>(away));
+}
+
 TEST(RemeshTest, output_is_deterministic) {
     Model a = stretched_cylinder(), b = stretched_cylinder();
     remesh(a, uniform(1.5));
@@ -214,15 +285,19 @@ TEST(RemeshRealDataTest, cfm_faults_at_1000m) {
     QualityParams qp;
     qp.spacing = 1000.0;
     const QualityReport q = measure_quality(m, qp);
-    EXPECT_GE(q.overall.edge_length.share_in_band(), 0.985);
+    // The Hausdorff guard keeps the input's folds and jagged borders (Santa Monica thrust,
+    // Santa Susana), which 1000 m edges cannot follow within 50 m: the edges there stay
+    // shorter (98.4% in band; 99.4% with the guard off, at a Hausdorff distance of 347 m).
+    EXPECT_GE(q.overall.edge_length.share_in_band(), 0.98);
     EXPECT_GE(q.overall.min_angle_deg.share_in_band(), 0.99);
     // No new self-intersection in any fault (two CFM faults intersect themselves already).
     for (std::size_t i = 0; i < q.surfaces.size(); ++i) {
         EXPECT_LE(q.surfaces[i].self_intersecting_pairs, before[i]) << q.surfaces[i].name;
     }
     EXPECT_EQ(r.input_triangles, 79483u);
-    // The Hausdorff distance is reported; 5% of the spacing is not reached yet (RESULTS.md).
-    EXPECT_LT(r.hausdorff, 0.5 * 1000.0);
+    // The guard's bound: 5% of the spacing, at the input's nodes and face centroids.
+    EXPECT_LE(r.hausdorff, 0.05 * 1000.0 * (1.0 + 1e-9));
+    EXPECT_GT(r.refused_by_deviation, 0u);
 }
 
 TEST(RemeshRealDataTest, curvature_control_on_a_gfm_block_shell) {

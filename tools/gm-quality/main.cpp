@@ -51,7 +51,11 @@ int main(int argc, char** argv) {
         }
         if (!reference.empty()) {
             const Model ref = read_input({reference}, "", false, common);
-            j["hausdorff"] = hausdorff_distance(model, ref);
+            const HausdorffSample h = hausdorff_sample(model, ref);
+            j["hausdorff"] = h.distance;
+            j["hausdorff_at"] = {{"point", {h.at[0], h.at[1], h.at[2]}},
+                                 {"surface", h.surface},
+                                 {"on", h.from_first ? "input" : "reference"}};
             const std::vector<double> per = hausdorff_by_surface(model, ref);
             for (std::size_t i = 0; i < per.size() && i < j["surfaces"].size(); ++i) {
                 j["surfaces"][i]["hausdorff"] =

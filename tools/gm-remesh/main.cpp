@@ -79,6 +79,7 @@ int main(int argc, char** argv) {
                                   {"moves", r.moves},
                                   {"refused_collapses", r.refused_collapses},
                                   {"refused_by_intersection", r.refused_by_intersection},
+                                  {"refused_by_deviation", r.refused_by_deviation},
                                   {"feature_edges", r.feature_edges},
                                   {"corners", r.corners},
                                   {"curves", r.curves},

@@ -28,9 +28,11 @@ struct RemeshParams {
                                           ///< collapse, swap or move may cause
     bool check_intersections = true;      ///< refuse collapses that would make the surfaces
                                           ///< intersect (triangle search tree, exact predicates)
-    double max_deviation_rel = 0.05;      ///< >= 0: a collapse may not remove a node farther than
-                                          ///< this fraction of the spacing from the new surface
-                                          ///< (keeps the Hausdorff distance small); 0 = off
+    double max_deviation_rel = 0.05;      ///< >= 0: the Hausdorff guard. No collapse, swap,
+                                          ///< move or split projection may leave a node or face
+                                          ///< centroid of the input farther than this fraction
+                                          ///< of the spacing from the result, nor a new face
+                                          ///< centroid from the input; 0 = off
 };
 void validate(const RemeshParams& params);
 
@@ -46,6 +48,8 @@ struct RemeshReport {
     std::size_t splits = 0, collapses = 0, flips = 0, moves = 0;
     std::size_t refused_collapses = 0;  ///< by topology, geometry or intersection checks
     std::size_t refused_by_intersection = 0;
+    std::size_t refused_by_deviation = 0;  ///< operations that would move the surface farther
+                                           ///< than max_deviation_rel from an input node
     std::size_t feature_edges = 0, corners = 0, curves = 0;
     std::size_t below_15_at_features = 0;  ///< triangles under 15 deg with a feature node
     std::size_t below_15_interior = 0;     ///< triangles under 15 deg away from features
@@ -61,6 +65,17 @@ using ProgressFn = std::function<void(const std::string&)>;
 /// Remeshes every surface of `model` in place. \throws InvalidInput for bad parameters.
 RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& progress = {});
 
+/// Where the largest deviation between two models is: the sample point (a node or a face
+/// centroid), the surface it belongs to, and which model it is on.
+struct HausdorffSample {
+    double distance = 0.0;
+    Vec3 at{0.0, 0.0, 0.0};
+    std::string surface;
+    bool from_first = true;  ///< the point is on the first model (else on the second)
+};
+/// Largest distance between the two models' surfaces, sampled at the nodes and face centroids
+/// of each, both ways, with its place.
+HausdorffSample hausdorff_sample(const Model& a, const Model& b);
 /// Largest distance between the two models' surfaces, sampled at the nodes and face centroids
 /// of each, both ways [model units].
 double hausdorff_distance(const Model& a, const Model& b);

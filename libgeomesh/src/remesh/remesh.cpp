@@ -3,7 +3,9 @@
 // The working model is changed only through topology_ops (so linked nodes and shared curves
 // change in every surface at once). A copy of the input is the reference geometry: new and
 // moved nodes are projected back onto it, interior nodes onto their surface's triangles, curve
-// nodes onto the reference polyline of their own curve.
+// nodes onto the reference polyline of their own curve. The reference's nodes and face
+// centroids are also the samples of the Hausdorff guard (keeps_close), which every operation
+// that changes the geometry must pass.
 
 #include "geomesh/remesh.h"
 
@@ -19,6 +21,7 @@
 #include <numbers>
 #include <queue>
 #include <set>
+#include <unordered_map>
 
 #include "geomesh/core/analysis.h"
 #include "geomesh/core/checks.h"
@@ -71,8 +74,8 @@ const std::vector<ParamField<RemeshParams>>& remesh_fields() {
         {"check_intersections", &RemeshParams::check_intersections,
          "refuse collapses that make surfaces intersect"},
         {"max_deviation_rel", &RemeshParams::max_deviation_rel,
-         "largest distance of a removed node from the new surface, as a fraction of the "
-         "spacing; 0 = off"},
+         "Hausdorff guard: largest distance between the input (nodes, face centroids) and "
+         "the result, as a fraction of the spacing; 0 = off"},
     };
     return kFields;
 }
@@ -243,6 +246,10 @@ public:
                 trees_[si] = std::make_unique<Tree>(tris_[si].begin(), tris_[si].end());
                 trees_[si]->accelerate_distance_queries();
             }
+            // Samples of the input: its nodes and face centroids (what the Hausdorff distance
+            // of the quality report measures).
+            for (auto v : s.mesh.vertices()) samples_.push_back({s.mesh.point(v), si});
+            for (auto f : s.mesh.faces()) samples_.push_back({s.mesh.calc_face_centroid(f), si});
             for (auto e : s.mesh.edges()) {
                 auto h = s.mesh.halfedge_handle(e, 0);
                 const int a = s.mesh.property(s.prop.node, s.mesh.from_vertex_handle(h));
@@ -257,6 +264,7 @@ public:
             }
         }
         seg_cell_ = n ? std::max(1e-12, 2.0 * total / static_cast<double>(n)) : 1.0;
+        index_samples(m);
         seg_index_ = std::make_unique<BoxIndex>(seg_cell_);
         for (std::size_t i = 0; i < segs_.size(); ++i) {
             Box3 b;
@@ -271,9 +279,16 @@ public:
         return tree ? V(tree->closest_point(P(p))) : p;
     }
 
-    double distance_to_surface(int s, const Vec3& p) const {
-        const auto& tree = trees_[static_cast<std::size_t>(s)];
-        return tree ? std::sqrt(CGAL::to_double(tree->squared_distance(P(p)))) : 0.0;
+    // Whether p is within `tol` of surface s of the input.
+    bool near_surface(int s, const Vec3& p, double tol) const {
+        if (tri_corners_[static_cast<std::size_t>(s)].empty()) return true;
+        const double tol2 = tol * tol;
+        bool near = false;
+        for_triangles(s, p, tol, [&](const std::array<Vec3, 3>& t) {
+            near = (closest_on_triangle(p, t[0], t[1], t[2]) - p).sqrnorm() <= tol2;
+            return near;
+        });
+        return near;
     }
 
     // Closest point on the reference polyline of curve `curve`; `p` itself when none is near.
@@ -300,11 +315,151 @@ public:
         return p;
     }
 
+    std::size_t sample_count() const { return samples_.size(); }
+
+    // Calls f(id, point) for the samples of surface `s` (its input nodes and face centroids)
+    // inside `box`, in a fixed order.
+    template <class F>
+    void for_samples(int s, const Box3& box, F f) const {
+        const auto lo = cell_of(box.lo), hi = cell_of(box.hi);
+        if (cells_between(lo, hi) > 4096.0) {
+            for (const Sample& p : samples_) {  // a huge box: cheaper to scan
+                if (p.surface == static_cast<std::size_t>(s) && box.contains(p.at)) {
+                    f(static_cast<std::uint32_t>(&p - samples_.data()), p.at);
+                }
+            }
+            return;
+        }
+        for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
+            for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
+                for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
+                    auto it = grid_.find(cell_key(i, j, k));
+                    if (it == grid_.end()) continue;
+                    for (std::uint32_t id : it->second) {
+                        const Sample& p = samples_[id];
+                        if (p.surface == static_cast<std::size_t>(s) && box.contains(p.at)) {
+                            f(id, p.at);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
 private:
+    // Calls f(corners) for the input triangles of surface s whose box may be within r of p,
+    // until f returns true.
+    template <class F>
+    void for_triangles(int s, const Vec3& p, double r, F f) const {
+        const auto& corners = tri_corners_[static_cast<std::size_t>(s)];
+        for (std::uint32_t i : large_[static_cast<std::size_t>(s)]) {
+            if (f(corners[i])) return;
+        }
+        Box3 box;
+        box.extend(p);
+        box.inflate(r);
+        const auto lo = cell_of(box.lo), hi = cell_of(box.hi);
+        if (cells_between(lo, hi) > 4096.0) {
+            for (std::size_t i = 0; i < corners.size(); ++i) {
+                if (f(corners[i])) return;
+            }
+            return;
+        }
+        for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
+            for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
+                for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
+                    auto it = tri_grid_.find(cell_key(i, j, k));
+                    if (it == tri_grid_.end()) continue;
+                    for (std::uint64_t id : it->second) {
+                        if (static_cast<int>(id >> 32) != s) continue;
+                        if (f(corners[id & 0xffffffffu])) return;
+                    }
+                }
+            }
+        }
+    }
+
     struct Seg {
         Vec3 a, b;
         int curve;
     };
+    struct Sample {
+        Vec3 at;
+        std::size_t surface;
+    };
+    std::array<std::int64_t, 3> cell_of(const Vec3& p) const {
+        auto c = [&](int i) {  // clamped: no undefined conversion for far-away boxes
+            const double x = std::floor((p[i] - origin_[i]) / sample_cell_);
+            return static_cast<std::int64_t>(std::clamp(x, -1e15, 1e15));
+        };
+        return {c(0), c(1), c(2)};
+    }
+    // Number of grid cells from cell lo to cell hi, in double (no overflow).
+    static double cells_between(const std::array<std::int64_t, 3>& lo,
+                                const std::array<std::int64_t, 3>& hi) {
+        return (static_cast<double>(hi[0] - lo[0]) + 1.0) *
+               (static_cast<double>(hi[1] - lo[1]) + 1.0) *
+               (static_cast<double>(hi[2] - lo[2]) + 1.0);
+    }
+    static std::uint64_t cell_key(std::int64_t i, std::int64_t j, std::int64_t k) {
+        auto u = [](std::int64_t x) { return static_cast<std::uint64_t>(x) & 0x1fffffu; };
+        return (u(i) << 42) | (u(j) << 21) | u(k);
+    }
+    // Uniform grids over the input's samples and triangles, with cells of 3/4 of the mean
+    // input edge length (one cell holds a few samples).
+    void index_samples(const Model& m) {
+        double total = 0.0;
+        std::size_t n = 0;
+        Box3 all;
+        for (const Surface& sf : m.surfaces) {
+            for (auto e : sf.mesh.edges()) {
+                total += sf.mesh.calc_edge_length(e);
+                ++n;
+            }
+        }
+        for (const Sample& p : samples_) all.extend(p.at);
+        tri_corners_.resize(m.surfaces.size());
+        large_.resize(m.surfaces.size());
+        if (samples_.empty()) return;
+        origin_ = all.lo;
+        sample_cell_ = std::max({0.75 * total / static_cast<double>(std::max<std::size_t>(n, 1)),
+                                 1e-9 * all.diagonal(), 1e-12});
+        for (std::size_t i = 0; i < samples_.size(); ++i) {
+            const auto c = cell_of(samples_[i].at);
+            grid_[cell_key(c[0], c[1], c[2])].push_back(static_cast<std::uint32_t>(i));
+        }
+        // The triangles, in every cell their box touches; very large ones in a list of their
+        // own, visited by every search.
+        for (std::size_t si = 0; si < tris_.size(); ++si) {
+            for (const Triangle& t : tris_[si]) {
+                tri_corners_[si].push_back({V(t[0]), V(t[1]), V(t[2])});
+            }
+            for (std::size_t ti = 0; ti < tri_corners_[si].size(); ++ti) {
+                Box3 b;
+                for (const Vec3& q : tri_corners_[si][ti]) b.extend(q);
+                const auto lo = cell_of(b.lo), hi = cell_of(b.hi);
+                if (cells_between(lo, hi) > 512.0) {
+                    large_[si].push_back(static_cast<std::uint32_t>(ti));
+                    continue;
+                }
+                const std::uint64_t id = (static_cast<std::uint64_t>(si) << 32) | ti;
+                for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
+                    for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
+                        for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
+                            tri_grid_[cell_key(i, j, k)].push_back(id);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    std::vector<std::vector<std::array<Vec3, 3>>> tri_corners_;  // per surface
+    std::vector<std::vector<std::uint32_t>> large_;              // per surface
+    std::unordered_map<std::uint64_t, std::vector<std::uint64_t>> tri_grid_;
+    std::vector<Sample> samples_;
+    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid_;
+    Vec3 origin_{0.0, 0.0, 0.0};
+    double sample_cell_ = 1.0;
     std::vector<std::vector<Triangle>> tris_;
     std::vector<std::unique_ptr<Tree>> trees_;
     std::vector<Seg> segs_;
@@ -415,6 +570,7 @@ public:
             }
         }
         ref_ = std::make_unique<Reference>(m_, curve_of);
+        bound_.assign(ref_->sample_count(), 0.0);  // the samples lie on the input
         refresh_spacing();
         rebuild_index();
         int n_iter = p_.iterations;
@@ -598,7 +754,12 @@ private:
             const Vec3 mid = 0.5 * (a + b);
             Vec3 p = project_split(s, e, mid, 0.5 * (a - b).norm());
             if ((p - mid).norm() > 0.25 * (a - b).norm()) p = mid;  // projection went astray
+            staged_.clear();
+            if (p != mid && !split_keeps_close(s, e, p)) {
+                p = mid;  // mid keeps the geometry and every distance bound
+            }
             const int nd = split_edge(m_, s, e, p);
+            commit_bounds();
             ++rep_.splits;
             for (const NodeRef& r : m_.links.occurrences(nd)) {
                 const TriMesh& mm = S(r.surface).mesh;
@@ -609,6 +770,49 @@ private:
                 }
             }
         }
+    }
+
+    // Whether splitting edge `e` of surface `s` at p keeps the input's nodes close (the faces
+    // at the edge in every surface that holds it become two each).
+    bool split_keeps_close(int s, EdgeHandle e, const Vec3& p) {
+        const TriMesh& mesh = S(s).mesh;
+        auto h = mesh.halfedge_handle(e, 0);
+        const int na = node(s, mesh.from_vertex_handle(h)), nb = node(s, mesh.to_vertex_handle(h));
+        std::vector<std::array<Vec3, 3>> old_tris, new_tris;
+        std::vector<int> old_surface, new_surface;
+        std::vector<std::uint64_t> replaced;
+        double hh = 0.0;
+        for (const NodeRef& r : m_.links.occurrences(na)) {
+            const TriMesh& mm = S(r.surface).mesh;
+            hh = std::max(hh, spacing(r.surface, r.vertex));
+            for (auto f : mm.vf_range(r.vertex)) {
+                std::array<Vec3, 3> o;
+                std::array<int, 3> nn;
+                int k = 0;
+                for (auto v : mm.fv_range(f)) {
+                    o[static_cast<std::size_t>(k)] = mm.point(v);
+                    nn[static_cast<std::size_t>(k++)] = node(r.surface, v);
+                }
+                if (std::find(nn.begin(), nn.end(), nb) == nn.end()) continue;
+                old_tris.push_back(o);
+                old_surface.push_back(r.surface);
+                replaced.push_back(face_key(r.surface, f));
+                for (int drop : {na, nb}) {
+                    std::array<Vec3, 3> t = o;
+                    for (int i = 0; i < 3; ++i) {
+                        if (nn[static_cast<std::size_t>(i)] == drop)
+                            t[static_cast<std::size_t>(i)] = p;
+                    }
+                    new_tris.push_back(t);
+                    new_surface.push_back(r.surface);
+                }
+            }
+        }
+        std::sort(replaced.begin(), replaced.end());
+        const Vec3 mid =
+            0.5 * (mesh.point(mesh.from_vertex_handle(h)) + mesh.point(mesh.to_vertex_handle(h)));
+        return keeps_close(old_tris, old_surface, new_tris, new_surface, replaced,
+                           deviation_tolerance(hh), (p - mid).norm());
     }
 
     // -- collapse --------------------------------------------------------------------------
@@ -639,9 +843,10 @@ private:
         const auto faces = faces_around(a, b);
         std::vector<std::array<Vec3, 3>> new_tris, old_tris;
         std::vector<std::array<int, 3>> new_nodes;
-        std::vector<int> new_surface;
+        std::vector<int> new_surface, old_surface;
         for (const auto& [s, f] : faces) {
             const TriMesh& mesh = S(s).mesh;
+            old_surface.push_back(s);
             std::array<Vec3, 3> q, o;
             std::array<int, 3> nn;
             int k = 0, hits = 0;
@@ -693,9 +898,18 @@ private:
                 if (best > tol) return -1.0;
             }
         }
-        if (with_intersections && p_.check_intersections &&
+        if (!with_intersections) return worst;
+        std::vector<std::uint64_t> replaced;
+        for (const auto& [fs, f] : faces) replaced.push_back(face_key(fs, f));
+        std::sort(replaced.begin(), replaced.end());
+        if (!keeps_close(old_tris, old_surface, new_tris, new_surface, replaced,
+                         deviation_tolerance(h_target))) {
+            return -1.0;
+        }
+        if (p_.check_intersections &&
             intersects(new_tris, new_nodes, new_surface, old_tris, a, b)) {
             ++rep_.refused_by_intersection;
+            staged_.clear();  // the bounds staged by keeps_close are not for an executed change
             return -1.0;
         }
         return worst;
@@ -703,8 +917,10 @@ private:
 
     // Whether any of the new triangles would intersect a face of the model that is not part
     // of the changed neighbourhood.
-    // Faces of other surfaces that the old neighbourhood already crossed (surfaces that cross
-    // before gm-intersect) do not count: only intersections the collapse would create.
+    // Surfaces that cross before gm-intersect: a face of another surface that the old
+    // neighbourhood crosses somewhere (the crossing line passes through it) does not count;
+    // the crossing only moves with the nodes. Only intersections the change would create
+    // where the surfaces were apart are refused.
     bool intersects(const std::vector<std::array<Vec3, 3>>& tris,
                     const std::vector<std::array<int, 3>>& nodes,
                     const std::vector<int>& surface,
@@ -728,7 +944,24 @@ private:
             for (const Vec3& q : tris[t]) boxes[t].extend(q);
             all.extend(boxes[t]);
         }
-        for (std::uint64_t id : index_->query(all)) {
+        const std::vector<std::uint64_t> ids = index_->query(all);
+        std::map<int, bool> crossed_here;  // surface -> the old neighbourhood crosses it
+        auto crosses_here = [&](int other) {
+            auto [it, fresh] = crossed_here.emplace(other, false);
+            if (!fresh) return it->second;
+            for (std::uint64_t id : ids) {
+                if (static_cast<int>(id >> 32) != other) continue;
+                const FaceHandle f(static_cast<int>(id & 0xffffffffu));
+                const TriMesh& mesh = S(other).mesh;
+                if (mesh.status(f).deleted()) continue;
+                std::array<Vec3, 3> o;
+                int k = 0;
+                for (auto v : mesh.fv_range(f)) o[static_cast<std::size_t>(k++)] = mesh.point(v);
+                if (!collinear(o[0], o[1], o[2]) && crossed_before(o)) return it->second = true;
+            }
+            return false;
+        };
+        for (std::uint64_t id : ids) {
             const int s = static_cast<int>(id >> 32);
             const FaceHandle f(static_cast<int>(id & 0xffffffffu));
             const TriMesh& mesh = S(s).mesh;
@@ -772,7 +1005,7 @@ private:
                 if (shared == 0) {
                     if (clearly_separated(tris[t].data(), 3, o.data(), 3) || degenerate()) continue;
                     if (triangles_intersect(tris[t][0], tris[t][1], tris[t][2], o[0], o[1], o[2]) &&
-                        (s == surface[t] || !crossed_before(o))) {
+                        (s == surface[t] || !crosses_here(s))) {
                         return true;
                     }
                 } else {
@@ -790,7 +1023,7 @@ private:
                     }
                     if ((segment_intersects_triangle(p0, p1, o[0], o[1], o[2]) ||
                          segment_intersects_triangle(q0, q1, tris[t][0], tris[t][1], tris[t][2])) &&
-                        (s == surface[t] || !crossed_before(o))) {
+                        (s == surface[t] || !crosses_here(s))) {
                         return true;
                     }
                 }
@@ -798,6 +1031,138 @@ private:
         }
         return false;
     }
+
+    // The Hausdorff guard: every sample of the input (its nodes and face centroids) stays
+    // close to the remeshed surface of its own surface, and the new faces stay close to the
+    // input. An operation replaces the faces `replaced` (corners `old_tris`, of surfaces
+    // `old_surface`) by `new_tris` (of `new_surface`); `tol` is its local tolerance.
+    // Invariant: every sample is within tol_max_ (the largest tolerance so far) of the mesh;
+    // it holds from the start (the samples are on the input). A sample the old faces kept
+    // within tol_max_ may end no farther than max(tol, its distance before); others are held
+    // by faces that do not change. With uniform spacing the result's Hausdorff distance at the
+    // samples is therefore at most the tolerance.
+    //
+    // Each sample keeps an upper bound of its distance to the mesh (bound_). `delta` bounds how
+    // far the operation moves any point of the old faces onto the new ones (a move: the node's
+    // displacement; infinite when unknown); a sample whose bound stays within tol after adding
+    // it needs no distance computation. The new bounds are staged and kept by commit_bounds()
+    // once the operation is done.
+    bool keeps_close(const std::vector<std::array<Vec3, 3>>& old_tris,
+                     const std::vector<int>& old_surface,
+                     const std::vector<std::array<Vec3, 3>>& new_tris,
+                     const std::vector<int>& new_surface,
+                     const std::vector<std::uint64_t>& replaced,
+                     double tol,
+                     double delta = std::numeric_limits<double>::infinity()) {
+        staged_.clear();
+        if (!(tol > 0.0)) return true;
+        for (std::size_t t = 0; t < new_tris.size(); ++t) {
+            const auto& q = new_tris[t];
+            if (!ref_->near_surface(new_surface[t], (q[0] + q[1] + q[2]) / 3.0, tol)) {
+                ++rep_.refused_by_deviation;
+                return false;
+            }
+        }
+        tol_max_ = std::max(tol_max_, tol);
+        const double held2 = tol_max_ * tol_max_, tol2 = tol * tol;
+        std::vector<Box3> old_boxes(old_tris.size());  // within tol_max_ of each old face
+        for (std::size_t t = 0; t < old_tris.size(); ++t) {
+            for (const Vec3& q : old_tris[t]) old_boxes[t].extend(q);
+            old_boxes[t].inflate(tol_max_);
+        }
+        std::vector<Box3> new_boxes(new_tris.size());  // within tol of each new face
+        for (std::size_t t = 0; t < new_tris.size(); ++t) {
+            for (const Vec3& q : new_tris[t]) new_boxes[t].extend(q);
+            new_boxes[t].inflate(tol);
+        }
+        auto d2 = [](const Vec3& q, const std::array<Vec3, 3>& t) {
+            return (closest_on_triangle(q, t[0], t[1], t[2]) - q).sqrnorm();
+        };
+        std::vector<int> surfaces(old_surface);
+        std::sort(surfaces.begin(), surfaces.end());
+        surfaces.erase(std::unique(surfaces.begin(), surfaces.end()), surfaces.end());
+        bool ok = true;
+        for (int sf : surfaces) {
+            Box3 box;
+            for (std::size_t t = 0; t < old_tris.size(); ++t) {
+                if (old_surface[t] != sf) continue;
+                for (const Vec3& q : old_tris[t]) box.extend(q);
+            }
+            box.inflate(tol_max_);
+            ref_->for_samples(sf, box, [&](std::uint32_t sample, const Vec3& q) {
+                if (!ok) return;
+                if (bound_[sample] + delta <= tol) {
+                    staged_.emplace_back(sample, bound_[sample] + delta);
+                    return;
+                }
+                // Most samples are close to a new face: that settles them.
+                for (std::size_t t = 0; t < new_tris.size(); ++t) {
+                    if (new_surface[t] == sf && new_boxes[t].contains(q)) {
+                        const double d = d2(q, new_tris[t]);
+                        if (d <= tol2) {
+                            staged_.emplace_back(sample, std::sqrt(d));
+                            return;
+                        }
+                    }
+                }
+                double before = std::numeric_limits<double>::infinity();
+                for (std::size_t t = 0; t < old_tris.size() && before > tol2; ++t) {
+                    if (old_surface[t] == sf && old_boxes[t].contains(q)) {
+                        before = std::min(before, d2(q, old_tris[t]));
+                    }
+                }
+                if (before > held2) return;  // faces that do not change hold it
+                const double allowed2 = std::max(tol2, before);
+                if (allowed2 > tol2) {
+                    for (std::size_t t = 0; t < new_tris.size(); ++t) {
+                        if (new_surface[t] != sf) continue;
+                        const double d = d2(q, new_tris[t]);
+                        if (d <= allowed2) {
+                            staged_.emplace_back(sample, std::sqrt(d));
+                            return;
+                        }
+                    }
+                }
+                Box3 near;
+                near.extend(q);
+                near.inflate(std::sqrt(allowed2));
+                const TriMesh& mesh = S(sf).mesh;
+                for (std::uint64_t id : index_->query(near)) {
+                    if (static_cast<int>(id >> 32) != sf ||
+                        std::binary_search(replaced.begin(), replaced.end(), id)) {
+                        continue;
+                    }
+                    const FaceHandle f(static_cast<int>(id & 0xffffffffu));
+                    if (mesh.status(f).deleted()) continue;
+                    std::array<Vec3, 3> o;
+                    int k = 0;
+                    for (auto v : mesh.fv_range(f))
+                        o[static_cast<std::size_t>(k++)] = mesh.point(v);
+                    const double d = d2(q, o);
+                    if (d <= allowed2) {
+                        staged_.emplace_back(sample, std::sqrt(d));
+                        return;
+                    }
+                }
+                ok = false;
+            });
+            if (!ok) {
+                ++rep_.refused_by_deviation;
+                staged_.clear();
+                return false;
+            }
+        }
+        return true;
+    }
+
+    // Keeps the distance bounds of the samples checked by the last keeps_close() that passed:
+    // call once its operation is done.
+    void commit_bounds() {
+        for (const auto& [id, u] : staged_) bound_[id] = u;
+        staged_.clear();
+    }
+
+    double deviation_tolerance(double h) const { return p_.max_deviation_rel * h; }
 
     bool try_collapse(int s, EdgeHandle e) {
         TriMesh& mesh = S(s).mesh;
@@ -865,6 +1230,7 @@ private:
         }
         if (best < 0.0) {
             ++rep_.refused_collapses;
+            staged_.clear();
             return false;
         }
         const Candidate c = cand[best_i];
@@ -875,6 +1241,7 @@ private:
             index_->remove(face_key(fs, f));
         }
         collapse_edge(m_, s, c.h, c.pos);
+        commit_bounds();
         ++rep_.collapses;
         for (const NodeRef& r : m_.links.occurrences(to)) {
             for (auto f : S(r.surface).mesh.vf_range(r.vertex)) store(r.surface, f);
@@ -931,18 +1298,36 @@ private:
                 const double q_new = std::min(min_angle_deg(pa, pd, pc), min_angle_deg(pb, pc, pd));
                 bool do_flip = q_new > q_old + 1e-6 && !valence;
                 if (valence) {
-                    auto dev = [&](VertexHandle v, int delta) {
-                        const int d0 =
-                            static_cast<int>(mesh.valence(v)) + delta - valence_target(s, v);
-                        return d0 * d0;
-                    };
-                    const int before = dev(a, 0) + dev(b, 0) + dev(c, 0) + dev(d, 0);
-                    const int after = dev(a, -1) + dev(b, -1) + dev(c, 1) + dev(d, 1);
+                    // Valence minus target at each corner (each computed once: valence walks
+                    // the fan).
+                    const std::array<int, 4> off = {
+                        static_cast<int>(mesh.valence(a)) - valence_target(s, a),
+                        static_cast<int>(mesh.valence(b)) - valence_target(s, b),
+                        static_cast<int>(mesh.valence(c)) - valence_target(s, c),
+                        static_cast<int>(mesh.valence(d)) - valence_target(s, d)};
+                    auto sq = [](int x) { return x * x; };
+                    const int before = sq(off[0]) + sq(off[1]) + sq(off[2]) + sq(off[3]);
+                    const int after =
+                        sq(off[0] - 1) + sq(off[1] - 1) + sq(off[2] + 1) + sq(off[3] + 1);
                     do_flip = (after < before && q_new >= 0.9 * q_old) ||
                               (after <= before && q_new > q_old + 1e-6);
                 }
                 if (!do_flip) continue;
+                {
+                    const FaceHandle f0 = mesh.face_handle(h),
+                                     f1 = mesh.face_handle(mesh.opposite_halfedge_handle(h));
+                    std::vector<std::uint64_t> replaced = {face_key(s, f0), face_key(s, f1)};
+                    std::sort(replaced.begin(), replaced.end());
+                    const double hh =
+                        0.25 * (spacing(s, a) + spacing(s, b) + spacing(s, c) + spacing(s, d));
+                    if (!keeps_close({{pa, pb, pc}, {pb, pa, pd}}, {s, s},
+                                     {{pa, pd, pc}, {pb, pc, pd}}, {s, s}, replaced,
+                                     deviation_tolerance(hh))) {
+                        continue;
+                    }
+                }
                 flip_edge(m_, s, e);
+                commit_bounds();
                 ++rep_.flips;
                 for (int k = 0; k < 2; ++k) {
                     store(s, mesh.face_handle(mesh.halfedge_handle(e, static_cast<unsigned>(k))));
@@ -1005,6 +1390,7 @@ private:
                 if ((q - p).sqrnorm() == 0.0) continue;
                 if (!move_improves(nd, q)) continue;
                 move_node(m_, nd, q);
+                commit_bounds();
                 touch_node(nd);
                 ++rep_.moves;
             }
@@ -1045,8 +1431,29 @@ private:
             }
         }
         if (after < before - 1e-9) return false;
-        return !p_.check_intersections ||
-               !intersects(new_tris, new_nodes, new_surface, old_tris, nd, nd, true);
+        std::vector<std::uint64_t> replaced;
+        double h = 0.0;
+        for (const NodeRef& r : m_.links.occurrences(nd)) {
+            for (auto f : S(r.surface).mesh.vf_range(r.vertex)) {
+                replaced.push_back(face_key(r.surface, f));
+            }
+            h = std::max(h, spacing(r.surface, r.vertex));
+        }
+        std::sort(replaced.begin(), replaced.end());
+        const auto& refs = m_.links.occurrences(nd);
+        const double moved = refs.empty()
+                                 ? std::numeric_limits<double>::infinity()
+                                 : (S(refs[0].surface).mesh.point(refs[0].vertex) - q).norm();
+        if (!keeps_close(old_tris, new_surface, new_tris, new_surface, replaced,
+                         deviation_tolerance(h), moved)) {
+            return false;
+        }
+        if (p_.check_intersections &&
+            intersects(new_tris, new_nodes, new_surface, old_tris, nd, nd, true)) {
+            staged_.clear();  // the bounds staged by keeps_close are not for an executed move
+            return false;
+        }
+        return true;
     }
 
     Model& m_;
@@ -1058,15 +1465,20 @@ private:
     std::unique_ptr<Reference> ref_;
     std::unique_ptr<BoxIndex> index_;
     double slack_ = 0.0;
+    double tol_max_ = 0.0;       // largest deviation tolerance used so far
+    std::vector<double> bound_;  // per input sample: upper bound of its distance to the mesh
+    std::vector<std::pair<std::uint32_t, double>> staged_;  // bounds of the pending operation
     std::size_t changes_at_last_rebuild_ = ~std::size_t(0);
 };
 
 }  // namespace
 
 namespace {
-// Largest distance from the nodes and face centroids of `from` to the triangles of `to`.
-double one_way_distance(const std::vector<const Surface*>& from,
-                        const std::vector<const Surface*>& to) {
+// Largest distance from the nodes and face centroids of `from` to the triangles of `to`, and
+// where it is.
+HausdorffSample one_way_distance(const std::vector<const Surface*>& from,
+                                 const std::vector<const Surface*>& to) {
+    HausdorffSample out;
     std::vector<Triangle> tris;
     for (const Surface* s : to) {
         for (auto f : s->mesh.faces()) {
@@ -1075,17 +1487,24 @@ double one_way_distance(const std::vector<const Surface*>& from,
             if (!collinear(p, q, r)) tris.emplace_back(P(p), P(q), P(r));
         }
     }
-    if (tris.empty()) return 0.0;
+    if (tris.empty()) return out;
     Tree tree(tris.begin(), tris.end());
     tree.accelerate_distance_queries();
-    double d = 0.0;
+    double d = -1.0;
+    auto sample = [&](const Surface* s, const Vec3& p) {
+        const double e = tree.squared_distance(P(p));
+        if (e > d) {
+            d = e;
+            out.at = p;
+            out.surface = s->name;
+        }
+    };
     for (const Surface* s : from) {
-        for (auto v : s->mesh.vertices())
-            d = std::max(d, tree.squared_distance(P(s->mesh.point(v))));
-        for (auto f : s->mesh.faces())
-            d = std::max(d, tree.squared_distance(P(s->mesh.calc_face_centroid(f))));
+        for (auto v : s->mesh.vertices()) sample(s, s->mesh.point(v));
+        for (auto f : s->mesh.faces()) sample(s, s->mesh.calc_face_centroid(f));
     }
-    return std::sqrt(d);
+    out.distance = std::sqrt(std::max(d, 0.0));
+    return out;
 }
 
 std::vector<const Surface*> all_surfaces(const Model& m) {
@@ -1095,9 +1514,16 @@ std::vector<const Surface*> all_surfaces(const Model& m) {
 }
 }  // namespace
 
+HausdorffSample hausdorff_sample(const Model& a, const Model& b) {
+    HausdorffSample ab = one_way_distance(all_surfaces(a), all_surfaces(b));
+    HausdorffSample ba = one_way_distance(all_surfaces(b), all_surfaces(a));
+    ab.from_first = true;
+    ba.from_first = false;
+    return ba.distance > ab.distance ? ba : ab;
+}
+
 double hausdorff_distance(const Model& a, const Model& b) {
-    return std::max(one_way_distance(all_surfaces(a), all_surfaces(b)),
-                    one_way_distance(all_surfaces(b), all_surfaces(a)));
+    return hausdorff_sample(a, b).distance;
 }
 
 std::vector<double> hausdorff_by_surface(const Model& a, const Model& b) {
@@ -1109,7 +1535,8 @@ std::vector<double> hausdorff_by_surface(const Model& a, const Model& b) {
             continue;
         }
         const Surface* t = &b.surfaces[static_cast<std::size_t>(j)];
-        out.push_back(std::max(one_way_distance({&s}, {t}), one_way_distance({t}, {&s})));
+        out.push_back(
+            std::max(one_way_distance({&s}, {t}).distance, one_way_distance({t}, {&s}).distance));
     }
     return out;
 }

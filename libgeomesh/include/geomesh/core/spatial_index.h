@@ -25,6 +25,10 @@ struct Box3 {
     void inflate(double d);
     bool overlaps(const Box3& b) const;
     bool contains(const Box3& b) const;
+    bool contains(const Vec3& p) const {
+        return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1] && p[2] >= lo[2] &&
+               p[2] <= hi[2];
+    }
     bool empty() const { return lo[0] > hi[0]; }
     double diagonal() const;
 };
