@@ -48,8 +48,8 @@ struct RemeshReport {
     std::size_t splits = 0, collapses = 0, flips = 0, moves = 0;
     std::size_t refused_collapses = 0;  ///< by topology, geometry or intersection checks
     std::size_t refused_by_intersection = 0;
-    std::size_t refused_by_deviation = 0;  ///< operations that would move the surface farther
-                                           ///< than max_deviation_rel from an input node
+    std::size_t refused_by_deviation = 0;  ///< Hausdorff-guard checks refused (a collapse is
+                                           ///< checked once per candidate position)
     std::size_t feature_edges = 0, corners = 0, curves = 0;
     std::size_t below_15_at_features = 0;  ///< triangles under 15 deg with a feature node
     std::size_t below_15_interior = 0;     ///< triangles under 15 deg away from features
