@@ -53,25 +53,15 @@ Model bumpy_sheet() {
     RawModel raw;
     raw.source = "bumpy";
     const int n = 80;
+    test::add_grid(raw, "bumpy", n, 20.0, 0.0);
     for (int j = 0; j <= n; ++j) {
         for (int i = 0; i <= n; ++i) {
-            const double x = 20.0 * i / n;
-            double y = 20.0 * j / n;
-            if (j == 0) y = (i % 2) ? -0.3 : 0.0;
-            const double r2 = (x - 7.0) * (x - 7.0) + (y - 7.0) * (y - 7.0);
-            raw.points.emplace_back(x, y, 0.6 * std::exp(-r2 / (2.0 * 0.25 * 0.25)));
+            Vec3& q = raw.points[static_cast<std::size_t>(j * (n + 1) + i)];
+            if (j == 0) q[1] = (i % 2) ? -0.3 : 0.0;
+            const double r2 = (q[0] - 7.0) * (q[0] - 7.0) + (q[1] - 7.0) * (q[1] - 7.0);
+            q[2] = 0.6 * std::exp(-r2 / (2.0 * 0.25 * 0.25));
         }
     }
-    RawSurface s;
-    s.name = "bumpy";
-    for (int j = 0; j < n; ++j) {
-        for (int i = 0; i < n; ++i) {
-            const int a = j * (n + 1) + i;
-            s.triangles.push_back({a, a + 1, a + n + 2});
-            s.triangles.push_back({a, a + n + 2, a + n + 1});
-        }
-    }
-    raw.surfaces.push_back(s);
     return assemble(raw);
 }
 

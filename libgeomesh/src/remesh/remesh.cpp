@@ -330,20 +330,13 @@ public:
             }
             return;
         }
-        for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
-            for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
-                for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
-                    auto it = grid_.find(cell_key(i, j, k));
-                    if (it == grid_.end()) continue;
-                    for (std::uint32_t id : it->second) {
-                        const Sample& p = samples_[id];
-                        if (p.surface == static_cast<std::size_t>(s) && box.contains(p.at)) {
-                            f(id, p.at);
-                        }
-                    }
-                }
+        for_cells(grid_, lo, hi, [&](const std::vector<std::uint32_t>& ids) {
+            for (std::uint32_t id : ids) {
+                const Sample& p = samples_[id];
+                if (p.surface == static_cast<std::size_t>(s) && box.contains(p.at)) f(id, p.at);
             }
-        }
+            return false;
+        });
     }
 
 private:
@@ -365,15 +358,26 @@ private:
             }
             return;
         }
+        for_cells(tri_grid_, lo, hi, [&](const std::vector<std::uint64_t>& ids) {
+            for (std::uint64_t id : ids) {
+                if (static_cast<int>(id >> 32) == s && f(corners[id & 0xffffffffu])) return true;
+            }
+            return false;
+        });
+    }
+
+    // Calls f(items) for the non-empty cells of `grid` from cell lo to cell hi, in a fixed
+    // order, until f returns true.
+    template <class Grid, class F>
+    static void for_cells(const Grid& grid,
+                          const std::array<std::int64_t, 3>& lo,
+                          const std::array<std::int64_t, 3>& hi,
+                          F f) {
         for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
             for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
                 for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
-                    auto it = tri_grid_.find(cell_key(i, j, k));
-                    if (it == tri_grid_.end()) continue;
-                    for (std::uint64_t id : it->second) {
-                        if (static_cast<int>(id >> 32) != s) continue;
-                        if (f(corners[id & 0xffffffffu])) return;
-                    }
+                    auto it = grid.find(cell_key(i, j, k));
+                    if (it != grid.end() && f(it->second)) return;
                 }
             }
         }
