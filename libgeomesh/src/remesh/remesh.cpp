@@ -111,6 +111,13 @@ constexpr double kHi = std::numbers::sqrt2;        // split above
 constexpr double kLo = 1.0 / std::numbers::sqrt2;  // collapse below
 constexpr std::uint8_t kFeature = kEdgeRidge | kEdgeCurve | kEdgeBoundary;
 constexpr unsigned kMaxValence = 16;  // of a node made by a collapse
+// A collapse may leave edges up to this long (normalised); the next split pass halves them, so
+// that collapse and split together move a node where a collapse alone would be refused.
+constexpr double kCollapseLong = 2.0;
+// Smallest angle a move made for the edge lengths may leave (see spring_move).
+constexpr double kGoodAngle = 35.0;
+// Smallest angle a collapse may create where its neighbourhood had none as small.
+constexpr double kPoorAngle = 10.0;
 
 K::Point_3 P(const Vec3& v) { return K::Point_3(v[0], v[1], v[2]); }
 Vec3 V(const K::Point_3& p) { return Vec3(p.x(), p.y(), p.z()); }
@@ -635,6 +642,9 @@ public:
             // Converged: hardly any node still moves and the topology no longer changes.
             if (changed == 0 && moved * 100 < nodes) break;
         }
+        // The last collapses may have left edges above the band.
+        split_pass();
+        next_iteration();
         rep_.seconds_optimise = seconds_since(t2);
     }
 
@@ -760,7 +770,10 @@ private:
             if ((p - mid).norm() > 0.25 * (a - b).norm()) p = mid;  // projection went astray
             staged_.clear();
             if (p != mid && !split_keeps_close(s, e, p)) {
-                p = mid;  // mid keeps the geometry and every distance bound
+                // The mid-point keeps the geometry and every distance bound, but the new node
+                // and the centroids of the halves must still be close to the input.
+                p = mid;
+                if (!split_keeps_close(s, e, p)) continue;
             }
             const int nd = split_edge(m_, s, e, p);
             commit_bounds();
@@ -815,6 +828,10 @@ private:
         std::sort(replaced.begin(), replaced.end());
         const Vec3 mid =
             0.5 * (mesh.point(mesh.from_vertex_handle(h)) + mesh.point(mesh.to_vertex_handle(h)));
+        if (p_.max_deviation_rel > 0.0 && !ref_->near_surface(s, p, deviation_tolerance(hh))) {
+            ++rep_.refused_by_deviation;
+            return false;
+        }
         return keeps_close(old_tris, old_surface, new_tris, new_surface, replaced,
                            deviation_tolerance(hh), (p - mid).norm());
     }
@@ -843,7 +860,7 @@ private:
     // -1 when the result is invalid (flipped or degenerate face, edge too long, intersection).
     double evaluate_collapse(
         int a, int b, const Vec3& pos, double h_target, bool with_intersections) {
-        double worst = 180.0;
+        double worst = 180.0, worst_old = 180.0;
         const auto faces = faces_around(a, b);
         std::vector<std::array<Vec3, 3>> new_tris, old_tris;
         std::vector<std::array<int, 3>> new_nodes;
@@ -868,6 +885,7 @@ private:
                 ++k;
             }
             old_tris.push_back(o);
+            worst_old = std::min(worst_old, min_angle_deg(o[0], o[1], o[2]));
             if (hits >= 2) continue;  // the face disappears
             const Vec3 n_old = unit_normal(o[0], o[1], o[2]);
             const Vec3 n_new = unit_normal(q[0], q[1], q[2]);
@@ -875,8 +893,8 @@ private:
             for (int i = 0; i < 3; ++i) {
                 if (nn[static_cast<std::size_t>(i)] == b) {
                     for (int j = 0; j < 3; ++j) {
-                        if (j != i &&
-                            (q[static_cast<std::size_t>(j)] - pos).norm() > kHi * h_target)
+                        if (j != i && (q[static_cast<std::size_t>(j)] - pos).norm() >
+                                          kCollapseLong * h_target)
                             return -1.0;
                     }
                 }
@@ -886,22 +904,9 @@ private:
             new_nodes.push_back(nn);
             new_surface.push_back(s);
         }
-        if (worst < 1e-3) return -1.0;
-        // Geometric approximation: the removed node(s) must stay close to the new surface.
-        if (p_.max_deviation_rel > 0.0) {
-            const double tol = p_.max_deviation_rel * h_target;
-            for (int nd : {a, b}) {
-                const auto& refs = m_.links.occurrences(nd);
-                if (refs.empty()) continue;
-                const Vec3 q = S(refs[0].surface).mesh.point(refs[0].vertex);
-                if (nd == b && q == pos) continue;
-                double best = std::numeric_limits<double>::infinity();
-                for (const auto& t : new_tris) {
-                    best = std::min(best, (closest_on_triangle(q, t[0], t[1], t[2]) - q).norm());
-                }
-                if (best > tol) return -1.0;
-            }
-        }
+        // No sliver where there was none: a collapse may leave a poor triangle only where the
+        // neighbourhood already had one as poor.
+        if (worst < 1e-3 || worst < std::min(worst_old, kPoorAngle)) return -1.0;
         if (!with_intersections) return worst;
         std::vector<std::uint64_t> replaced;
         for (const auto& [fs, f] : faces) replaced.push_back(face_key(fs, f));
@@ -1386,13 +1391,16 @@ private:
                     target -= OpenMesh::dot(target - p, n) * n;  // stay in the tangent plane
                 }
                 Vec3 q = p + p_.relaxation * (target - p);
+                bool ok = false;
                 // Moves of less than 1% of the spacing do not change the triangles' quality
                 // and would only cost their checks.
-                if ((q - p).norm() < 0.01 * spacing(s, v)) continue;
-                const double radius = (q - p).norm() + 1e-12;
-                q = c > 0 ? ref_->onto_curve(c, q, radius) : ref_->onto_surface(s, q);
-                if ((q - p).sqrnorm() == 0.0) continue;
-                if (!move_improves(nd, q)) continue;
+                if ((q - p).norm() >= 0.01 * spacing(s, v)) {
+                    const double radius = (q - p).norm() + 1e-12;
+                    q = c > 0 ? ref_->onto_curve(c, q, radius) : ref_->onto_surface(s, q);
+                    ok = (q - p).sqrnorm() > 0.0 && move_improves(nd, q);
+                }
+                if (!ok && !feature) ok = spring_move(s, v, q);
+                if (!ok) continue;
                 move_node(m_, nd, q);
                 commit_bounds();
                 touch_node(nd);
@@ -1401,9 +1409,55 @@ private:
         }
     }
 
+    // A node with an edge out of the band [kLo, kHi]: springs whose rest length is the spacing
+    // pull it toward the position where its edges have that length. The move is kept when it
+    // brings edges into the band without making a triangle poor (see move_improves).
+    bool spring_move(int s, VertexHandle v, Vec3& q) {
+        const TriMesh& mesh = S(s).mesh;
+        const Vec3 p = mesh.point(v);
+        Vec3 force(0.0), n(0.0);
+        int k = 0;
+        bool off = false;
+        for (auto h : mesh.voh_range(v)) {
+            const Vec3 d = mesh.point(h.to()) - p;
+            const double l = d.norm(), hr = 0.5 * (spacing(s, v) + spacing(s, h.to()));
+            if (l == 0.0) return false;
+            off = off || l < kLo * hr || l > kHi * hr;
+            force += ((l - hr) / l) * d;
+            ++k;
+        }
+        if (!off || k == 0) return false;
+        for (auto f : mesh.vf_range(v)) n += mesh.calc_face_normal(f);
+        if (n.norm() == 0.0) return false;
+        n.normalize();
+        Vec3 t = p + force / static_cast<double>(k);
+        t -= OpenMesh::dot(t - p, n) * n;
+        if ((t - p).norm() < 0.01 * spacing(s, v)) return false;
+        q = ref_->onto_surface(s, t);
+        return (q - p).sqrnorm() > 0.0 && move_improves(node(s, v), q, true);
+    }
+
     // The move of node `nd` to q is accepted when no face turns by more than the limit and the
-    // smallest angle around the node does not get worse.
-    bool move_improves(int nd, const Vec3& q) {
+    // smallest angle around the node does not get worse. With `lengths`, the move must instead
+    // bring edges of the node into the band, and the smallest angle may drop to kGoodAngle.
+    bool move_improves(int nd, const Vec3& q, bool lengths = false) {
+        if (lengths) {
+            const auto& refs = m_.links.occurrences(nd);
+            if (refs.size() != 1) return false;
+            const int s = refs[0].surface;
+            const TriMesh& mesh = S(s).mesh;
+            const VertexHandle v = refs[0].vertex;
+            const Vec3 p = mesh.point(v);
+            int out_before = 0, out_after = 0;
+            for (auto h : mesh.voh_range(v)) {
+                const double hr = 0.5 * (spacing(s, v) + spacing(s, h.to()));
+                const double l0 = (mesh.point(h.to()) - p).norm() / hr;
+                const double l1 = (mesh.point(h.to()) - q).norm() / hr;
+                out_before += l0 < kLo || l0 > kHi;
+                out_after += l1 < kLo || l1 > kHi;
+            }
+            if (out_after >= out_before) return false;
+        }
         double before = 180.0, after = 180.0;
         std::vector<std::array<Vec3, 3>> new_tris, old_tris;
         std::vector<std::array<int, 3>> new_nodes;
@@ -1434,7 +1488,7 @@ private:
                 new_surface.push_back(r.surface);
             }
         }
-        if (after < before - 1e-9) return false;
+        if (after < (lengths ? std::min(before, kGoodAngle) : before) - 1e-9) return false;
         std::vector<std::uint64_t> replaced;
         double h = 0.0;
         for (const NodeRef& r : m_.links.occurrences(nd)) {
