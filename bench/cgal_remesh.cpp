@@ -47,7 +47,7 @@ struct Options {
     std::string output;
     double spacing = 0.0;
     unsigned iterations = 3;
-    double ridge_angle_deg = 45.0;
+    double ridge_angle_deg = 60.0;  // gm-remesh's default
     bool resample_borders = false;
 };
 

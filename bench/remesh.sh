@@ -153,7 +153,7 @@ echo
 echo "Wall time and peak RSS from /usr/bin/time (median of $runs run(s)), including I/O; the"
 echo "tool's own remesh time excludes reading and writing. Quality by gm-quality --spacing H."
 echo "CGAL: CGAL::Polygon_mesh_processing::isotropic_remeshing, $iterations iterations, borders,"
-echo "ridges (45°), shared curves and patch borders protected after split_long_edges (the"
+echo "ridges (60°, as gm-remesh), shared curves and patch borders protected after split_long_edges (the"
 echo "issue's setting); the reference row lets CGAL split and collapse those constrained edges."
 echo "The ratio compares gm-remesh with the protected-borders CGAL row."
 echo

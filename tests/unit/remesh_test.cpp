@@ -275,13 +275,14 @@ TEST(RemeshRealDataTest, cfm_faults_at_1000m) {
     QualityParams qp;
     qp.spacing = 1000.0;
     const QualityReport q = measure_quality(m, qp);
-    // The Hausdorff guard keeps the input's folds and jagged borders (Santa Monica thrust,
-    // Santa Susana), which 1000 m edges cannot follow within 50 m: the edges there stay
-    // shorter (98.9% in band; 99.5% with the guard off, at a Hausdorff distance of 491 m).
-    EXPECT_GE(q.overall.edge_length.share_in_band(), 0.985);
+    // The figures, with the Hausdorff guard on (the default). It keeps the input's folds
+    // and jagged borders (Santa Monica thrust, Santa Susana), which 1000 m edges cannot follow
+    // within 50 m: the edges there stay shorter (99.1% in band; 99.6% with the guard off, at a
+    // Hausdorff distance of 435 m).
+    EXPECT_GE(q.overall.edge_length.share_in_band(), 0.99);
     EXPECT_GE(q.overall.min_angle_deg.share_in_band(), 0.99);
-    // Slivers away from every feature: 2, in guarded folds.
-    EXPECT_LE(r.below_15_interior, 4u);
+    // Every triangle below 15 degrees touches a border, ridge or shared node.
+    EXPECT_EQ(r.below_15_interior, 0u);
     // No new self-intersection in any fault (two CFM faults intersect themselves already).
     for (std::size_t i = 0; i < q.surfaces.size(); ++i) {
         EXPECT_LE(q.surfaces[i].self_intersecting_pairs, before[i]) << q.surfaces[i].name;

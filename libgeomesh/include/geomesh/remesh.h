@@ -18,7 +18,7 @@ namespace geomesh {
 
 struct RemeshParams {
     SizingParams sizing;             ///< the requested spacing (sec. 4.1)
-    double ridge_angle_deg = 45.0;   ///< (0,180): dihedral turn beyond which an edge is a ridge
+    double ridge_angle_deg = 60.0;   ///< (0,180): dihedral turn beyond which an edge is a ridge
     double corner_angle_deg = 60.0;  ///< (0,180): turn of a curve beyond which a node is a corner
     int iterations = 0;              ///< refinement/coarsening loops; 0 = from the initial
                                      ///< lengths as in Algorithm 3 (capped at 30)

@@ -769,12 +769,10 @@ private:
             Vec3 p = project_split(s, e, mid, 0.5 * (a - b).norm());
             if ((p - mid).norm() > 0.25 * (a - b).norm()) p = mid;  // projection went astray
             staged_.clear();
-            if (p != mid && !split_keeps_close(s, e, p)) {
-                // The mid-point keeps the geometry and every distance bound, but the new node
-                // and the centroids of the halves must still be close to the input.
-                p = mid;
-                if (!split_keeps_close(s, e, p)) continue;
-            }
+            if (p != mid && !split_keeps_close(s, e, p)) p = mid;
+            // The mid-point keeps the geometry and every distance bound, but the new node and
+            // the centroids of the halves must still be close to the input.
+            if (p == mid && !split_keeps_close(s, e, p)) continue;
             const int nd = split_edge(m_, s, e, p);
             commit_bounds();
             ++rep_.splits;
@@ -1187,6 +1185,9 @@ private:
             cand.push_back({h1, pa});
             const Vec3 mid = ref_->onto_surface(s, 0.5 * (pa + pb));
             cand.push_back({h0, mid});
+            // In a fold the surface between the ends may hold only toward one of them.
+            cand.push_back({h0, ref_->onto_surface(s, 0.75 * pa + 0.25 * pb)});
+            cand.push_back({h0, ref_->onto_surface(s, 0.25 * pa + 0.75 * pb)});
         } else if (!fa) {
             cand.push_back({h0, pb});  // toward the feature node
         } else if (!fb) {
@@ -1391,15 +1392,19 @@ private:
                     target -= OpenMesh::dot(target - p, n) * n;  // stay in the tangent plane
                 }
                 Vec3 q = p + p_.relaxation * (target - p);
-                bool ok = false;
+                bool ok = false, tried = false;
                 // Moves of less than 1% of the spacing do not change the triangles' quality
                 // and would only cost their checks.
                 if ((q - p).norm() >= 0.01 * spacing(s, v)) {
                     const double radius = (q - p).norm() + 1e-12;
                     q = c > 0 ? ref_->onto_curve(c, q, radius) : ref_->onto_surface(s, q);
-                    ok = (q - p).sqrnorm() > 0.0 && move_improves(nd, q);
+                    tried = (q - p).sqrnorm() > 0.0;
+                    ok = tried && move_improves(nd, q);
                 }
                 if (!ok && !feature) ok = spring_move(s, v, q);
+                // A curve node with a short or long edge: the move along the curve may also be
+                // made for the lengths.
+                if (!ok && feature && tried) ok = move_improves(nd, q, true);
                 if (!ok) continue;
                 move_node(m_, nd, q);
                 commit_bounds();
