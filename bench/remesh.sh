@@ -22,11 +22,10 @@ if [[ ! -x $bin/gm-quality ]]; then
   echo "remesh.sh: $bin/gm-quality is missing (build the gm-quality target)" >&2
   exit 2
 fi
-if [[ ! -x $bin/bench_cgal_remesh ]]; then
-  # EXCLUDE_FROM_ALL (CGAL's remeshing is long to compile): build it on demand.
-  echo "remesh.sh: building bench_cgal_remesh (about a minute)" >&2
-  cmake --build "$build" --target bench_cgal_remesh -j1 >&2
-fi
+# EXCLUDE_FROM_ALL (CGAL's remeshing is long to compile): built here, on demand, and rebuilt when
+# its sources or geomesh changed (a no-op otherwise).
+[[ -x $bin/bench_cgal_remesh ]] || echo "remesh.sh: building bench_cgal_remesh (about a minute)" >&2
+cmake --build "$build" --target bench_cgal_remesh -j1 >&2
 have_gm=0
 [[ -x $bin/gm-remesh ]] && have_gm=1
 

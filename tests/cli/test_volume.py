@@ -142,7 +142,7 @@ def check_volume(name, engine, surf, regions):
                          seconds=r["seconds"]["total"])
     # TetGen's refinement and gm-tet's own sliver removal: no tet below 10 degrees except where
     # two of its faces are surface triangles (the kept surface forces the angle: A4 has one, where
-    # a fault meets a horizon at 5 degrees), and under 1% below 30 degrees (A1 0.004%, A2 0.2%,
+    # a fault meets a horizon at 5 degrees), and under 1% below 30 degrees (A1 0.01%, A2 0.2%,
     # A4 0.3%); HXT under 3%.
     check(f"{key} below 10 deg only where the surface forces it",
           int((md < 10).sum()) == q["below_10_deg_at_surface"],
@@ -154,7 +154,7 @@ def check_volume(name, engine, surf, regions):
 
 
 # Spacings of the remeshed surfaces: 300 m for A1 and A4; 200 m for A2, whose 300 m surface keeps
-# triangles of 6 degrees next to which 1.5% of the tets stay below 30 degrees (0.2% at 200 m).
+# triangles of 7.5 degrees next to which 1.3% of the tets stay below 30 degrees (0.2% at 200 m).
 MODELS = [("A1", 300, 5), ("A2", 200, 13), ("A4", 300, 9)]
 figures = {}
 for name, spacing, regions in MODELS:
