@@ -111,8 +111,9 @@ constexpr double kHi = std::numbers::sqrt2;        // split above
 constexpr double kLo = 1.0 / std::numbers::sqrt2;  // collapse below
 constexpr std::uint8_t kFeature = kEdgeRidge | kEdgeCurve | kEdgeBoundary;
 constexpr unsigned kMaxValence = 16;  // of a node made by a collapse
-// A collapse may leave edges up to this long (normalised); the next split pass halves them, so
-// that collapse and split together move a node where a collapse alone would be refused.
+// A collapse may leave edges up to this long (normalised); the next split pass halves them
+// where the guard allows it, so that collapse and split together move a node where a collapse
+// alone would be refused.
 constexpr double kCollapseLong = 2.0;
 // Smallest angle a move made for the edge lengths may leave (see spring_move).
 constexpr double kGoodAngle = 35.0;
@@ -642,7 +643,7 @@ public:
             // Converged: hardly any node still moves and the topology no longer changes.
             if (changed == 0 && moved * 100 < nodes) break;
         }
-        // The last collapses may have left edges above the band.
+        // The last collapses may have left edges above the band (those the guard lets be split).
         split_pass();
         next_iteration();
         rep_.seconds_optimise = seconds_since(t2);
@@ -855,7 +856,9 @@ private:
     }
 
     // Quality after merging nodes a, b at pos: the smallest angle of the surviving faces, or
-    // -1 when the result is invalid (flipped or degenerate face, edge too long, intersection).
+    // -1 when the result is invalid (flipped or degenerate face, edge too long, a new triangle
+    // below kPoorAngle, a sample of the input left too far, intersection). The faces that
+    // disappear count for the neighbourhood's worst angle before.
     double evaluate_collapse(
         int a, int b, const Vec3& pos, double h_target, bool with_intersections) {
         double worst = 180.0, worst_old = 180.0;
@@ -1443,8 +1446,9 @@ private:
     }
 
     // The move of node `nd` to q is accepted when no face turns by more than the limit and the
-    // smallest angle around the node does not get worse. With `lengths`, the move must instead
-    // bring edges of the node into the band, and the smallest angle may drop to kGoodAngle.
+    // smallest angle around the node does not get worse. With `lengths` (nodes of one surface
+    // only), the move must instead bring edges of the node into the band, and the smallest angle
+    // may drop to kGoodAngle.
     bool move_improves(int nd, const Vec3& q, bool lengths = false) {
         if (lengths) {
             const auto& refs = m_.links.occurrences(nd);
