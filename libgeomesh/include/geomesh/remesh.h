@@ -29,7 +29,7 @@ struct RemeshParams {
     bool check_intersections = true;      ///< refuse collapses that would make the surfaces
                                           ///< intersect (triangle search tree, exact predicates)
     double max_deviation_rel = 0.05;      ///< >= 0: the Hausdorff guard. No collapse, swap,
-                                          ///< move or split projection may leave a node or face
+                                          ///< move or split may leave a node or face
                                           ///< centroid of the input farther than this fraction
                                           ///< of the spacing from the result, nor a new face
                                           ///< centroid from the input; 0 = off

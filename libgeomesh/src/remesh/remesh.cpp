@@ -1395,19 +1395,18 @@ private:
                     target -= OpenMesh::dot(target - p, n) * n;  // stay in the tangent plane
                 }
                 Vec3 q = p + p_.relaxation * (target - p);
-                bool ok = false, tried = false;
+                bool ok = false;
                 // Moves of less than 1% of the spacing do not change the triangles' quality
                 // and would only cost their checks.
                 if ((q - p).norm() >= 0.01 * spacing(s, v)) {
                     const double radius = (q - p).norm() + 1e-12;
                     q = c > 0 ? ref_->onto_curve(c, q, radius) : ref_->onto_surface(s, q);
-                    tried = (q - p).sqrnorm() > 0.0;
-                    ok = tried && move_improves(nd, q);
+                    // A curve node with a short or long edge: the move along the curve may also
+                    // be made for the lengths.
+                    ok = (q - p).sqrnorm() > 0.0 &&
+                         move_improves(nd, q, feature ? Accept::angle_or_lengths : Accept::angle);
                 }
                 if (!ok && !feature) ok = spring_move(s, v, q);
-                // A curve node with a short or long edge: the move along the curve may also be
-                // made for the lengths.
-                if (!ok && feature && tried) ok = move_improves(nd, q, true);
                 if (!ok) continue;
                 move_node(m_, nd, q);
                 commit_bounds();
@@ -1423,18 +1422,17 @@ private:
     bool spring_move(int s, VertexHandle v, Vec3& q) {
         const TriMesh& mesh = S(s).mesh;
         const Vec3 p = mesh.point(v);
+        if (edges_out_of_band(s, v, p) == 0) return false;
         Vec3 force(0.0), n(0.0);
         int k = 0;
-        bool off = false;
         for (auto h : mesh.voh_range(v)) {
             const Vec3 d = mesh.point(h.to()) - p;
             const double l = d.norm(), hr = 0.5 * (spacing(s, v) + spacing(s, h.to()));
             if (l == 0.0) return false;
-            off = off || l < kLo * hr || l > kHi * hr;
             force += ((l - hr) / l) * d;
             ++k;
         }
-        if (!off || k == 0) return false;
+        if (k == 0) return false;
         for (auto f : mesh.vf_range(v)) n += mesh.calc_face_normal(f);
         if (n.norm() == 0.0) return false;
         n.normalize();
@@ -1442,30 +1440,38 @@ private:
         t -= OpenMesh::dot(t - p, n) * n;
         if ((t - p).norm() < 0.01 * spacing(s, v)) return false;
         q = ref_->onto_surface(s, t);
-        return (q - p).sqrnorm() > 0.0 && move_improves(node(s, v), q, true);
+        return (q - p).sqrnorm() > 0.0 && move_improves(node(s, v), q, Accept::lengths);
     }
 
-    // The move of node `nd` to q is accepted when no face turns by more than the limit and the
-    // smallest angle around the node does not get worse. With `lengths` (nodes of one surface
-    // only), the move must instead bring edges of the node into the band, and the smallest angle
-    // may drop to kGoodAngle.
-    bool move_improves(int nd, const Vec3& q, bool lengths = false) {
-        if (lengths) {
+    // How many edges of node v of surface s would be out of the band with v at `at`.
+    int edges_out_of_band(int s, VertexHandle v, const Vec3& at) {
+        const TriMesh& mesh = S(s).mesh;
+        int out = 0;
+        for (auto h : mesh.voh_range(v)) {
+            const double l =
+                (mesh.point(h.to()) - at).norm() / (0.5 * (spacing(s, v) + spacing(s, h.to())));
+            out += l < kLo || l > kHi;
+        }
+        return out;
+    }
+
+    // What a move must improve: the smallest angle around the node (it may not get worse), or
+    // the edge lengths (fewer edges of the node out of the band; nodes of one surface only; the
+    // smallest angle may then drop to kGoodAngle), or either.
+    enum class Accept { angle, lengths, angle_or_lengths };
+
+    // The move of node `nd` to q is accepted when no face turns by more than the limit, it
+    // improves what `accept` asks, and it passes the Hausdorff guard and the intersection check.
+    bool move_improves(int nd, const Vec3& q, Accept accept = Accept::angle) {
+        bool lengths = false;  // the move brings edges into the band
+        if (accept != Accept::angle) {
             const auto& refs = m_.links.occurrences(nd);
-            if (refs.size() != 1) return false;
-            const int s = refs[0].surface;
-            const TriMesh& mesh = S(s).mesh;
-            const VertexHandle v = refs[0].vertex;
-            const Vec3 p = mesh.point(v);
-            int out_before = 0, out_after = 0;
-            for (auto h : mesh.voh_range(v)) {
-                const double hr = 0.5 * (spacing(s, v) + spacing(s, h.to()));
-                const double l0 = (mesh.point(h.to()) - p).norm() / hr;
-                const double l1 = (mesh.point(h.to()) - q).norm() / hr;
-                out_before += l0 < kLo || l0 > kHi;
-                out_after += l1 < kLo || l1 > kHi;
+            if (refs.size() == 1) {
+                const int s = refs[0].surface;
+                const VertexHandle v = refs[0].vertex;
+                lengths = edges_out_of_band(s, v, q) < edges_out_of_band(s, v, S(s).mesh.point(v));
             }
-            if (out_after >= out_before) return false;
+            if (!lengths && accept == Accept::lengths) return false;
         }
         double before = 180.0, after = 180.0;
         std::vector<std::array<Vec3, 3>> new_tris, old_tris;
@@ -1497,7 +1503,8 @@ private:
                 new_surface.push_back(r.surface);
             }
         }
-        if (after < (lengths ? std::min(before, kGoodAngle) : before) - 1e-9) return false;
+        const bool angle_ok = accept != Accept::lengths && after >= before - 1e-9;
+        if (!angle_ok && !(lengths && after >= std::min(before, kGoodAngle) - 1e-9)) return false;
         std::vector<std::uint64_t> replaced;
         double h = 0.0;
         for (const NodeRef& r : m_.links.occurrences(nd)) {
