@@ -275,6 +275,88 @@ def drogon():
     check("drogon: open edges only at the tips of F5", open_surfaces <= {"F5"}, sorted(open_surfaces))
     print(f"drogon: {len(names)} regions (the five layers and pinch-out lenses where horizons touch), "
           f"{r['open_edges']} open edges (F5's tips), {r['seconds_total']:.1f} s")
+    drogon_remesh(path("drogon.inp"))
+
+
+def tetgen_finds_no_crossing(inp):
+    """TetGen's own exact self-intersection check (-d) on the surface of a .inp, written as OFF:
+    a client independent of geomesh. -T1e-15: merge only points that are the same."""
+    nodes, tris = read_inp_surface(inp)
+    ids = sorted(nodes)
+    index = {n: i for i, n in enumerate(ids)}
+    off = inp[:-4] + ".off"
+    with open(off, "w") as f:
+        f.write(f"OFF\n{len(ids)} {sum(len(t) for t in tris.values())} 0\n")
+        for n in ids:
+            f.write("%r %r %r\n" % tuple(nodes[n]))
+        for surface in tris.values():
+            for a, b, c in surface:
+                f.write(f"3 {index[a]} {index[b]} {index[c]}\n")
+    p = subprocess.run(["tetgen", "-dT1e-15", off], capture_output=True, timeout=600, cwd=tmp)
+    out = p.stdout.decode(errors="replace")
+    return "No faces are intersecting" in out, out[-300:]
+
+
+def drogon_remesh(model):
+    """Issue: gm-remesh made Drogon's horizons cross where they pinch out and run a few metres
+    apart. gm-intersect's conforming model remeshed at 200, 100 and 50 m must have no crossing,
+    counted exactly on each written file (gm-quality) and by TetGen's own check, and gm-tet must
+    fill the 100 m model."""
+    for h in ("200", "100", "50"):
+        out, rep = path(f"drogon_{h}.inp"), path(f"drogon_{h}.json")
+        # The diagnosis at 200 m: every operation's faces checked against all faces near them.
+        diag = ["--check-every-operation", "true"] if h == "200" else []
+        rc, _, err = run("gm-remesh", model, "--spacing", h, "-o", out, "--report", rep, "--strict", *diag)
+        check(f"drogon {h} m: gm-remesh exit 0 (--strict: no warning)", rc == 0, err[-500:])
+        if rc != 0:
+            continue
+        r = json.load(open(rep))
+        rc, qout, err = run("gm-quality", out, "--spacing", h)
+        q = json.loads(qout) if rc == 0 else {}
+        pairs = q.get("self_intersecting_pairs", -1)
+        check(f"drogon {h} m: no crossing (exact, gm-quality on the file)", pairs == 0, pairs)
+        ok, detail = tetgen_finds_no_crossing(out)
+        check(f"drogon {h} m: no crossing (TetGen -d)", ok, detail)
+        rm = r["remesh"]
+        check(f"drogon {h} m: the report agrees with itself",
+              rm["self_intersecting_pairs"] == 0 and r["quality"]["self_intersecting_pairs"] == 0 and
+              r["quality"]["overall"]["self_intersecting_pairs"] == 0, rm["self_intersecting_pairs"])
+        if diag:
+            check(f"drogon {h} m: no operator made a crossing at any step",
+                  not rm["crossings_after_operation"], rm["first_crossings"][:3])
+            by_op = rm["refused_by_intersection_by_operator"]
+            check(f"drogon {h} m: each operator's check had crossings to refuse",
+                  all(by_op.get(op, 0) > 0 for op in ("collapse", "flip", "move")), by_op)
+        print(f"drogon {h} m: {rm['output_triangles']} triangles, 0 crossings, refused by the "
+              f"intersection checks: {rm['refused_by_intersection_by_operator']}, "
+              f"{q['overall']['edge_length']['share_in_band']:.3f} of edges in band, "
+              f"{rm['timings']['total']:.1f} s")
+    # gm-tet fills the 100 m model: every layer gets tets, and the tets fill the domain.
+    rep = path("drogon_tet.json")
+    rc, _, err = run("gm-tet", path("drogon_100.inp"), "-o", path("drogon_tet.inp"), "--report", rep)
+    check("drogon 100 m: gm-tet exit 0", rc == 0, err[-800:])
+    if rc == 0:
+        t = json.load(open(rep))["tet"]
+        regions = {x["name"]: x for x in t["quality"]["regions"]}
+        for layer in ["above_01_topvolantis", "between_01_topvolantis_and_02_toptherys",
+                      "between_02_toptherys_and_03_topvolon",
+                      "between_03_topvolon_and_04_basevolantis", "below_04_basevolantis"]:
+            check(f"drogon tets: layer {layer} filled", regions.get(layer, {}).get("tets", 0) > 0, layer)
+        tets = sum(x["volume"] for x in t["quality"]["regions"])
+        enclosed = sum(x.get("surface_volume", 0.0) for x in t["quality"]["regions"])
+        check("drogon tets: the tets fill the domain", abs(tets - enclosed) <= 1e-6 * enclosed, (tets, enclosed))
+        print(f"drogon 100 m: {t['tets']} tets in {len(regions)} regions, "
+              f"volume {tets:.6g} m3 (surfaces enclose {enclosed:.6g})")
+    # The last line of defence: with the operators' checks off, the crossings they make are
+    # counted on the result and the result is refused, the report saying where.
+    out, rep = path("drogon_unchecked.inp"), path("drogon_unchecked.json")
+    rc, _, err = run("gm-remesh", model, "--spacing", "200", "--check-intersections", "false",
+                     "-o", out, "--report", rep)
+    r = json.load(open(rep)) if os.path.exists(rep) else {}
+    check("drogon unchecked: exit 4, nothing written, the crossing named",
+          rc == 4 and not os.path.exists(out) and "intersects surface" in err, f"rc={rc} {err[-300:]}")
+    check("drogon unchecked: the report counts the new crossings",
+          r.get("remesh", {}).get("new_crossing_pairs", 0) > 0 and "error" in r, r.get("remesh", {}).get("warnings"))
 
 
 bad_input()

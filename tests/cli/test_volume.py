@@ -334,6 +334,7 @@ out = path("crossing_tet.inp")
 rc, _, err = run("gm-tet", path("crossing.obj"), "-o", out)
 check("self-intersecting: exit 3 and the surfaces named", rc == 3 and "intersects surface" in err and "'a'" in err,
       f"rc={rc} {err}")
+check("self-intersecting, never intersected: the advice is gm-intersect", "run gm-intersect on them first" in err, err)
 check("self-intersecting: no output", no_output(out))
 for bad, msg in ((["--radius-edge", "0.5"], "radius_edge"), (["--min-dihedral-deg", "80"], "min_dihedral_deg"),
                  (["--engine", "foo"], "engine"), (["--optimise-level", "11"], "optimise_level")):

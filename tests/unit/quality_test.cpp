@@ -298,6 +298,17 @@ TEST(QualityTest, crossing_triangles_intersect) {
     const QualityReport r = measure_quality(model);
     EXPECT_EQ(r.self_intersecting_pairs, 1u);
     EXPECT_EQ(r.self_intersection_examples.size(), 1u);
+    // The report agrees with itself: overall counts every pair, each surface the pairs it is
+    // in (none within one surface here, one with the other surface).
+    EXPECT_EQ(r.overall.self_intersecting_pairs, 1u);
+    EXPECT_EQ(r.self_intersecting_within, 0u);
+    ASSERT_EQ(r.surfaces.size(), 2u);
+    for (const SurfaceQuality& q : r.surfaces) {
+        EXPECT_EQ(q.self_intersecting_pairs, 0u);
+        EXPECT_EQ(q.crossing_pairs_with_others, 1u);
+    }
+    EXPECT_EQ(self_intersecting_face_pairs(model),
+              (std::vector<std::array<std::size_t, 4>>{{0, 0, 1, 0}}));
 }
 
 TEST(QualityTest, separate_triangles_do_not_intersect) {

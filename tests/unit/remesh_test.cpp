@@ -65,6 +65,29 @@ Model bumpy_sheet() {
     return assemble(raw);
 }
 
+// Two undulating horizons over a 10 km square that pinch out along x = 0, where they share
+// their nodes, and stay closer than `gap` (at x = 10 km) everywhere else, the way Drogon's
+// horizons run a few metres apart. Both are triangulated on the same 100 m grid, so the upper
+// one is the lower one lifted by gap * x / 10 km on every triangle: the input cannot cross. Any
+// coarser chord of the undulation (200 m high, 5 km wavelength) cuts far deeper than the gap,
+// so a remesher that does not check every operation against the other surface makes them cross.
+Model pinching_horizons(double gap) {
+    RawModel raw;
+    raw.source = "pinch-out";
+    const int n = 100;
+    const double size = 10000.0;
+    test::add_grid(raw, "lower", n, size, 0.0, SurfaceKind::horizon);
+    test::add_grid(raw, "upper", n, size, 0.0, SurfaceKind::horizon);
+    const std::size_t per = static_cast<std::size_t>((n + 1) * (n + 1));
+    for (std::size_t k = 0; k < 2 * per; ++k) {
+        Vec3& q = raw.points[k];
+        q[2] = 200.0 * std::sin(2.0 * std::numbers::pi * q[0] / 5000.0) *
+               std::cos(2.0 * std::numbers::pi * q[1] / 5000.0);
+        if (k >= per) q[2] += gap * q[0] / size;
+    }
+    return assemble(raw);  // the x = 0 column is the same points: welded into a shared curve
+}
+
 RemeshParams uniform(double h) {
     RemeshParams p;
     p.sizing.spacing = h;
@@ -217,6 +240,44 @@ TEST(RemeshTest, hausdorff_guard_keeps_bumps_and_jagged_borders) {
     EXPECT_GE(static_cast<double>(in_band), 0.95 * static_cast<double>(away));
 }
 
+TEST(RemeshTest, horizons_closer_than_the_spacing_never_cross) {
+    // 2 m apart at most: under 1% of every spacing below.
+    const Model input = pinching_horizons(2.0);
+    ASSERT_EQ(count_self_intersections(input), 0u);
+    ASSERT_EQ(input.links.shared_edges().size(), 100u);  // the pinch-out line
+    for (double h : {250.0, 500.0, 1000.0}) {
+        Model m = input;
+        RemeshParams p = uniform(h);
+        // The diagnosis at the middle spacing: no operator may make a crossing at any step.
+        p.check_every_operation = h == 500.0;
+        const RemeshReport r = remesh(m, p);
+        test::expect_valid(m);
+        // Counted on the result, not by the remesher's bookkeeping.
+        std::vector<std::array<std::size_t, 4>> examples;
+        EXPECT_EQ(count_self_intersections(m, &examples, 1), 0u) << "spacing " << h;
+        EXPECT_EQ(r.self_intersecting_pairs, 0u);
+        EXPECT_EQ(r.new_crossing_pairs, 0u);
+        EXPECT_TRUE(r.crossings_after_operation.empty())
+            << r.crossings_after_operation.begin()->first << ": " << r.first_crossings.front();
+        // A regression test per cause of the crossings gm-remesh made on Drogon: each operator's
+        // check (flips and split projections were not checked at all) and each kind of contact
+        // (the new fans of the two surfaces at a shared node were not checked against each
+        // other; faces of another surface were excused where they touched the old fan; faces
+        // sharing a node were skipped in moves) had crossings to refuse here, and refused them.
+        for (const char* op : {"collapse", "flip", "move", "split"})
+            EXPECT_GT(r.refused_by_intersection_by_operator.count(op), 0u) << op << " at " << h;
+        for (const char* kind : {"new faces of two surfaces", "a face of another surface",
+                                 "a face of another surface sharing a node"}) {
+            EXPECT_GT(r.refused_by_intersection_by_kind.count(kind), 0u) << kind << " at " << h;
+        }
+        // Still a remeshing: the spacing is reached over most of the surfaces (at 1000 m, 80%:
+        // chords that keep 2 m apart over a 200 m undulation need nodes at both surfaces).
+        QualityParams qp;
+        qp.spacing = h;
+        EXPECT_GE(measure_quality(m, qp).overall.edge_length.share_in_band(), 0.75) << h;
+    }
+}
+
 TEST(RemeshTest, output_is_deterministic) {
     Model a = stretched_cylinder(), b = stretched_cylinder();
     remesh(a, uniform(1.5));
@@ -287,6 +348,9 @@ TEST(RemeshRealDataTest, cfm_faults_at_1000m) {
     for (std::size_t i = 0; i < q.surfaces.size(); ++i) {
         EXPECT_LE(q.surfaces[i].self_intersecting_pairs, before[i]) << q.surfaces[i].name;
     }
+    // Faults that did not cross one another (or themselves) in the input do not after.
+    EXPECT_EQ(r.new_crossing_pairs, 0u);
+    EXPECT_LE(r.self_intersecting_pairs, r.input_self_intersecting_pairs);
     EXPECT_EQ(r.input_triangles, 79483u);
     // The guard's bound: 5% of the spacing, at the input's nodes and face centroids.
     EXPECT_LE(r.hausdorff, 0.05 * 1000.0 * (1.0 + 1e-9));

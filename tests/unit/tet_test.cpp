@@ -246,6 +246,11 @@ TEST(SurfaceCheck, a_self_intersection_is_named) {
                  p.find("intersects") != std::string::npos);
     EXPECT_TRUE(named) << (c.problems.empty() ? std::string("no problem") : c.problems[0]);
     EXPECT_GT(c.self_intersecting, 0U);
+    // The model has regions, so it was conforming once: the advice is to redo the step that
+    // made the crossing, not to intersect again (which would cut it into slivers).
+    const std::string& advice = c.problems.back();
+    EXPECT_NE(advice.find("Remesh gm-intersect's output again"), std::string::npos) << advice;
+    EXPECT_NE(advice.find("running gm-intersect on this model again would cut"), std::string::npos);
 }
 
 TEST(SurfaceCheck, sliver_triangles_turn_refinement_off) {

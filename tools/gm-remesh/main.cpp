@@ -57,44 +57,69 @@ int main(int argc, char** argv) {
         const RemeshReport r = remesh(model, params, [&](const std::string& line) {
             if (common.verbose > 0 || !common.quiet) log(common, "gm-remesh: " + line);
         });
-        write_output(model, output, out_fmt);
-        log(common, "gm-remesh: " + std::to_string(r.output_triangles) + " triangles in " +
-                        std::to_string(r.seconds_total) + " s -> " + output);
+        for (const std::string& w : r.warnings) log(common, "gm-remesh: warning: " + w);
+        // A result with crossings its input did not have would break every later stage: it is
+        // refused (the report says where), never written.
+        const bool crossed = r.new_crossing_pairs > 0;
+        if (!crossed) write_output(model, output, out_fmt);
+        if (!crossed) {
+            log(common, "gm-remesh: " + std::to_string(r.output_triangles) + " triangles in " +
+                            std::to_string(r.seconds_total) + " s -> " + output);
+        }
         if (!common.report.empty()) {
             QualityParams qp;
             qp.spacing = params.sizing.spacing;
-            nlohmann::json j = {{"tool", "gm-remesh"},
-                                {"version", version()},
-                                {"inputs", inputs},
-                                {"output", output},
-                                {"params", to_json(params)},
-                                {"repairs", repairs},
-                                {"remesh",
-                                 {{"input_triangles", r.input_triangles},
-                                  {"output_triangles", r.output_triangles},
-                                  {"iterations", r.iterations},
-                                  {"splits", r.splits},
-                                  {"collapses", r.collapses},
-                                  {"flips", r.flips},
-                                  {"moves", r.moves},
-                                  {"refused_collapses", r.refused_collapses},
-                                  {"refused_by_intersection", r.refused_by_intersection},
-                                  {"refused_by_deviation", r.refused_by_deviation},
-                                  {"feature_edges", r.feature_edges},
-                                  {"corners", r.corners},
-                                  {"curves", r.curves},
-                                  {"below_15_deg_at_features", r.below_15_at_features},
-                                  {"below_15_deg_interior", r.below_15_interior},
-                                  {"max_spacing_ratio", r.max_spacing_ratio},
-                                  {"hausdorff", r.hausdorff},
-                                  {"timings",
-                                   {{"setup", r.seconds_setup},
-                                    {"refine", r.seconds_refine},
-                                    {"optimise", r.seconds_optimise},
-                                    {"total", r.seconds_total}}}}},
-                                {"quality", to_json(measure_quality(model, qp))}};
+            nlohmann::json j = {
+                {"tool", "gm-remesh"},
+                {"version", version()},
+                {"inputs", inputs},
+                {"output", output},
+                {"params", to_json(params)},
+                {"repairs", repairs},
+                {"remesh",
+                 {{"input_triangles", r.input_triangles},
+                  {"output_triangles", r.output_triangles},
+                  {"iterations", r.iterations},
+                  {"splits", r.splits},
+                  {"collapses", r.collapses},
+                  {"flips", r.flips},
+                  {"moves", r.moves},
+                  {"refused_collapses", r.refused_collapses},
+                  {"refused_by_intersection", r.refused_by_intersection},
+                  {"refused_by_intersection_by_operator", r.refused_by_intersection_by_operator},
+                  {"refused_by_intersection_by_kind", r.refused_by_intersection_by_kind},
+                  {"refused_by_deviation", r.refused_by_deviation},
+                  {"feature_edges", r.feature_edges},
+                  {"corners", r.corners},
+                  {"curves", r.curves},
+                  {"below_15_deg_at_features", r.below_15_at_features},
+                  {"below_15_deg_interior", r.below_15_interior},
+                  {"max_spacing_ratio", r.max_spacing_ratio},
+                  {"hausdorff", r.hausdorff},
+                  {"input_self_intersecting_pairs", r.input_self_intersecting_pairs},
+                  {"self_intersecting_pairs", r.self_intersecting_pairs},
+                  {"new_crossing_pairs", r.new_crossing_pairs},
+                  {"new_crossing_examples", r.new_crossing_examples},
+                  {"crossings_after_operation", r.crossings_after_operation},
+                  {"first_crossings", r.first_crossings},
+                  {"warnings", r.warnings},
+                  {"timings",
+                   {{"setup", r.seconds_setup},
+                    {"refine", r.seconds_refine},
+                    {"optimise", r.seconds_optimise},
+                    {"total", r.seconds_total}}}}},
+                {"quality", to_json(measure_quality(model, qp))}};
+            if (crossed) j["error"] = r.warnings.front();
             write_json(j, common.report);
         }
-        return strict && !repairs["warnings"].empty() ? kExitWarnings : kExitOk;
+        if (crossed) {
+            throw AlgorithmFailure(
+                "the remeshed surfaces would intersect where the input's did not (" +
+                r.new_crossing_examples.front() +
+                "); nothing written. Please report it with the input: gm-remesh checks every "
+                "operation so that this cannot happen");
+        }
+        return strict && (!repairs["warnings"].empty() || !r.warnings.empty()) ? kExitWarnings
+                                                                               : kExitOk;
     });
 }

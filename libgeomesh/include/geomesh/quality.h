@@ -55,11 +55,14 @@ struct SurfaceQuality {
     int id = 0;
     std::string name;
     std::size_t vertices = 0, triangles = 0;
-    std::size_t degenerate = 0;               ///< zero-area triangles
-    std::size_t self_intersecting_pairs = 0;  ///< pairs of this surface's faces that intersect
-    Distribution edge_length;                 ///< normalised when a spacing is known, else absolute
-    Distribution node_ratio;                  ///< shortest / longest edge at each node
-    Distribution min_angle_deg;               ///< minimum angle of each triangle
+    std::size_t degenerate = 0;                  ///< zero-area triangles
+    std::size_t self_intersecting_pairs = 0;     ///< pairs of this surface's faces that intersect
+                                                 ///< (overall: all pairs)
+    std::size_t crossing_pairs_with_others = 0;  ///< pairs of one face of this surface and one
+                                                 ///< of another that intersect
+    Distribution edge_length;    ///< normalised when a spacing is known, else absolute
+    Distribution node_ratio;     ///< shortest / longest edge at each node
+    Distribution min_angle_deg;  ///< minimum angle of each triangle
     EdgeCounts edges;
 };
 
@@ -102,6 +105,10 @@ std::size_t count_self_intersections(const Model& model,
                                      std::size_t max_examples = 10,
                                      std::size_t* within_surfaces = nullptr,
                                      std::vector<std::size_t>* per_surface = nullptr);
+
+/// Every self-intersecting pair of faces (surface, face, surface, face), as
+/// count_self_intersections finds them, sorted by the first face.
+std::vector<std::array<std::size_t, 4>> self_intersecting_face_pairs(const Model& model);
 
 /// Whether two non-degenerate triangles meet anywhere other than in the nodes they share (node
 /// ids decide what is shared), exactly.

@@ -7,6 +7,7 @@
 /// layer), so a conforming model stays conforming.
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -26,13 +27,18 @@ struct RemeshParams {
     double relaxation = 0.5;         ///< (0,1]: fraction of the way to the smoothed position
     double max_normal_change_deg = 30.0;  ///< (0,90]: largest turn of a face normal that a
                                           ///< collapse, swap or move may cause
-    bool check_intersections = true;      ///< refuse collapses that would make the surfaces
-                                          ///< intersect (triangle search tree, exact predicates)
+    bool check_intersections = true;      ///< refuse every split, collapse, swap and move
+                                          ///< that would make faces meet beyond their shared
+                                          ///< nodes (triangle search tree, exact predicates)
     double max_deviation_rel = 0.05;      ///< >= 0: the Hausdorff guard. No collapse, swap,
                                           ///< move or split may leave a node or face
                                           ///< centroid of the input farther than this fraction
                                           ///< of the spacing from the result, nor a new face
                                           ///< centroid from the input; 0 = off
+    bool check_every_operation = false;   ///< diagnosis: after every operation, test the
+                                          ///< changed faces exactly against every face near
+                                          ///< them and count the operations that made a
+                                          ///< crossing, by operator (slow; off by default)
 };
 void validate(const RemeshParams& params);
 
@@ -48,6 +54,12 @@ struct RemeshReport {
     std::size_t splits = 0, collapses = 0, flips = 0, moves = 0;
     std::size_t refused_collapses = 0;  ///< by topology, geometry or intersection checks
     std::size_t refused_by_intersection = 0;
+    /// The same by operator: "split" (a projected split point), "collapse", "flip", "move".
+    std::map<std::string, std::size_t> refused_by_intersection_by_operator;
+    /// The same by what the new faces would have met: one another ("new faces of two
+    /// surfaces": the fans of a shared node), or a face of the same or another surface, apart
+    /// or sharing a node or an edge with them.
+    std::map<std::string, std::size_t> refused_by_intersection_by_kind;
     std::size_t refused_by_deviation = 0;  ///< Hausdorff-guard checks refused (a collapse is
                                            ///< checked once per candidate position)
     std::size_t feature_edges = 0, corners = 0, curves = 0;
@@ -55,6 +67,18 @@ struct RemeshReport {
     std::size_t below_15_interior = 0;     ///< triangles under 15 deg away from features
     double max_spacing_ratio = 1.0;        ///< largest spacing ratio between neighbours (gradation)
     double hausdorff = 0.0;  ///< [model units] symmetric, sampled at nodes and centroids
+    /// Intersecting triangle pairs of the input and of the result, counted exactly on the whole
+    /// model (quality.h, count_self_intersections).
+    std::size_t input_self_intersecting_pairs = 0, self_intersecting_pairs = 0;
+    /// Pairs of the result whose two surfaces (or one surface, for a pair within it) did not
+    /// intersect in the input: crossings the remesher made. The operators are checked so that
+    /// this stays 0; the tool refuses a result where it is not.
+    std::size_t new_crossing_pairs = 0;
+    std::vector<std::string> new_crossing_examples;  ///< the first few, with surfaces and place
+    /// With check_every_operation: operations after which a changed face met another face,
+    /// by operator and kind ("flip", "move: other surface, 1 shared node", ...).
+    std::map<std::string, std::size_t> crossings_after_operation;
+    std::vector<std::string> first_crossings;  ///< the first few of those, with the place
     double seconds_setup = 0.0, seconds_refine = 0.0, seconds_optimise = 0.0, seconds_total = 0.0;
     std::vector<std::string> warnings;
 };

@@ -205,6 +205,7 @@ nlohmann::json surface_json(const SurfaceQuality& s) {
             {"triangles", s.triangles},
             {"degenerate", s.degenerate},
             {"self_intersecting_pairs", s.self_intersecting_pairs},
+            {"crossing_pairs_with_other_surfaces", s.crossing_pairs_with_others},
             {"edge_length", to_json(s.edge_length)},
             {"node_ratio", to_json(s.node_ratio)},
             {"min_angle_deg", to_json(s.min_angle_deg)},
@@ -485,13 +486,21 @@ QualityReport measure_quality(const Model& model, const QualityParams& params) {
     report.overall.edge_length = make_length_distribution(lengths, report.normalised, params.bins);
 
     if (params.self_intersections) {
-        std::vector<std::size_t> per_surface;
-        report.self_intersecting_pairs =
-            count_self_intersections(model, &report.self_intersection_examples, 10,
-                                     &report.self_intersecting_within, &per_surface);
-        for (std::size_t i = 0; i < per_surface.size() && i < report.surfaces.size(); ++i) {
-            report.surfaces[i].self_intersecting_pairs = per_surface[i];
+        const std::vector<std::array<std::size_t, 4>> pairs = self_intersecting_face_pairs(model);
+        report.self_intersecting_pairs = pairs.size();
+        report.overall.self_intersecting_pairs = pairs.size();
+        for (const auto& p : pairs) {
+            if (p[0] == p[2]) {
+                ++report.self_intersecting_within;
+                ++report.surfaces[p[0]].self_intersecting_pairs;
+            } else {
+                ++report.surfaces[p[0]].crossing_pairs_with_others;
+                ++report.surfaces[p[2]].crossing_pairs_with_others;
+            }
         }
+        report.self_intersection_examples.assign(
+            pairs.begin(),
+            pairs.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(10, pairs.size())));
     }
     return report;
 }

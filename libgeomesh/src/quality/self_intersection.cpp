@@ -13,6 +13,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -118,6 +119,12 @@ bool triangles_meet(const std::array<Vec3, 3>& a,
         rb.node[i] = static_cast<std::uint32_t>(b_nodes[i]);
     }
     return faces_intersect(ra, rb);
+}
+
+std::vector<std::array<std::size_t, 4>> self_intersecting_face_pairs(const Model& model) {
+    std::vector<std::array<std::size_t, 4>> out;
+    count_self_intersections(model, &out, std::numeric_limits<std::size_t>::max());
+    return out;
 }
 
 std::size_t count_self_intersections(const Model& model,

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <numbers>
 #include <queue>
@@ -29,6 +30,7 @@
 #include "geomesh/core/predicates.h"
 #include "geomesh/core/spatial_index.h"
 #include "geomesh/core/topology_ops.h"
+#include "geomesh/quality.h"
 
 namespace geomesh {
 
@@ -72,10 +74,14 @@ const std::vector<ParamField<RemeshParams>>& remesh_fields() {
         {"max_normal_change_deg", &RemeshParams::max_normal_change_deg,
          "largest face-normal turn an operation may cause [deg]"},
         {"check_intersections", &RemeshParams::check_intersections,
-         "refuse collapses that make surfaces intersect"},
+         "refuse every split, collapse, swap and move that would make faces intersect "
+         "(exact)"},
         {"max_deviation_rel", &RemeshParams::max_deviation_rel,
          "Hausdorff guard: largest distance between the input (nodes, face centroids) and "
          "the result, as a fraction of the spacing; 0 = off"},
+        {"check_every_operation", &RemeshParams::check_every_operation,
+         "diagnosis: test the faces each operation changes exactly against the faces near "
+         "them and report the operations that made a crossing (slow)"},
     };
     return kFields;
 }
@@ -553,13 +559,20 @@ std::map<std::uint64_t, int> assign_curves(Model& m, std::size_t* n_curves) {
 
 class Remesher {
 public:
-    Remesher(Model& m, const RemeshParams& p, RemeshReport& rep, const ProgressFn& progress)
+    /// `crossing` holds the pairs of surfaces (s <= t; s == t for a surface crossing itself)
+    /// that intersect in the input.
+    Remesher(Model& m,
+             const RemeshParams& p,
+             RemeshReport& rep,
+             const ProgressFn& progress,
+             std::set<std::pair<int, int>> crossing)
         : m_(m),
           p_(p),
           rep_(rep),
           progress_(progress),
           field_(p.sizing, m),
-          cos_normal_(std::cos(p.max_normal_change_deg * std::numbers::pi / 180.0)) {}
+          cos_normal_(std::cos(p.max_normal_change_deg * std::numbers::pi / 180.0)),
+          input_crossing_(std::move(crossing)) {}
 
     void run() {
         const auto t0 = std::chrono::steady_clock::now();
@@ -651,6 +664,80 @@ public:
 
 private:
     // -- helpers ---------------------------------------------------------------------------
+    // Whether surfaces s and t (s == t: a surface and itself) intersect in the input.
+    bool crossed_in_input(int s, int t) const {
+        return input_crossing_.count({std::min(s, t), std::max(s, t)}) != 0;
+    }
+
+    // Counts a refusal by intersects(), by operator and by what the new faces would meet.
+    void refused_by_intersection(const char* op) {
+        ++rep_.refused_by_intersection;
+        ++rep_.refused_by_intersection_by_operator[op];
+        ++rep_.refused_by_intersection_by_kind[refusal_kind_];
+    }
+
+    // Corners and node ids of face f of surface s.
+    std::array<Vec3, 3> corners(int s, FaceHandle f, std::array<int, 3>* nodes = nullptr) {
+        const TriMesh& mesh = S(s).mesh;
+        std::array<Vec3, 3> o;
+        int k = 0;
+        for (auto v : mesh.fv_range(f)) {
+            o[static_cast<std::size_t>(k)] = mesh.point(v);
+            if (nodes) (*nodes)[static_cast<std::size_t>(k)] = node(s, v);
+            ++k;
+        }
+        return o;
+    }
+
+    // Diagnosis (RemeshParams::check_every_operation): the faces around the nodes an operation
+    // changed are tested exactly against every face near them. An operation after which one of
+    // them meets another face beyond their shared nodes, where the input had no crossing
+    // between those surfaces, is counted by operator and kind, the first few with the place.
+    void audit(const char* op, std::initializer_list<int> changed) {
+        if (!p_.check_every_operation) return;
+        std::vector<std::pair<int, FaceHandle>> fan;
+        std::set<std::uint64_t> in_fan;
+        for (int nd : changed) {
+            for (const NodeRef& r : m_.links.occurrences(nd)) {
+                for (auto f : S(r.surface).mesh.vf_range(r.vertex)) {
+                    if (in_fan.insert(face_key(r.surface, f)).second)
+                        fan.emplace_back(r.surface, f);
+                }
+            }
+        }
+        for (const auto& [s, f] : fan) {
+            std::array<int, 3> tn;
+            const std::array<Vec3, 3> t = corners(s, f, &tn);
+            if (collinear(t[0], t[1], t[2])) continue;
+            Box3 box;
+            for (const Vec3& q : t) box.extend(q);
+            for (std::uint64_t id : index_->query(box)) {
+                const int os = static_cast<int>(id >> 32);
+                const FaceHandle of(static_cast<int>(id & 0xffffffffu));
+                if (id == face_key(s, f) || S(os).mesh.status(of).deleted()) continue;
+                if (crossed_in_input(s, os)) continue;
+                std::array<int, 3> on;
+                const std::array<Vec3, 3> o = corners(os, of, &on);
+                if (collinear(o[0], o[1], o[2]) || !triangles_meet(t, tn, o, on)) continue;
+                int shared = 0;
+                for (int a : tn) shared += std::count(on.begin(), on.end(), a);
+                const std::string kind = std::string(op) + ": " +
+                                         (s == os ? "same surface" : "other surface") + ", " +
+                                         (in_fan.count(id) ? "both changed" : "one changed") +
+                                         ", " + std::to_string(shared) + " shared nodes";
+                if (rep_.first_crossings.size() < 20) {
+                    const Vec3 c = (t[0] + t[1] + t[2]) / 3.0;
+                    char where[128];
+                    std::snprintf(where, sizeof where, " at (%.3f, %.3f, %.3f)", c[0], c[1], c[2]);
+                    rep_.first_crossings.push_back(kind + " (" + S(s).name + " / " + S(os).name +
+                                                   ")" + where);
+                }
+                ++rep_.crossings_after_operation[kind];
+                return;
+            }
+        }
+    }
+
     Surface& S(int s) { return m_.surfaces[static_cast<std::size_t>(s)]; }
     int node(int s, VertexHandle v) { return S(s).mesh.property(S(s).prop.node, v); }
     std::uint8_t vflags(int s, VertexHandle v) {
@@ -770,10 +857,11 @@ private:
             Vec3 p = project_split(s, e, mid, 0.5 * (a - b).norm());
             if ((p - mid).norm() > 0.25 * (a - b).norm()) p = mid;  // projection went astray
             staged_.clear();
-            if (p != mid && !split_keeps_close(s, e, p)) p = mid;
+            if (p != mid && !split_allowed(s, e, p)) p = mid;
             // The mid-point keeps the geometry and every distance bound, but the new node and
-            // the centroids of the halves must still be close to the input.
-            if (p == mid && !split_keeps_close(s, e, p)) continue;
+            // the centroids of the halves must still be close to the input; and the rounded
+            // mid-point may lie off the edge by a rounding error, so it is checked too.
+            if (p == mid && !split_allowed(s, e, p)) continue;
             const int nd = split_edge(m_, s, e, p);
             commit_bounds();
             ++rep_.splits;
@@ -785,16 +873,19 @@ private:
                     if (lg > kHi) queue.emplace(lg, r.surface, g.edge().idx());
                 }
             }
+            audit("split", {nd});
         }
     }
 
     // Whether splitting edge `e` of surface `s` at p keeps the input's nodes close (the faces
-    // at the edge in every surface that holds it become two each).
-    bool split_keeps_close(int s, EdgeHandle e, const Vec3& p) {
+    // at the edge in every surface that holds it become two each) and makes no intersection.
+    bool split_allowed(int s, EdgeHandle e, const Vec3& p) {
         const TriMesh& mesh = S(s).mesh;
         auto h = mesh.halfedge_handle(e, 0);
         const int na = node(s, mesh.from_vertex_handle(h)), nb = node(s, mesh.to_vertex_handle(h));
+        constexpr int kNewNode = -1;  // no node has this id
         std::vector<std::array<Vec3, 3>> old_tris, new_tris;
+        std::vector<std::array<int, 3>> new_nodes, old_nodes;
         std::vector<int> old_surface, new_surface;
         std::vector<std::uint64_t> replaced;
         double hh = 0.0;
@@ -811,15 +902,20 @@ private:
                 }
                 if (std::find(nn.begin(), nn.end(), nb) == nn.end()) continue;
                 old_tris.push_back(o);
+                old_nodes.push_back(nn);
                 old_surface.push_back(r.surface);
                 replaced.push_back(face_key(r.surface, f));
                 for (int drop : {na, nb}) {
                     std::array<Vec3, 3> t = o;
+                    std::array<int, 3> tn = nn;
                     for (int i = 0; i < 3; ++i) {
-                        if (nn[static_cast<std::size_t>(i)] == drop)
+                        if (nn[static_cast<std::size_t>(i)] == drop) {
                             t[static_cast<std::size_t>(i)] = p;
+                            tn[static_cast<std::size_t>(i)] = kNewNode;
+                        }
                     }
                     new_tris.push_back(t);
+                    new_nodes.push_back(tn);
                     new_surface.push_back(r.surface);
                 }
             }
@@ -831,8 +927,17 @@ private:
             ++rep_.refused_by_deviation;
             return false;
         }
-        return keeps_close(old_tris, old_surface, new_tris, new_surface, replaced,
-                           deviation_tolerance(hh), (p - mid).norm());
+        if (!keeps_close(old_tris, old_surface, new_tris, new_surface, replaced,
+                         deviation_tolerance(hh), (p - mid).norm())) {
+            return false;
+        }
+        if (p_.check_intersections &&
+            intersects(new_tris, new_nodes, new_surface, old_tris, old_nodes, replaced)) {
+            refused_by_intersection("split");
+            staged_.clear();  // the bounds staged by keeps_close are not for an executed split
+            return false;
+        }
+        return true;
     }
 
     // -- collapse --------------------------------------------------------------------------
@@ -864,17 +969,18 @@ private:
         double worst = 180.0, worst_old = 180.0;
         const auto faces = faces_around(a, b);
         std::vector<std::array<Vec3, 3>> new_tris, old_tris;
-        std::vector<std::array<int, 3>> new_nodes;
+        std::vector<std::array<int, 3>> new_nodes, old_nodes;
         std::vector<int> new_surface, old_surface;
         for (const auto& [s, f] : faces) {
             const TriMesh& mesh = S(s).mesh;
             old_surface.push_back(s);
             std::array<Vec3, 3> q, o;
-            std::array<int, 3> nn;
+            std::array<int, 3> nn, on;
             int k = 0, hits = 0;
             for (auto v : mesh.fv_range(f)) {
                 const int n = node(s, v);
                 o[static_cast<std::size_t>(k)] = mesh.point(v);
+                on[static_cast<std::size_t>(k)] = n;
                 if (n == a || n == b) {
                     q[static_cast<std::size_t>(k)] = pos;
                     nn[static_cast<std::size_t>(k)] = b;
@@ -886,6 +992,7 @@ private:
                 ++k;
             }
             old_tris.push_back(o);
+            old_nodes.push_back(on);
             worst_old = std::min(worst_old, min_angle_deg(o[0], o[1], o[2]));
             if (hits >= 2) continue;  // the face disappears
             const Vec3 n_old = unit_normal(o[0], o[1], o[2]);
@@ -917,36 +1024,37 @@ private:
             return -1.0;
         }
         if (p_.check_intersections &&
-            intersects(new_tris, new_nodes, new_surface, old_tris, a, b)) {
-            ++rep_.refused_by_intersection;
+            intersects(new_tris, new_nodes, new_surface, old_tris, old_nodes, replaced)) {
+            refused_by_intersection("collapse");
             staged_.clear();  // the bounds staged by keeps_close are not for an executed change
             return -1.0;
         }
         return worst;
     }
 
-    // Whether any of the new triangles would intersect a face of the model that is not part
-    // of the changed neighbourhood.
-    // Surfaces that cross before gm-intersect: a face of another surface that the old
-    // neighbourhood crosses somewhere (the crossing line passes through it) does not count;
-    // the crossing only moves with the nodes. Only intersections the change would create
-    // where the surfaces were apart are refused.
+    // Whether the new triangles `tris` (node ids `nodes`, surfaces `surface`), which replace the
+    // faces `replaced` (sorted keys; their corners `old_tris`, node ids `old_nodes`), would
+    // meet one another or any other face of the model anywhere but in the nodes they share:
+    // exact predicates (triangles_meet), for faces of other surfaces and of the same one alike,
+    // faces sharing a node or an edge with the changed fan included. A new triangle that is
+    // exactly degenerate counts as meeting (nothing could be decided about it).
+    // Surfaces that crossed each other (or themselves) in the input, as raw faults before
+    // gm-intersect do, may go on crossing: a face of such a surface that the old neighbourhood
+    // already crossed in the queried box does not count, the crossing only moves with the
+    // nodes. Where surfaces did not cross in the input (above all a conforming model), nothing
+    // is excused.
     bool intersects(const std::vector<std::array<Vec3, 3>>& tris,
                     const std::vector<std::array<int, 3>>& nodes,
                     const std::vector<int>& surface,
                     const std::vector<std::array<Vec3, 3>>& old_tris,
-                    int a,
-                    int b,
-                    bool skip_adjacent = false) {
-        auto crossed_before = [&](const std::array<Vec3, 3>& o) {
-            for (const auto& t : old_tris) {
-                if (!collinear(t[0], t[1], t[2]) &&
-                    triangles_intersect(t[0], t[1], t[2], o[0], o[1], o[2])) {
-                    return true;
-                }
+                    const std::vector<std::array<int, 3>>& old_nodes,
+                    const std::vector<std::uint64_t>& replaced) {
+        for (const auto& t : tris) {
+            if (collinear(t[0], t[1], t[2])) {
+                refusal_kind_ = "a degenerate new face";
+                return true;
             }
-            return false;
-        };
+        }
         // One query for the whole neighbourhood, then each candidate against each new triangle.
         Box3 all;
         std::vector<Box3> boxes(tris.size());
@@ -955,91 +1063,103 @@ private:
             all.extend(boxes[t]);
         }
         const std::vector<std::uint64_t> ids = index_->query(all);
-        std::map<int, bool> crossed_here;  // surface -> the old neighbourhood crosses it
-        auto crosses_here = [&](int other) {
-            auto [it, fresh] = crossed_here.emplace(other, false);
-            if (!fresh) return it->second;
-            for (std::uint64_t id : ids) {
-                if (static_cast<int>(id >> 32) != other) continue;
-                const FaceHandle f(static_cast<int>(id & 0xffffffffu));
-                const TriMesh& mesh = S(other).mesh;
-                if (mesh.status(f).deleted()) continue;
-                std::array<Vec3, 3> o;
-                int k = 0;
-                for (auto v : mesh.fv_range(f)) o[static_cast<std::size_t>(k++)] = mesh.point(v);
-                if (!collinear(o[0], o[1], o[2]) && crossed_before(o)) return it->second = true;
+        auto crossed_before = [&](const std::array<Vec3, 3>& o, const std::array<int, 3>& on) {
+            for (std::size_t t = 0; t < old_tris.size(); ++t) {
+                const auto& q = old_tris[t];
+                if (!collinear(q[0], q[1], q[2]) && meet(q, old_nodes[t], o, on)) return true;
             }
             return false;
         };
+        std::map<int, bool> crossed_here;  // surface -> the old neighbourhood crosses it
+        auto excused = [&](int s, int other) {
+            if (!crossed_in_input(s, other)) return false;
+            auto [it, fresh] = crossed_here.emplace(other, false);
+            if (!fresh) return it->second;
+            for (std::uint64_t id : ids) {
+                if (static_cast<int>(id >> 32) != other ||
+                    std::binary_search(replaced.begin(), replaced.end(), id)) {
+                    continue;
+                }
+                const FaceHandle f(static_cast<int>(id & 0xffffffffu));
+                if (S(other).mesh.status(f).deleted()) continue;
+                std::array<int, 3> on;
+                const std::array<Vec3, 3> o = corners(other, f, &on);
+                if (!collinear(o[0], o[1], o[2]) && crossed_before(o, on)) {
+                    return it->second = true;
+                }
+            }
+            return false;
+        };
+        // The new triangles among themselves: the fans of a linked node in two surfaces change
+        // together.
+        for (std::size_t t = 0; t < tris.size(); ++t) {
+            for (std::size_t u = t + 1; u < tris.size(); ++u) {
+                if (!boxes[t].overlaps(boxes[u])) continue;
+                if (meet(tris[t], nodes[t], tris[u], nodes[u]) &&
+                    !excused(surface[t], surface[u])) {
+                    refusal_kind_ = "new faces of two surfaces";
+                    if (surface[t] == surface[u]) refusal_kind_ = "new faces of one surface";
+                    return true;
+                }
+            }
+        }
         for (std::uint64_t id : ids) {
+            if (std::binary_search(replaced.begin(), replaced.end(), id)) continue;
             const int s = static_cast<int>(id >> 32);
             const FaceHandle f(static_cast<int>(id & 0xffffffffu));
-            const TriMesh& mesh = S(s).mesh;
-            if (mesh.status(f).deleted()) continue;
-            std::array<Vec3, 3> o;
+            if (S(s).mesh.status(f).deleted()) continue;
             std::array<int, 3> on;
+            const std::array<Vec3, 3> o = corners(s, f, &on);
+            if (collinear(o[0], o[1], o[2])) continue;  // counted as degenerate, not decidable
             Box3 obox;
-            int k = 0;
-            bool around = false;
-            for (auto v : mesh.fv_range(f)) {
-                on[static_cast<std::size_t>(k)] = node(s, v);
-                o[static_cast<std::size_t>(k)] = mesh.point(v);
-                obox.extend(o[static_cast<std::size_t>(k)]);
-                around = around || on[static_cast<std::size_t>(k)] == a ||
-                         on[static_cast<std::size_t>(k)] == b;
-                ++k;
-            }
-            if (around) continue;  // a face being changed: checked as a new triangle
+            for (const Vec3& q : o) obox.extend(q);
             for (std::size_t t = 0; t < tris.size(); ++t) {
                 if (!boxes[t].overlaps(obox)) continue;
-                int shared = 0, si = -1, sj = -1;
-                for (int i = 0; i < 3; ++i) {
-                    for (int j = 0; j < 3; ++j) {
-                        if (nodes[t][static_cast<std::size_t>(i)] ==
-                            on[static_cast<std::size_t>(j)]) {
-                            ++shared;
-                            si = i;
-                            sj = j;
-                        }
-                    }
-                }
-                if (shared >= 2) continue;
-                // A move keeps the topology: a face that shares a node with the moved fan and
-                // lies in the same surface can only be crossed through a fold, which the
-                // normal-change limit already refuses.
-                if (skip_adjacent && shared == 1 && s == surface[t]) continue;
-                auto degenerate = [&]() {
-                    return collinear(o[0], o[1], o[2]) ||
-                           collinear(tris[t][0], tris[t][1], tris[t][2]);
-                };
-                if (shared == 0) {
-                    if (clearly_separated(tris[t].data(), 3, o.data(), 3) || degenerate()) continue;
-                    if (triangles_intersect(tris[t][0], tris[t][1], tris[t][2], o[0], o[1], o[2]) &&
-                        (s == surface[t] || !crosses_here(s))) {
-                        return true;
-                    }
-                } else {
-                    // Sharing one node: they intersect iff an edge opposite the shared node
-                    // crosses the other triangle.
-                    const Vec3& p0 = tris[t][static_cast<std::size_t>((si + 1) % 3)];
-                    const Vec3& p1 = tris[t][static_cast<std::size_t>((si + 2) % 3)];
-                    const Vec3& q0 = o[static_cast<std::size_t>((sj + 1) % 3)];
-                    const Vec3& q1 = o[static_cast<std::size_t>((sj + 2) % 3)];
-                    const Vec3 seg_p[2] = {p0, p1}, seg_q[2] = {q0, q1};
-                    if ((clearly_separated(seg_p, 2, o.data(), 3) &&
-                         clearly_separated(seg_q, 2, tris[t].data(), 3)) ||
-                        degenerate()) {
-                        continue;
-                    }
-                    if ((segment_intersects_triangle(p0, p1, o[0], o[1], o[2]) ||
-                         segment_intersects_triangle(q0, q1, tris[t][0], tris[t][1], tris[t][2])) &&
-                        (s == surface[t] || !crosses_here(s))) {
-                        return true;
-                    }
+                if (meet(tris[t], nodes[t], o, on) && !excused(surface[t], s)) {
+                    int shared = 0;
+                    for (int a : nodes[t])
+                        shared += static_cast<int>(std::count(on.begin(), on.end(), a));
+                    refusal_kind_ = std::string(s == surface[t] ? "a face of the same surface"
+                                                                : "a face of another surface") +
+                                    (shared == 0   ? ""
+                                     : shared == 1 ? " sharing a node"
+                                                   : " sharing an edge");
+                    return true;
                 }
             }
         }
         return false;
+    }
+
+    // Whether two non-degenerate triangles meet beyond the nodes they share (exact), after a
+    // floating-point separation test that settles most pairs.
+    static bool meet(const std::array<Vec3, 3>& t,
+                     const std::array<int, 3>& tn,
+                     const std::array<Vec3, 3>& o,
+                     const std::array<int, 3>& on) {
+        int shared = 0, si = -1, sj = -1;
+        for (int i = 0; i < 3; ++i) {
+            for (int j = 0; j < 3; ++j) {
+                if (tn[static_cast<std::size_t>(i)] == on[static_cast<std::size_t>(j)]) {
+                    ++shared;
+                    si = i;
+                    sj = j;
+                }
+            }
+        }
+        if (shared == 0 && clearly_separated(t.data(), 3, o.data(), 3)) return false;
+        if (shared == 1) {
+            // They meet beyond the shared node iff an edge opposite it touches the other.
+            const Vec3 seg_t[2] = {t[static_cast<std::size_t>((si + 1) % 3)],
+                                   t[static_cast<std::size_t>((si + 2) % 3)]};
+            const Vec3 seg_o[2] = {o[static_cast<std::size_t>((sj + 1) % 3)],
+                                   o[static_cast<std::size_t>((sj + 2) % 3)]};
+            if (clearly_separated(seg_t, 2, o.data(), 3) &&
+                clearly_separated(seg_o, 2, t.data(), 3)) {
+                return false;
+            }
+        }
+        return triangles_meet(t, tn, o, on);
     }
 
     // The Hausdorff guard: every sample of the input (its nodes and face centroids) stays
@@ -1259,6 +1379,7 @@ private:
         for (const NodeRef& r : m_.links.occurrences(to)) {
             for (auto f : S(r.surface).mesh.vf_range(r.vertex)) store(r.surface, f);
         }
+        audit("collapse", {to});
         return true;
     }
 
@@ -1338,6 +1459,20 @@ private:
                                      deviation_tolerance(hh))) {
                         continue;
                     }
+                    // A flip changes the surface's shape where the pair is not flat: the new
+                    // pair may cross a surface running close by.
+                    if (p_.check_intersections &&
+                        intersects({{pa, pd, pc}, {pb, pc, pd}},
+                                   {{{node(s, a), node(s, d), node(s, c)}},
+                                    {{node(s, b), node(s, c), node(s, d)}}},
+                                   {s, s}, {{pa, pb, pc}, {pb, pa, pd}},
+                                   {{{node(s, a), node(s, b), node(s, c)}},
+                                    {{node(s, b), node(s, a), node(s, d)}}},
+                                   replaced)) {
+                        refused_by_intersection("flip");
+                        staged_.clear();
+                        continue;
+                    }
                 }
                 flip_edge(m_, s, e);
                 commit_bounds();
@@ -1345,6 +1480,7 @@ private:
                 for (int k = 0; k < 2; ++k) {
                     store(s, mesh.face_handle(mesh.halfedge_handle(e, static_cast<unsigned>(k))));
                 }
+                audit("flip", {node(s, c)});
             }
         }
     }
@@ -1412,6 +1548,7 @@ private:
                 commit_bounds();
                 touch_node(nd);
                 ++rep_.moves;
+                audit("move", {nd});
             }
         }
     }
@@ -1523,7 +1660,8 @@ private:
             return false;
         }
         if (p_.check_intersections &&
-            intersects(new_tris, new_nodes, new_surface, old_tris, nd, nd, true)) {
+            intersects(new_tris, new_nodes, new_surface, old_tris, new_nodes, replaced)) {
+            refused_by_intersection("move");
             staged_.clear();  // the bounds staged by keeps_close are not for an executed move
             return false;
         }
@@ -1543,6 +1681,8 @@ private:
     std::vector<double> bound_;  // per input sample: upper bound of its distance to the mesh
     std::vector<std::pair<std::uint32_t, double>> staged_;  // bounds of the pending operation
     std::size_t changes_at_last_rebuild_ = ~std::size_t(0);
+    std::set<std::pair<int, int>> input_crossing_;  // surface pairs that cross in the input
+    std::string refusal_kind_;  // what the last refused operation's new faces would meet
 };
 
 }  // namespace
@@ -1621,10 +1761,45 @@ RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& 
     RemeshReport rep;
     rep.input_triangles = model.face_count();
     const Model input = model;
-    Remesher r(model, params, rep, progress);
+    // Crossings are counted exactly on the whole model before and after: the operators refuse
+    // to make new ones, and this count, not their bookkeeping, says whether they did.
+    std::set<std::pair<int, int>> crossing;
+    const auto input_pairs = self_intersecting_face_pairs(input);
+    for (const auto& q : input_pairs) {
+        crossing.emplace(static_cast<int>(std::min(q[0], q[2])),
+                         static_cast<int>(std::max(q[0], q[2])));
+    }
+    rep.input_self_intersecting_pairs = input_pairs.size();
+    Remesher r(model, params, rep, progress, crossing);
     r.run();
     model.garbage_collection();
     GM_EXPENSIVE_CHECK(model_violations(model).empty());
+    const auto output_pairs = self_intersecting_face_pairs(model);
+    rep.self_intersecting_pairs = output_pairs.size();
+    for (const auto& q : output_pairs) {
+        const int a = static_cast<int>(std::min(q[0], q[2])),
+                  b = static_cast<int>(std::max(q[0], q[2]));
+        if (crossing.count({a, b})) continue;
+        ++rep.new_crossing_pairs;
+        if (rep.new_crossing_examples.size() < 5) {
+            const Surface& sa = model.surfaces[q[0]];
+            Vec3 c(0.0);
+            for (auto v : sa.mesh.fv_range(FaceHandle(static_cast<int>(q[1]))))
+                c += sa.mesh.point(v) / 3.0;
+            char where[128];
+            std::snprintf(where, sizeof where, "(%.3f, %.3f, %.3f)", c[0], c[1], c[2]);
+            rep.new_crossing_examples.push_back("surface '" + sa.name + "' triangle " +
+                                                std::to_string(q[1]) + " intersects surface '" +
+                                                model.surfaces[q[2]].name + "' triangle " +
+                                                std::to_string(q[3]) + " near " + where);
+        }
+    }
+    if (rep.new_crossing_pairs > 0) {
+        rep.warnings.push_back(std::to_string(rep.new_crossing_pairs) +
+                               " intersecting triangle pairs between surfaces that did not "
+                               "intersect in the input, e.g. " +
+                               rep.new_crossing_examples.front());
+    }
     rep.output_triangles = model.face_count();
     // Triangles below 15 degrees: forced by a boundary, ridge or corner (a node of the face lies
     // on one), or in the interior where nothing forces them.

@@ -306,10 +306,21 @@ SurfaceCheck check_surface_for_volume(const Model& model, const TetParams& param
                              " intersects surface '" + b.name + "' triangle " +
                              std::to_string(e[3]) + " near " + fmt_point(centre));
     }
-    if (c.self_intersecting > examples.size()) {
-        c.problems.push_back(std::to_string(c.self_intersecting) +
-                             " intersecting triangle pairs in all (gm-intersect makes crossing "
-                             "surfaces conform)");
+    if (c.self_intersecting > 0) {
+        // What helps depends on where the crossings came from. A model with regions was made
+        // conforming once: intersecting it again would cut every crossing into slivers and
+        // lens regions, so the step that made them has to be redone instead.
+        const bool conformed = !model.regions.empty();
+        c.problems.push_back(
+            std::to_string(c.self_intersecting) + " intersecting triangle pairs in all. " +
+            (conformed
+                 ? "The model has regions, so it was conforming once: the crossings were made "
+                   "after gm-intersect (by a remesher or an edit). Remesh gm-intersect's output "
+                   "again with gm-remesh, which refuses to make crossings, or mend the "
+                   "surfaces named above; running gm-intersect on this model again would cut "
+                   "each crossing into slivers and extra regions"
+                 : "The surfaces were never made to conform: run gm-intersect on them first "
+                   "(with --box or --polygon to close the regions)"));
     }
     return c;
 }
