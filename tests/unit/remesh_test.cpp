@@ -278,6 +278,30 @@ TEST(RemeshTest, horizons_closer_than_the_spacing_never_cross) {
     }
 }
 
+TEST(RemeshTest, surfaces_that_crossed_in_the_input_may_cross_and_it_is_said) {
+    // Two perpendicular sheets crossing along x = 5.3 (raw faults before gm-intersect): a finer
+    // mesh crosses in more triangle pairs along the same line. Nothing new crosses, so the
+    // result is kept, but the larger count is a warning.
+    RawModel raw;
+    raw.source = "crossing sheets";
+    test::add_grid(raw, "flat", 2, 10.0, 0.0);
+    test::add_grid(raw, "wall", 2, 10.0, 0.0);
+    const std::size_t per = 9;
+    for (std::size_t k = per; k < 2 * per; ++k) {
+        Vec3& q = raw.points[k];
+        q = Vec3(5.3, q[1], q[0] - 5.2);  // the plane x = 5.3, z from -5.2 to 4.8
+    }
+    Model m = assemble(raw);
+    const RemeshReport r = remesh(m, uniform(1.0));
+    test::expect_valid(m);
+    EXPECT_GT(r.input_self_intersecting_pairs, 0u);
+    EXPECT_EQ(r.new_crossing_pairs, 0u);
+    EXPECT_GT(r.self_intersecting_pairs, r.input_self_intersecting_pairs);
+    EXPECT_EQ(r.self_intersecting_pairs, count_self_intersections(m));
+    ASSERT_EQ(r.warnings.size(), 1u);
+    EXPECT_NE(r.warnings[0].find("more than the input's"), std::string::npos) << r.warnings[0];
+}
+
 TEST(RemeshTest, output_is_deterministic) {
     Model a = stretched_cylinder(), b = stretched_cylinder();
     remesh(a, uniform(1.5));

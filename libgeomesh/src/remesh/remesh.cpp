@@ -1799,6 +1799,15 @@ RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& 
                                " intersecting triangle pairs between surfaces that did not "
                                "intersect in the input, e.g. " +
                                rep.new_crossing_examples.front());
+    } else if (rep.self_intersecting_pairs > rep.input_self_intersecting_pairs) {
+        // Only surfaces that crossed in the input cross here, but in more triangle pairs (finer
+        // triangles along the same crossing, or a crossing that moved): said, not hidden.
+        rep.warnings.push_back(
+            std::to_string(rep.self_intersecting_pairs) +
+            " intersecting triangle pairs, more than the input's " +
+            std::to_string(rep.input_self_intersecting_pairs) +
+            " (all between surfaces that already crossed in the input: run gm-intersect to make "
+            "them conform)");
     }
     rep.output_triangles = model.face_count();
     // Triangles below 15 degrees: forced by a boundary, ridge or corner (a node of the face lies
