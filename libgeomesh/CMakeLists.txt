@@ -16,6 +16,7 @@ add_library(geomesh
   src/io/gocad.cpp
   src/io/irap.cpp
   src/io/vtu_msh.cpp
+  src/io/cube.cpp
   src/quality/quality.cpp
   src/quality/self_intersection.cpp
   src/quality/svg.cpp

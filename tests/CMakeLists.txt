@@ -15,6 +15,7 @@ add_executable(geomesh_tests
   unit/tet_test.cpp
   unit/tet_optimise_test.cpp
   unit/intersect_test.cpp
+  unit/cube_test.cpp
 )
 target_link_libraries(geomesh_tests PRIVATE geomesh::geomesh GTest::gtest_main geomesh_warnings
   geomesh_sanitize)
