@@ -32,6 +32,7 @@ add_library(geomesh
   src/intersect/intersect.cpp
   src/intersect/regions.cpp
   src/intersect/snap.cpp
+  src/extract/extract.cpp
 )
 add_library(geomesh::geomesh ALIAS geomesh)
 target_include_directories(geomesh

@@ -16,6 +16,7 @@ add_executable(geomesh_tests
   unit/tet_optimise_test.cpp
   unit/intersect_test.cpp
   unit/cube_test.cpp
+  unit/extract_test.cpp
 )
 target_link_libraries(geomesh_tests PRIVATE geomesh::geomesh GTest::gtest_main geomesh_warnings
   geomesh_sanitize)
@@ -38,3 +39,7 @@ add_test(NAME intersect_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_intersect.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(intersect_pipeline PROPERTIES LABELS cli TIMEOUT 900)
+add_test(NAME extract_pipeline
+  COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_extract.py
+          --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(extract_pipeline PROPERTIES LABELS cli TIMEOUT 900)

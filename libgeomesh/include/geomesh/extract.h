@@ -1,0 +1,85 @@
+#pragma once
+/// \file extract.h
+/// Extraction of a conforming multi-region surface model from a cube of cell values (paper
+/// sec. 2): cells are classified into strata by value ranges or by integer label, and the faces
+/// between cells of different strata (and the cube's outer faces) become the stair case: two
+/// triangles per face, nodes shared, every face with its two region sides, one surface per pair
+/// of regions that touch, and the edges where three or more regions meet as curves of the link
+/// layer. Each surface is made manifold where cells of one region touch along an edge or at a
+/// corner only: a node gets one vertex per sheet through it (the face-connected groups of cells
+/// around the corner tell the sheets apart), all linked as one node, so the model is valid as it
+/// is: gm-tet can fill it without remeshing.
+
+#include <map>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <vector>
+
+#include "geomesh/core/model.h"
+#include "geomesh/io/cube.h"
+
+namespace geomesh {
+
+/// One stratum: the values in [lo, hi).
+struct Stratum {
+    double lo = 0.0, hi = 0.0;
+    std::string name;  ///< empty: "stratum_<i>" (from 1, in the order of the ranges)
+};
+
+struct ExtractParams {
+    std::string property;         ///< the cube property to classify; empty = the cube's only one
+    bool labels = false;          ///< each distinct integer value is its own region (else `strata`)
+    std::vector<Stratum> strata;  ///< increasing, disjoint ranges (sec. 2's velocity ranges)
+    std::map<long long, std::string> label_names;  ///< label -> region name ("label_<v>" else)
+    std::int64_t slab_layers = 16;                 ///< >= 1: w-layers read at a time
+};
+/// \throws InvalidInput: neither labels nor strata, both, ranges not increasing, a slab of no
+/// layer.
+void validate(const ExtractParams& params);
+
+/// Strata from range bounds V0 < V1 < ... < Vn (n strata). \throws InvalidInput naming the first
+/// bound that does not increase, or fewer than two bounds.
+std::vector<Stratum> strata_from_bounds(const std::vector<double>& bounds);
+/// Strata from a config value: an array of bounds, or a tree of
+/// `{"range": [lo, hi], "name": ..., "split": [ ... ]}` whose leaves are the strata (the paper's
+/// nested sub-ranges). \throws InvalidInput naming what is wrong.
+std::vector<Stratum> strata_from_json(const nlohmann::json& ranges);
+/// Region names by label from a JSON file's content: a flat object {"7": "name"} or an array of
+/// objects with "name" and an id ("domain_id", "id", "label" or "value"), at the top or one level
+/// down (SCEC's gfm_region.json). \throws InvalidInput.
+std::map<long long, std::string> label_names_from_json(const nlohmann::json& j);
+
+/// One extracted region.
+struct ExtractRegion {
+    int id = 0;  ///< model region id (1 ..; 0 is the universe)
+    std::string name;
+    bool is_label = false;
+    long long label = 0;        ///< with labels
+    double lo = 0.0, hi = 0.0;  ///< with strata
+    std::uint64_t cells = 0;
+    double volume = 0.0;  ///< cells x cell volume [model units^3]
+};
+
+struct ExtractReport {
+    std::array<std::int64_t, 3> dims{0, 0, 0};
+    double cell_volume = 0.0;
+    std::vector<ExtractRegion> regions;
+    std::uint64_t outside_cells = 0;  ///< no data or in no range: outside the model
+    CubeReadStats read;
+    std::size_t surfaces = 0, triangles = 0, nodes = 0;
+    std::size_t split_nodes = 0;     ///< nodes with several vertices in one surface (sheets that
+                                     ///< touch along an edge or at a corner)
+    std::size_t isolated_faces = 0;  ///< faces given vertices of their own where a fan could not
+                                     ///< be a disk (linked to their neighbours by node)
+    double seconds_read_classify = 0.0, seconds_staircase = 0.0;
+    std::vector<std::string> warnings;
+};
+
+/// Classifies the cube and builds the stair-case model in `model` (replaced).
+/// \throws InvalidInput (bad parameters, nothing selected, a labels cube with a value that is not
+/// an integer, naming the cell), IoError (unreadable values).
+ExtractReport extract_staircase(const CubeHeader& cube, const ExtractParams& params, Model& model);
+
+nlohmann::json to_json(const ExtractReport& report);
+
+}  // namespace geomesh
