@@ -141,6 +141,36 @@ def pipe():
                                                    for n, c in cells.items()), (vols.keys(), cells))
 
 
+def marmousi():
+    """Marmousi (a 2-D section: a cube one cell thick), classified by velocity ranges [km/s]."""
+    raw = os.path.abspath(os.path.join(DATA, "marmousi2d-devito", "Simple2D", "vp_marmousi_bi"))
+    side = path("marmousi.json")
+    with open(side, "w") as f:  # SOURCE.md: float32 little-endian, 1601 (x) x 401 (z), z fastest
+        json.dump({"dims": [1601, 1, 401], "origin": [0, 0, 0], "spacing": [7.5, 7.5, 7.5],
+                   "dtype": "float32", "order": "z-fastest", "z_positive": "down",
+                   "properties": {"vp": raw}}, f)
+    bounds = [1.0, 1.6, 2.2, 2.8, 3.4, 4.8]
+    out, rep = path("marmousi.inp"), path("marmousi_report.json")
+    rc, _, err = run("gm-extract", side, "--ranges", ",".join(map(str, bounds)), "-o", out, "--report", rep)
+    check("marmousi: exit 0", rc == 0, err[-500:])
+    if rc != 0:
+        return
+    r = json.load(open(rep))
+    vp = np.fromfile(raw, dtype="<f4")
+    counts = [int(((vp >= np.float32(lo)) & (vp < np.float32(hi))).sum()) for lo, hi in zip(bounds, bounds[1:])]
+    check("marmousi: each stratum's cells as numpy counts them", [g["cells"] for g in r["regions"]] == counts,
+          ([g["cells"] for g in r["regions"]], counts))
+    check("marmousi: the values as SOURCE.md gives them (1.028 to 4.70 km/s)",
+          abs(r["values"]["min"] - 1.028) < 1e-3 and abs(r["values"]["max"] - 4.70) < 1e-3, r["values"])
+    rc, q, err = run("gm-quality", out)
+    q = json.loads(q) if rc == 0 else {}
+    check("marmousi: no crossing, no open edge",
+          q.get("self_intersecting_pairs", -1) == 0 and q.get("overall", {}).get("edges", {}).get("open", -1) == 0,
+          (q.get("self_intersecting_pairs"), q.get("overall", {}).get("edges")))
+    print(f"marmousi: {len(r['regions'])} strata, {r['triangles']} triangles, "
+          f"stair case {r['timings']['staircase']:.1f} s")
+
+
 def no_output(p):
     return not os.path.exists(p) and not any(f.startswith(os.path.basename(p) + ".") for f in os.listdir(tmp))
 
@@ -177,6 +207,12 @@ if os.path.isdir(os.path.join(DATA, "scec-gfm")):
 else:
     skipped += 1
     print(f"SKIP gfm: {os.path.join(DATA, 'scec-gfm')} is absent")
+
+if os.path.isdir(os.path.join(DATA, "marmousi2d-devito")):
+    marmousi()
+else:
+    skipped += 1
+    print(f"SKIP marmousi: {os.path.join(DATA, 'marmousi2d-devito')} is absent")
 
 print(f"test_extract: {passed} passed, {failed} failed, {skipped} skipped")
 if not args.keep:
