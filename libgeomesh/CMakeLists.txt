@@ -44,6 +44,9 @@ target_link_libraries(geomesh
 target_compile_definitions(geomesh PUBLIC _USE_MATH_DEFINES)
 # TetGen (AGPL-3.0): only src/tet/tetgen_engine.cpp includes its header.
 target_include_directories(geomesh SYSTEM PRIVATE ${TETGEN_INCLUDE_DIR})
+# segyio (LGPL-3.0): SEG-Y headers, in src/io/cube.cpp only.
+target_include_directories(geomesh SYSTEM PRIVATE ${SEGYIO_INCLUDE_DIR})
+target_link_libraries(geomesh PRIVATE ${SEGYIO_LIBRARY})
 target_link_libraries(geomesh PRIVATE ${TETGEN_LIBRARY})
 # Gmsh (GPL-2.0+) for the hxt engine: its C header only; the library is dlopen()ed by the engine
 # process (src/tet/hxt_engine.cpp says why).

@@ -171,6 +171,30 @@ def marmousi():
           f"stair case {r['timings']['staircase']:.1f} s")
 
 
+def segy():
+    """The small SEG-Y cube (segyio reads its headers): amplitudes split at 0, counted by numpy
+    from the traces as SOURCE.md describes them (3600 header bytes, traces of 240 + 26 x 4
+    bytes, IEEE float big-endian)."""
+    f = os.path.join(DATA, "xtgeo-segy-small", "cubes", "etc", "ex2_complete_3d_75x71x26.segy")
+    out, rep = path("segy.inp"), path("segy.json")
+    rc, _, err = run("gm-extract", f, "--ranges", "-1e9,0,1e9", "-o", out, "--report", rep)
+    check("segy: exit 0", rc == 0, err[-500:])
+    if rc != 0:
+        return
+    r = json.load(open(rep))
+    raw = np.fromfile(f, dtype=np.uint8)[3600:].reshape(75 * 71, 240 + 26 * 4)
+    amp = raw[:, 240:].copy().view(">f4")
+    check("segy: 75 x 71 x 26 cells", r["dims"] == [75, 71, 26], r["dims"])
+    check("segy: the strata's cells as numpy counts them",
+          [g["cells"] for g in r["regions"]] == [int((amp < 0).sum()), int((amp >= 0).sum())],
+          [g["cells"] for g in r["regions"]])
+    rc, q, err = run("gm-quality", out)
+    q = json.loads(q) if rc == 0 else {}
+    check("segy: no crossing, no open edge",
+          q.get("self_intersecting_pairs", -1) == 0 and q.get("overall", {}).get("edges", {}).get("open", -1) == 0,
+          (q.get("self_intersecting_pairs"), q.get("overall", {}).get("edges")))
+
+
 def no_output(p):
     return not os.path.exists(p) and not any(f.startswith(os.path.basename(p) + ".") for f in os.listdir(tmp))
 
@@ -187,7 +211,7 @@ def bad_input():
         ("nothing selected", [path("ok.json"), "--ranges", "100,200"], 3, "nothing selected"),
         ("a size no memory holds", [sidecar("huge", [100000, 100000, 50], values=good), "--ranges", "0,30"], 3, "truncated"),
         ("a missing cube", [path("none.json"), "--ranges", "0,1"], 3, "none.json"),
-        ("not a cube", [path("ok.raw"), "--ranges", "0,1"], 3, "not a cube header"),
+        ("not a cube", [path("ok.raw"), "--ranges", "0,1"], 3, "not a cube (a SEG-Y"),
     ]
     for name, argv, code, text in cases:
         rc, _, err = run("gm-extract", *argv, "-o", out)
@@ -208,6 +232,11 @@ else:
     skipped += 1
     print(f"SKIP gfm: {os.path.join(DATA, 'scec-gfm')} is absent")
 
+if os.path.isdir(os.path.join(DATA, "xtgeo-segy-small")):
+    segy()
+else:
+    skipped += 1
+    print(f"SKIP segy: {os.path.join(DATA, 'xtgeo-segy-small')} is absent")
 if os.path.isdir(os.path.join(DATA, "marmousi2d-devito")):
     marmousi()
 else:

@@ -219,3 +219,52 @@ TEST(CubeRealDataTest, scec_gfm_region_voxet) {
     EXPECT_NEAR(t.min, 20.0, 1e-4);
     EXPECT_NEAR(t.max, 1316.4, 1e-3);
 }
+
+TEST(CubeRealDataTest, small_segy_cube_geometry_from_its_trace_headers) {
+    const std::string file = "xtgeo-segy-small/cubes/etc/ex2_complete_3d_75x71x26.segy";
+    GM_REQUIRE_DATA(file);
+    const CubeHeader h = read_cube_header((test::shared_data() / file).string());
+    // SOURCE.md: 75 inlines x 71 crosslines, 26 samples at 4 ms, IEEE float (format 5), CDP X/Y
+    // about 449850-450725 E, 6808388-6809313 N.
+    EXPECT_EQ(h.format, "segy");
+    EXPECT_EQ(h.dims, (std::array<std::int64_t, 3>{75, 71, 26}));
+    EXPECT_EQ(h.step[2], Vec3(0, 0, 4));
+    EXPECT_TRUE(h.z_positive_down);
+    ASSERT_EQ(h.properties.size(), 1u);
+    EXPECT_EQ(h.properties[0].dtype, CubeDtype::float32);
+    for (std::int64_t i : {0, 74}) {
+        for (std::int64_t j : {0, 70}) {
+            const Vec3 c = h.centre(i, j, 0);
+            EXPECT_GE(c[0], 449840.0);
+            EXPECT_LE(c[0], 450735.0);
+            EXPECT_GE(c[1], 6808380.0);
+            EXPECT_LE(c[1], 6809320.0);
+        }
+    }
+    // The corners span the survey: it is not one line.
+    EXPECT_GT((h.centre(74, 70, 0) - h.centre(0, 0, 0)).norm(), 800.0);
+    CubeReadStats st;
+    const std::vector<double> v = read_cube_values(h, "", &st);
+    EXPECT_EQ(st.values, 75u * 71u * 26u);
+    EXPECT_EQ(st.nan, 0u);
+    EXPECT_LT(st.min, 0.0);
+    EXPECT_GT(st.max, 0.0);
+    // The same z scale turns the time axis into depth-like units.
+    CubeHeaderOptions o;
+    o.z_scale = 2.5;
+    EXPECT_EQ(read_cube_header((test::shared_data() / file).string(), o).step[2], Vec3(0, 0, 10));
+}
+
+TEST(CubeTest, ibm_floats_convert) {
+    // 0xC276A000 is -118.625 in IBM single precision (the classic example); 0x41100000 is 1.0.
+    std::ofstream out(scratch("ibm.raw"), std::ios::binary);
+    const unsigned char bytes[] = {0xC2, 0x76, 0xA0, 0x00, 0x41, 0x10, 0x00, 0x00};
+    out.write(reinterpret_cast<const char*>(bytes), 8);
+    out.close();
+    write_text(scratch("ibm.json"),
+               R"({"dims": [2, 1, 1], "origin": [0, 0, 0], "spacing": [1, 1, 1],
+        "dtype": "ibm32", "endian": "big", "properties": {"v": "ibm.raw"}})");
+    const std::vector<double> v =
+        read_cube_values(read_cube_header(scratch("ibm.json").string()), "");
+    EXPECT_EQ(v, (std::vector<double>{-118.625, 1.0}));
+}

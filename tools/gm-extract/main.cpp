@@ -34,8 +34,9 @@ std::vector<double> parse_bounds(const std::string& text) {
 
 int main(int argc, char** argv) {
     CLI::App app{
-        "gm-extract: classify the cells of a cube (GOCAD Voxet .vo, raw cube with a .json "
-        "sidecar) by value ranges or labels and write the stair-case surface model between the "
+        "gm-extract: classify the cells of a cube (SEG-Y, GOCAD Voxet .vo, raw cube with a "
+        ".json sidecar) by value ranges or labels and write the stair-case surface model between "
+        "the "
         "regions (paper sec. 2)",
         "gm-extract"};
     CommonOptions common;
@@ -44,11 +45,17 @@ int main(int argc, char** argv) {
     std::string input, output, format, ranges, names;
     bool binary = false, strict = false;
     ExtractParams params;
-    app.add_option("input", input, "cube: a GOCAD Voxet .vo or a raw cube's .json sidecar")
+    app.add_option("input", input,
+                   "cube: SEG-Y .sgy/.segy, GOCAD Voxet .vo or a raw cube's .json sidecar")
         ->required();
     app.add_option("-o,--output", output, "output model ('-' = stdout)")->required();
     app.add_option("--format", format, "format of '-' (stdout)");
     app.add_option("--property", params.property, "property to classify (default: the only one)");
+    CubeHeaderOptions cube_options;
+    app.add_option("--z-scale", cube_options.z_scale,
+                   "SEG-Y: model units per unit of the sample axis (ms for time, the file's "
+                   "depth unit)")
+        ->capture_default_str();
     app.add_option("--ranges", ranges, "V0,V1,...,Vn: n strata, stratum i = values in [Vi, Vi+1)");
     app.add_flag("--labels", params.labels, "each distinct integer value is its own region");
     app.add_option("--names", names,
@@ -83,7 +90,7 @@ int main(int argc, char** argv) {
         } catch (const InvalidInput& e) {
             throw UsageError(e.what());
         }
-        const CubeHeader cube = read_cube_header(input);
+        const CubeHeader cube = read_cube_header(input, cube_options);
         log(common, "gm-extract: " + input + ": " + std::to_string(cube.dims[0]) + " x " +
                         std::to_string(cube.dims[1]) + " x " + std::to_string(cube.dims[2]) +
                         " cells");

@@ -7,6 +7,8 @@
 
 #include "geomesh/io/cube.h"
 
+#include <segyio/segy.h>
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -72,8 +74,10 @@ void check_files(const CubeHeader& h) {
             throw IoError(h.source + ": property '" + p.name + "': cannot read its file " + p.file +
                           " (" + ec.message() + ")");
         }
-        const std::uint64_t need =
-            p.offset + cells * static_cast<std::uint64_t>(dtype_size(p.dtype));
+        const std::uint64_t columns = cells / static_cast<std::uint64_t>(h.dims[2]);
+        const std::uint64_t need = p.offset +
+                                   cells * static_cast<std::uint64_t>(dtype_size(p.dtype)) +
+                                   (columns - 1) * p.column_gap;
         if (size < need) {
             throw InvalidInput(h.source + ": property '" + p.name + "': the header declares " +
                                std::to_string(h.dims[0]) + " x " + std::to_string(h.dims[1]) +
@@ -336,6 +340,171 @@ CubeHeader read_sidecar(const std::string& path) {
     return h;
 }
 
+// -- SEG-Y ------------------------------------------------------------------------------------
+
+// segyio (Debian's libsegyio) parses the headers; the values are then streamed by
+// read_cube_slabs like any w-fastest cube, the trace headers skipped as column gaps.
+struct SegyFile {
+    segy_file* fp = nullptr;
+    explicit SegyFile(const std::string& path) : fp(segy_open(path.c_str(), "rb")) {}
+    ~SegyFile() {
+        if (fp) segy_close(fp);
+    }
+    SegyFile(const SegyFile&) = delete;
+    SegyFile& operator=(const SegyFile&) = delete;
+};
+
+CubeHeader read_segy(const std::string& path, double z_scale) {
+    if (!(z_scale > 0.0) || !std::isfinite(z_scale)) {
+        throw InvalidInput("z_scale must be > 0");
+    }
+    SegyFile f(path);
+    if (!f.fp) throw IoError(path + ": cannot open");
+    std::vector<char> bin(static_cast<std::size_t>(segy_binheader_size()));
+    if (segy_binheader(f.fp, bin.data()) != SEGY_OK) {
+        throw InvalidInput(path + ": no SEG-Y binary header (the file is shorter than 3600 bytes)");
+    }
+    const int samples = segy_samples(bin.data());
+    const int format = segy_format(bin.data());
+    CubeDtype dtype;
+    switch (format) {
+        case SEGY_IBM_FLOAT_4_BYTE:
+            dtype = CubeDtype::ibm32;
+            break;
+        case SEGY_SIGNED_INTEGER_4_BYTE:
+            dtype = CubeDtype::int32;
+            break;
+        case SEGY_SIGNED_SHORT_2_BYTE:
+            dtype = CubeDtype::int16;
+            break;
+        case SEGY_IEEE_FLOAT_4_BYTE:
+            dtype = CubeDtype::float32;
+            break;
+        case SEGY_SIGNED_CHAR_1_BYTE:
+            dtype = CubeDtype::int8;
+            break;
+        default:
+            throw InvalidInput(path + ": data sample format " + std::to_string(format) +
+                               " (binary header byte 3225) is not supported (1, 2, 3, 5, 8)");
+    }
+    if (samples <= 0 || samples > 1000000) {
+        throw InvalidInput(path + ": " + std::to_string(samples) +
+                           " samples per trace (binary header byte 3221)");
+    }
+    const long trace0 = segy_trace0(bin.data());
+    const int trace_bsize = segy_trsize(format, samples);
+    std::error_code ec;
+    const std::uint64_t size = fs::file_size(path, ec);
+    const std::uint64_t trace_bytes = 240 + static_cast<std::uint64_t>(trace_bsize);
+    if (ec || trace0 < 3600 || size <= static_cast<std::uint64_t>(trace0) ||
+        (size - static_cast<std::uint64_t>(trace0)) % trace_bytes != 0) {
+        throw InvalidInput(path + ": " + std::to_string(size) + " bytes are not the headers plus " +
+                           "whole traces of " + std::to_string(samples) + " samples of " +
+                           std::to_string(dtype_size(dtype)) +
+                           " bytes (truncated, or not a SEG-Y file)");
+    }
+    int count = 0;
+    if (segy_traces(f.fp, &count, trace0, trace_bsize) != SEGY_OK || count < 1) {
+        throw InvalidInput(path + ": cannot count the traces");
+    }
+    const auto traces = static_cast<std::uint64_t>(count);
+    struct Trace {
+        std::int32_t il, xl;
+        double x, y, delay;
+    };
+    std::vector<Trace> tr(static_cast<std::size_t>(traces));
+    std::vector<char> th(SEGY_TRACE_HEADER_SIZE);
+    for (int t = 0; t < count; ++t) {
+        if (segy_traceheader(f.fp, t, th.data(), trace0, trace_bsize) != SEGY_OK) {
+            throw IoError(path + ": cannot read trace header " + std::to_string(t + 1));
+        }
+        std::int32_t il = 0, xl = 0, x = 0, y = 0, scalar = 0, delay = 0;
+        segy_get_field(th.data(), SEGY_TR_INLINE, &il);
+        segy_get_field(th.data(), SEGY_TR_CROSSLINE, &xl);
+        segy_get_field(th.data(), SEGY_TR_CDP_X, &x);
+        segy_get_field(th.data(), SEGY_TR_CDP_Y, &y);
+        segy_get_field(th.data(), SEGY_TR_SOURCE_GROUP_SCALAR, &scalar);
+        segy_get_field(th.data(), SEGY_TR_DELAY_REC_TIME, &delay);
+        const double scale = scalar == 0 ? 1.0 : (scalar > 0 ? scalar : -1.0 / scalar);
+        tr[static_cast<std::size_t>(t)] = {il, xl, x * scale, y * scale,
+                                           static_cast<double>(delay)};
+    }
+    // The sample interval in microseconds (binary header, else the first trace header).
+    float dt_us = 0.0f;
+    if (segy_sample_interval(f.fp, 1000.0f, &dt_us) != SEGY_OK || !(dt_us > 0.0f)) {
+        dt_us = 1000.0f;
+    }
+    std::vector<std::int32_t> ils, xls;
+    for (const Trace& t : tr) {
+        ils.push_back(t.il);
+        xls.push_back(t.xl);
+    }
+    std::sort(ils.begin(), ils.end());
+    ils.erase(std::unique(ils.begin(), ils.end()), ils.end());
+    std::sort(xls.begin(), xls.end());
+    xls.erase(std::unique(xls.begin(), xls.end()), xls.end());
+    const std::uint64_t nil = ils.size(), nxl = xls.size();
+    if (nil * nxl != traces) {
+        throw InvalidInput(path + ": " + std::to_string(traces) + " traces on " +
+                           std::to_string(nil) + " inlines x " + std::to_string(nxl) +
+                           " crosslines (bytes 189, 193): not a regular post-stack cube");
+    }
+    // Inline sorting: crosslines fastest (columns along v); crossline sorting: inlines fastest.
+    const bool v_columns = nxl == 1 || tr[0].il == tr[1].il;
+    auto at = [&](std::uint64_t i, std::uint64_t j) -> const Trace& {
+        return tr[static_cast<std::size_t>(v_columns ? i * nxl + j : j * nil + i)];
+    };
+    for (std::uint64_t i = 0; i < nil; ++i) {
+        for (std::uint64_t j = 0; j < nxl; ++j) {
+            const Trace& t = at(i, j);
+            if (t.il != ils[i] || t.xl != xls[j]) {
+                throw InvalidInput(path + ": trace " +
+                                   std::to_string(v_columns ? i * nxl + j + 1 : j * nil + i + 1) +
+                                   " is inline " + std::to_string(t.il) + ", crossline " +
+                                   std::to_string(t.xl) + ": the traces are not sorted by " +
+                                   "inline or by crossline");
+            }
+        }
+    }
+    CubeHeader h;
+    h.source = path;
+    h.format = "segy";
+    h.dims = {static_cast<std::int64_t>(nil), static_cast<std::int64_t>(nxl), samples};
+    h.u_fastest = false;
+    h.v_columns = v_columns;
+    h.z_positive_down = true;
+    const double dz = dt_us / 1000.0 * z_scale;
+    const Trace& o = at(0, 0);
+    h.origin = Vec3(o.x, o.y, o.delay * z_scale);
+    // Steps from the far ends of the lines: CDP X/Y are often rounded to whole units, which
+    // the neighbouring traces would carry over the whole survey.
+    auto step = [&](const Trace& end, std::uint64_t n) {
+        return n > 1 ? Vec3((end.x - o.x) / static_cast<double>(n - 1),
+                            (end.y - o.y) / static_cast<double>(n - 1), 0.0)
+                     : Vec3(0.0);
+    };
+    h.step[0] = step(at(nil - 1, 0), nil);
+    h.step[1] = step(at(0, nxl - 1), nxl);
+    h.step[2] = Vec3(0.0, 0.0, dz);
+    // A single line: the cells across it are as wide as along it.
+    if (nil == 1) h.step[0] = Vec3(-h.step[1][1], h.step[1][0], 0.0);
+    if (nxl == 1) h.step[1] = Vec3(-h.step[0][1], h.step[0][0], 0.0);
+    if (h.step[0].norm() == 0.0 || h.step[1].norm() == 0.0) {
+        throw InvalidInput(path + ": the CDP X/Y of the traces (bytes 181, 185) do not move " +
+                           "between inlines or crosslines: no geometry");
+    }
+    CubeProperty p;
+    p.name = "amplitude";
+    p.file = path;
+    p.offset = static_cast<std::uint64_t>(trace0) + 240;
+    p.column_gap = 240;
+    p.dtype = dtype;
+    p.big_endian = true;
+    h.properties.push_back(p);
+    check_files(h);
+    return h;
+}
+
 // -- values -----------------------------------------------------------------------------------
 
 template <class T>
@@ -378,6 +547,16 @@ void convert(const unsigned char* in, std::size_t n, const CubeProperty& p, doub
             case CubeDtype::float64:
                 out[i] = load<double>(in, swap);
                 break;
+            case CubeDtype::ibm32: {
+                // IBM System/360: sign, excess-64 exponent of 16, 24-bit fraction; big-endian.
+                const std::uint32_t u = (std::uint32_t(in[0]) << 24) |
+                                        (std::uint32_t(in[1]) << 16) | (std::uint32_t(in[2]) << 8) |
+                                        std::uint32_t(in[3]);
+                const double frac = static_cast<double>(u & 0xffffffu);
+                const int exp16 = static_cast<int>((u >> 24) & 0x7fu) - 64;
+                out[i] = ((u >> 31) ? -1.0 : 1.0) * std::ldexp(frac, 4 * exp16 - 24);
+                break;
+            }
         }
     }
 }
@@ -389,11 +568,13 @@ CubeDtype parse_cube_dtype(const std::string& name) {
         {"uint8", CubeDtype::uint8},     {"int8", CubeDtype::int8},
         {"uint16", CubeDtype::uint16},   {"int16", CubeDtype::int16},
         {"uint32", CubeDtype::uint32},   {"int32", CubeDtype::int32},
-        {"float32", CubeDtype::float32}, {"float64", CubeDtype::float64}};
+        {"float32", CubeDtype::float32}, {"float64", CubeDtype::float64},
+        {"ibm32", CubeDtype::ibm32}};
     auto it = kNames.find(name);
     if (it == kNames.end()) {
-        throw InvalidInput("unknown dtype '" + name +
-                           "' (uint8, int8, uint16, int16, uint32, int32, float32, float64)");
+        throw InvalidInput(
+            "unknown dtype '" + name +
+            "' (uint8, int8, uint16, int16, uint32, int32, float32, float64, ibm32)");
     }
     return it->second;
 }
@@ -416,6 +597,8 @@ const char* to_string(CubeDtype dtype) {
             return "float32";
         case CubeDtype::float64:
             return "float64";
+        case CubeDtype::ibm32:
+            return "ibm32";
     }
     return "?";
 }
@@ -431,6 +614,7 @@ int dtype_size(CubeDtype dtype) {
         case CubeDtype::uint32:
         case CubeDtype::int32:
         case CubeDtype::float32:
+        case CubeDtype::ibm32:
             return 4;
         case CubeDtype::float64:
             return 8;
@@ -461,14 +645,17 @@ const CubeProperty& CubeHeader::property(const std::string& name) const {
                        ": choose one of " + names);
 }
 
-CubeHeader read_cube_header(const std::string& path) {
+CubeHeader read_cube_header(const std::string& path, const CubeHeaderOptions& options) {
     const std::string ext = fs::path(path).extension().string();
     std::string lower(ext);
     std::transform(lower.begin(), lower.end(), lower.begin(),
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     if (lower == ".vo") return read_voxet(path);
     if (lower == ".json") return read_sidecar(path);
-    throw InvalidInput(path + ": not a cube header (a GOCAD Voxet .vo or a JSON sidecar .json)");
+    if (lower == ".sgy" || lower == ".segy") return read_segy(path, options.z_scale);
+    throw InvalidInput(path +
+                       ": not a cube (a SEG-Y .sgy/.segy, a GOCAD Voxet .vo or a JSON sidecar "
+                       ".json)");
 }
 
 CubeReadStats read_cube_slabs(const CubeHeader& h,
@@ -510,8 +697,11 @@ CubeReadStats read_cube_slabs(const CubeHeader& h,
             std::vector<double> colv(static_cast<std::size_t>(nk));
             for (std::int64_t i = 0; i < nu; ++i) {
                 for (std::int64_t j = 0; j < nv; ++j) {
+                    const auto column =
+                        static_cast<std::uint64_t>(h.v_columns ? i * nv + j : j * nu + i);
                     const std::uint64_t at =
-                        p.offset + (static_cast<std::uint64_t>(i * nv + j) * nw + k0) * sz;
+                        p.offset + column * (static_cast<std::uint64_t>(nw) * sz + p.column_gap) +
+                        static_cast<std::uint64_t>(k0) * sz;
                     read_at(at, col.data(), col.size());
                     convert(col.data(), colv.size(), p, colv.data());
                     for (std::int64_t k = 0; k < nk; ++k) {

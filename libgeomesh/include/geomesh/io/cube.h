@@ -18,8 +18,8 @@
 
 namespace geomesh {
 
-/// How one value is stored.
-enum class CubeDtype { uint8, int8, uint16, int16, uint32, int32, float32, float64 };
+/// How one value is stored (ibm32: IBM System/360 single precision, SEG-Y's format 1).
+enum class CubeDtype { uint8, int8, uint16, int16, uint32, int32, float32, float64, ibm32 };
 
 /// "uint8", "int16", "float32", ... \throws InvalidInput for an unknown name.
 CubeDtype parse_cube_dtype(const std::string& name);
@@ -30,8 +30,10 @@ int dtype_size(CubeDtype dtype);
 /// Where one property's values are and how they are stored.
 struct CubeProperty {
     std::string name;
-    std::string file;          ///< path of the values (resolved against the header's folder)
-    std::uint64_t offset = 0;  ///< bytes before the first value
+    std::string file;              ///< path of the values (resolved against the header's folder)
+    std::uint64_t offset = 0;      ///< bytes before the first value
+    std::uint64_t column_gap = 0;  ///< w-fastest files: bytes between two columns (a SEG-Y trace
+                                   ///< header)
     CubeDtype dtype = CubeDtype::float32;
     bool big_endian = false;
     std::optional<double> no_data;  ///< values equal to it are no data (as NaN always is)
@@ -40,13 +42,14 @@ struct CubeProperty {
 /// A regular grid of cells, without its values.
 struct CubeHeader {
     std::string source;                         ///< the header file
-    std::string format;                         ///< "voxet" or "raw"
+    std::string format;                         ///< "voxet", "raw" or "segy"
     std::array<std::int64_t, 3> dims{0, 0, 0};  ///< cells along u, v, w (w is the vertical axis;
                                                 ///< a 2-D section has dims[1] == 1)
     Vec3 origin{0.0, 0.0, 0.0};                 ///< centre of cell (0, 0, 0) [model units]
     std::array<Vec3, 3> step{};                 ///< from one cell centre to the next along u, v, w
     bool u_fastest = true;  ///< file order: u fastest (index i + nu*(j + nv*k)), else w fastest
-                            ///< (index k + nw*(j + nv*i))
+                            ///< in columns: column j + nv*i (v_columns) or i + nu*j
+    bool v_columns = true;  ///< w-fastest files: the columns run along v first
     bool z_positive_down = false;  ///< the vertical coordinate is a depth
     std::vector<CubeProperty> properties;
 
@@ -58,13 +61,24 @@ struct CubeHeader {
     const CubeProperty& property(const std::string& name) const;
 };
 
-/// Reads and checks a cube header: a GOCAD Voxet (`.vo`) or a JSON sidecar (`.json`) with
+/// Options of read_cube_header.
+struct CubeHeaderOptions {
+    /// SEG-Y: factor from the sample axis (the sample interval in ms for time, or the file's
+    /// depth unit) to model units; > 0.
+    double z_scale = 1.0;
+};
+
+/// Reads and checks a cube header: a SEG-Y file (`.sgy`, `.segy`: a post-stack 3-D cube, one
+/// trace per inline and crossline, geometry from the trace headers: inline (byte 189),
+/// crossline (193), CDP X/Y (181, 185) with their scalar (71); samples along w, depth-like
+/// (z positive down) from the delay (109) by the sample interval), a GOCAD Voxet (`.vo`) or a
+/// JSON sidecar (`.json`) with
 /// `dims`, `origin` (centre of the first cell), `spacing`, `dtype`, `endian`, `order`
 /// (`x-fastest` or `z-fastest`), `z_positive` (`up` or `down`), `no_data` and `properties`
 /// (name -> file, relative to the sidecar). Every property file must exist and hold the values
 /// the header declares. \throws IoError (unreadable, malformed: names the file and line or key)
 /// or InvalidInput (inconsistent: names the file and what disagrees).
-CubeHeader read_cube_header(const std::string& path);
+CubeHeader read_cube_header(const std::string& path, const CubeHeaderOptions& options = {});
 
 /// What reading the values met.
 struct CubeReadStats {
