@@ -95,6 +95,10 @@ def gfm():
           by_label[1]["name"] == "Asthenosphere" and by_label[41]["name"] == "Above Ground" and
           by_label[2]["name"] == [x["name"] for x in src if x["domain_id"] == 2][0], by_label[1]["name"])
     check("gfm: names unique", len({g["name"] for g in r["regions"]}) == 41)
+    rc, _, err = run("gm-extract", vo, "--labels", "--property", "regionID", "--names", names,
+                     "-o", path("gfm_again.inp"), "-q")
+    check("gfm: deterministic (byte-identical output)",
+          rc == 0 and open(out, "rb").read() == open(path("gfm_again.inp"), "rb").read(), err[-300:])
     rc, q, err = run("gm-quality", out)
     q = json.loads(q) if rc == 0 else {}
     check("gfm: no crossing (exact, on the file)", q.get("self_intersecting_pairs", -1) == 0, q.get("self_intersecting_pairs"))
