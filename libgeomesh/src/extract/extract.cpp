@@ -462,39 +462,37 @@ ExtractReport extract_staircase(const CubeHeader& cube, const ExtractParams& par
             vertex_of.emplace(key, v);
             return v;
         };
-        std::vector<std::array<std::uint64_t, 3>> failed;  // quad, triangle
+        // Corners of triangle t (0 or 1) of a quad: (0, 1, 2) and (0, 2, 3).
+        auto corners_of = [](int t) { return std::array<std::size_t, 3>{0, 1u + t, 2u + t}; };
+        std::vector<std::pair<std::size_t, int>> failed;  // quad, triangle
         for (std::size_t q = 0; q < qs.size(); ++q) {
             const std::array<VertexHandle, 4> v = {vertex(qs[q], 0), vertex(qs[q], 1),
                                                    vertex(qs[q], 2), vertex(qs[q], 3)};
             for (int t = 0; t < 2; ++t) {
-                const VertexHandle a = v[0], b = v[static_cast<std::size_t>(1 + t)],
-                                   c = v[static_cast<std::size_t>(2 + t)];
-                if (!surf.add_face(a, b, c, patch).is_valid())
-                    failed.push_back({q, static_cast<std::uint64_t>(t), 0});
+                const auto c = corners_of(t);
+                if (!surf.add_face(v[c[0]], v[c[1]], v[c[2]], patch).is_valid()) {
+                    failed.emplace_back(q, t);
+                }
             }
         }
         // OpenMesh may refuse a face for the order faces come in around a vertex: once more;
         // where a fan still is not a disk (two sheets of one group that meet only at the
         // corner), the face gets vertices of its own (same nodes: linked, not cracked).
-        for (const auto& [q, t, unused] : failed) {
+        for (const auto& [q, t] : failed) {
             const std::array<VertexHandle, 4> v = {vertex(qs[q], 0), vertex(qs[q], 1),
                                                    vertex(qs[q], 2), vertex(qs[q], 3)};
-            const std::array<int, 3> corner_index = {0, 1 + static_cast<int>(t),
-                                                     2 + static_cast<int>(t)};
-            if (surf.add_face(v[0], v[1 + t], v[2 + t], patch).is_valid()) continue;
+            const auto c = corners_of(t);
+            if (surf.add_face(v[c[0]], v[c[1]], v[c[2]], patch).is_valid()) continue;
             std::array<VertexHandle, 3> own;
-            for (int k = 0; k < 3; ++k) {
-                const std::uint64_t corner = qs[q].corner[static_cast<std::size_t>(
-                    corner_index[static_cast<std::size_t>(k)])];
-                own[static_cast<std::size_t>(k)] =
-                    surf.add_vertex(corner_point(corner), node(corner));
+            for (std::size_t k = 0; k < 3; ++k) {
+                const std::uint64_t corner = qs[q].corner[c[k]];
+                own[k] = surf.add_vertex(corner_point(corner), node(corner));
             }
             if (!surf.add_face(own[0], own[1], own[2], patch).is_valid()) {
                 throw InvariantViolation("extract: surface '" + name +
                                          "': an isolated face was refused");
             }
             ++rep.isolated_faces;
-            (void)unused;
         }
         rep.triangles += surf.mesh.n_faces();
     }
