@@ -104,6 +104,7 @@ def gfm():
     check("gfm: no crossing (exact, on the file)", q.get("self_intersecting_pairs", -1) == 0, q.get("self_intersecting_pairs"))
     check("gfm: no open edge", q.get("overall", {}).get("edges", {}).get("open", -1) == 0, q.get("overall", {}).get("edges"))
     check("gfm: the regions and the universe in the file", q.get("regions") == 42, q.get("regions"))
+    gfm_min_cells(vo, ids)
     # gm-tet fills it as it is: each region's tets hold its cells.
     trep = path("gfm_tet.json")
     # The constrained Delaunay tets alone (no quality refinement): what is checked here is that
@@ -121,6 +122,52 @@ def gfm():
         print(f"gfm: {len(r['regions'])} regions, {r['triangles']} triangles, {r['split_nodes']} split nodes, "
               f"extraction {r['timings']['read_classify'] + r['timings']['staircase']:.2f} s; "
               f"tets: worst region volume error {worst:.2e}")
+
+
+def pieces(cls):
+    """Face-connected pieces of equal values (labels by min-propagation, numpy only): an
+    independent count for the min-cells rule."""
+    lab = np.arange(cls.size, dtype=np.int64).reshape(cls.shape)
+    while True:
+        old = lab.copy()
+        for ax in range(3):
+            for sh in (1, -1):
+                nb, nc = np.roll(lab, sh, axis=ax), np.roll(cls, sh, axis=ax)
+                same = nc == cls
+                edge = [slice(None)] * 3
+                edge[ax] = 0 if sh == 1 else -1
+                same[tuple(edge)] = False  # no wrap-around
+                lab = np.where(same & (nb < lab), nb, lab)
+        if np.array_equal(lab, old):
+            return lab
+
+
+def gfm_min_cells(vo, ids):
+    """--min-cells 36 removes the GFM's slivers (2-35 cells): the pieces numpy finds."""
+    rep = path("gfm36.json")
+    rc, _, err = run("gm-extract", vo, "--labels", "--property", "regionID", "--min-cells", "36",
+                     "-o", path("gfm36.inp"), "--report", rep)
+    check("gfm --min-cells 36: exit 0", rc == 0, err[-500:])
+    if rc != 0:
+        return
+    r = json.load(open(rep))
+    cube = ids.reshape(105, 86, 96)
+    roots, counts = np.unique(pieces(cube), return_counts=True)
+    small = counts < 36
+    kept = set(cube.reshape(-1)[roots[~small]].tolist())
+    mc = r["cleanup"]["min_cells"]
+    check("gfm --min-cells 36: the small pieces numpy finds",
+          mc["pieces"] == int(small.sum()) and mc["cells"] == int(counts[small].sum()),
+          (mc["pieces"], mc["cells"], int(small.sum()), int(counts[small].sum())))
+    check("gfm --min-cells 36: one region per label with a piece kept", len(r["regions"]) == len(kept),
+          (len(r["regions"]), len(kept)))
+    check("gfm --min-cells 36: every cell stays in some region",
+          sum(g["cells"] for g in r["regions"]) == ids.size and r["outside_cells"] == 0)
+    rc, q, err = run("gm-quality", path("gfm36.inp"))
+    q = json.loads(q) if rc == 0 else {}
+    check("gfm --min-cells 36: no crossing, no open edge",
+          q.get("self_intersecting_pairs", -1) == 0 and q.get("overall", {}).get("edges", {}).get("open", -1) == 0)
+    print(f"gfm --min-cells 36: {mc['pieces']} pieces ({mc['cells']} cells) given away, {len(r['regions'])} regions")
 
 
 def pipe():

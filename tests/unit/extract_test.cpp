@@ -179,3 +179,44 @@ TEST(ExtractTest, names_from_flat_and_listed_json) {
               (std::map<long long, std::string>{{3, "c"}}));
     EXPECT_THROW(label_names_from_json(nlohmann::json::parse(R"({"x": "a"})")), InvalidInput);
 }
+
+TEST(ExtractTest, min_cells_gives_small_pieces_and_holes_to_their_neighbour) {
+    // Two layers (1 below k = 4, 2 above); planted: three single cells of label 7 in the lower
+    // layer, a two-cell hole of no data (NaN) in the upper one, and a 2 x 2 x 2 block of label 7
+    // (8 cells) that stays.
+    auto label = [](int i, int j, int k) -> float {
+        if ((i == 1 && j == 1 && k == 1) || (i == 6 && j == 3 && k == 2) ||
+            (i == 3 && j == 1 && k == 0)) {
+            return 7.0f;
+        }
+        if (k == 6 && j == 2 && (i == 4 || i == 5)) return NAN;
+        if (i >= 5 && i <= 6 && j >= 1 && j <= 2 && k >= 0 && k <= 1) return 7.0f;
+        return k < 4 ? 1.0f : 2.0f;
+    };
+    const CubeHeader cube = label_cube("small", 8, 5, 8, label);
+    ExtractParams p;
+    p.labels = true;
+    p.min_cells = 5;
+    Model m;
+    const ExtractReport r = extract_staircase(cube, p, m);
+    test::expect_valid(m);
+    EXPECT_EQ(r.small_pieces, 4u);  // the three single cells and the hole
+    EXPECT_EQ(r.small_piece_cells, 5u);
+    ASSERT_EQ(r.regions.size(), 3u);
+    EXPECT_EQ(r.outside_cells, 0u);                // the hole went to the upper layer
+    EXPECT_EQ(r.regions[2].cells, 8u);             // the block of 7 stays
+    EXPECT_EQ(r.regions[0].cells, 4u * 40u - 8u);  // lower layer: its singles came back
+    EXPECT_EQ(r.regions[1].cells, 4u * 40u);       // upper layer with its hole filled
+    EXPECT_EQ(measure_quality(m).overall.edges.open, 0u);
+    for (const auto& [id, v] : enclosed_volumes(m)) {
+        EXPECT_NEAR(v,
+                    static_cast<double>(r.regions[static_cast<std::size_t>(id - 1)].cells) * 1000.0,
+                    1e-6);
+    }
+    // Off: every planted piece is a region's cells (the hole outside).
+    p.min_cells = 0;
+    const ExtractReport off = extract_staircase(cube, p, m);
+    EXPECT_EQ(off.small_pieces, 0u);
+    EXPECT_EQ(off.outside_cells, 2u);
+    EXPECT_EQ(off.regions[2].cells, 11u);
+}

@@ -61,6 +61,10 @@ int main(int argc, char** argv) {
     app.add_option("--names", names,
                    "JSON file of region names by label ({\"7\": \"name\"} or a list of "
                    "{\"id\", \"name\"})");
+    app.add_option("--min-cells", params.min_cells,
+                   "a face-connected piece of fewer cells goes to the neighbour it shares most "
+                   "faces with (small features, outside features, holes); 0 = off")
+        ->capture_default_str();
     app.add_flag("--binary", binary, "binary STL/PLY output");
     app.add_flag("--strict", strict, "exit 5 when warnings are raised (e.g. NaN cells)");
     add_common_options(app, common);

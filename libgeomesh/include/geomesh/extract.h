@@ -32,6 +32,11 @@ struct ExtractParams {
     std::vector<Stratum> strata;  ///< increasing, disjoint ranges (sec. 2's velocity ranges)
     std::map<long long, std::string> label_names;  ///< label -> region name ("label_<v>" else)
     std::int64_t slab_layers = 16;                 ///< >= 1: w-layers read at a time
+    /// >= 0: a face-connected piece of fewer cells than this (a small feature, an outside
+    /// feature or an internal hole alike, paper sec. 6.1) is given to the neighbouring class it
+    /// shares most faces with (ties: the lower class; the cube's outside is no neighbour, so a
+    /// cube whose every cell is selected keeps every cell in some region); 0 = off
+    std::int64_t min_cells = 0;
 };
 /// \throws InvalidInput: neither labels nor strata, both, ranges not increasing, a slab of no
 /// layer.
@@ -65,6 +70,9 @@ struct ExtractReport {
     double cell_volume = 0.0;
     std::vector<ExtractRegion> regions;
     std::uint64_t outside_cells = 0;  ///< no data or in no range: outside the model
+    /// The min_cells rule: pieces given to a neighbour, their cells, the first few of them.
+    std::uint64_t small_pieces = 0, small_piece_cells = 0;
+    std::vector<std::string> small_piece_examples;
     CubeReadStats read;
     std::size_t surfaces = 0, triangles = 0, nodes = 0;
     std::size_t split_nodes = 0;     ///< nodes with several vertices in one surface (sheets that

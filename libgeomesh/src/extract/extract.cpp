@@ -15,6 +15,8 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <unordered_map>
 
@@ -81,6 +83,93 @@ struct Quad {
     int axis = 0;                         // the other cell is low + e_axis
 };
 
+// The min_cells rule: face-connected pieces of one class smaller than `min_cells` take the
+// class they share most faces with (cells inside the cube only). Votes are taken on the classes
+// before any change, so the result does not depend on the order of the pieces.
+void remove_small_pieces(const CubeHeader& cube,
+                         std::int64_t min_cells,
+                         std::vector<std::uint16_t>& cls,
+                         ExtractReport& rep,
+                         const std::function<std::string(int)>& name) {
+    const std::int64_t nu = cube.dims[0], nv = cube.dims[1], nw = cube.dims[2];
+    const std::size_t n = cls.size();
+    constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+    std::vector<std::uint32_t> piece(n, kNone);
+    std::vector<std::uint64_t> size;
+    std::vector<std::size_t> first_cell;
+    std::vector<std::size_t> stack;
+    auto neighbours = [&](std::size_t c, auto&& f) {
+        const auto i = static_cast<std::int64_t>(c % static_cast<std::size_t>(nu));
+        const auto j = static_cast<std::int64_t>(c / static_cast<std::size_t>(nu) %
+                                                 static_cast<std::size_t>(nv));
+        const auto k = static_cast<std::int64_t>(c / static_cast<std::size_t>(nu * nv));
+        const std::size_t du = 1, dv = static_cast<std::size_t>(nu),
+                          dw = static_cast<std::size_t>(nu * nv);
+        if (i > 0) f(c - du);
+        if (i + 1 < nu) f(c + du);
+        if (j > 0) f(c - dv);
+        if (j + 1 < nv) f(c + dv);
+        if (k > 0) f(c - dw);
+        if (k + 1 < nw) f(c + dw);
+    };
+    for (std::size_t seed = 0; seed < n; ++seed) {
+        if (piece[seed] != kNone) continue;
+        const auto id = static_cast<std::uint32_t>(size.size());
+        size.push_back(0);
+        first_cell.push_back(seed);
+        piece[seed] = id;
+        stack.assign(1, seed);
+        while (!stack.empty()) {
+            const std::size_t c = stack.back();
+            stack.pop_back();
+            ++size[id];
+            neighbours(c, [&](std::size_t d) {
+                if (piece[d] == kNone && cls[d] == cls[c]) {
+                    piece[d] = id;
+                    stack.push_back(d);
+                }
+            });
+        }
+    }
+    const auto small = [&](std::uint32_t p) {
+        return size[p] < static_cast<std::uint64_t>(min_cells);
+    };
+    std::map<std::uint32_t, std::map<std::uint16_t, std::uint64_t>> votes;
+    for (std::size_t c = 0; c < n; ++c) {
+        if (!small(piece[c])) continue;
+        neighbours(c, [&](std::size_t d) {
+            if (piece[d] != piece[c]) ++votes[piece[c]][cls[d]];
+        });
+    }
+    std::map<std::uint32_t, std::uint16_t> to;
+    for (const auto& [p, v] : votes) {
+        std::uint16_t best = 0;
+        std::uint64_t most = 0;
+        for (const auto& [c, count] : v) {
+            if (count > most) {
+                best = c;
+                most = count;
+            }
+        }
+        to[p] = best;
+        ++rep.small_pieces;
+        rep.small_piece_cells += size[p];
+        if (rep.small_piece_examples.size() < 10) {
+            const std::size_t c = first_cell[p];
+            rep.small_piece_examples.push_back(
+                std::to_string(size[p]) + " cells of " + name(cls[c]) + " at cell (" +
+                std::to_string(c % static_cast<std::size_t>(nu)) + ", " +
+                std::to_string(c / static_cast<std::size_t>(nu) % static_cast<std::size_t>(nv)) +
+                ", " + std::to_string(c / static_cast<std::size_t>(nu * nv)) + ") -> " +
+                name(best));
+        }
+    }
+    for (std::size_t c = 0; c < n; ++c) {
+        auto it = to.find(piece[c]);
+        if (it != to.end()) cls[c] = it->second;
+    }
+}
+
 }  // namespace
 
 void validate(const ExtractParams& p) {
@@ -103,6 +192,7 @@ void validate(const ExtractParams& p) {
     }
     if (p.strata.size() > 65535) throw InvalidInput("more than 65535 ranges");
     if (p.slab_layers < 1) throw InvalidInput("slab_layers must be >= 1");
+    if (p.min_cells < 0) throw InvalidInput("min_cells must be >= 0");
 }
 
 std::vector<Stratum> strata_from_bounds(const std::vector<double>& b) {
@@ -287,11 +377,32 @@ ExtractReport extract_staircase(const CubeHeader& cube, const ExtractParams& par
                     "_" + std::to_string(r.is_label ? r.label : static_cast<long long>(k + 1));
         }
     }
+    if (params.min_cells > 1) {
+        remove_small_pieces(cube, params.min_cells, cls, rep, [&](int c) {
+            return c == 0 ? std::string("outside")
+                          : rep.regions[static_cast<std::size_t>(c - 1)].name;
+        });
+    }
     for (std::uint16_t c : cls) {
         if (c == 0) {
             ++rep.outside_cells;
         } else {
             ++rep.regions[c - 1u].cells;
+        }
+    }
+    // A stratum or label left without cells (none in the cube, or all given away by the
+    // cleanup) is no region: the others are numbered 1.. in order.
+    {
+        std::vector<std::uint16_t> renumber(rep.regions.size() + 1, 0);
+        std::vector<ExtractRegion> kept;
+        for (std::size_t i = 0; i < rep.regions.size(); ++i) {
+            if (rep.regions[i].cells == 0) continue;
+            kept.push_back(rep.regions[i]);
+            renumber[i + 1] = static_cast<std::uint16_t>(kept.size());
+        }
+        if (kept.size() != rep.regions.size()) {
+            for (std::uint16_t& c : cls) c = renumber[c];
+            rep.regions = std::move(kept);
         }
     }
     for (std::size_t i = 0; i < rep.regions.size(); ++i) {
@@ -386,11 +497,11 @@ ExtractReport extract_staircase(const CubeHeader& cube, const ExtractParams& par
         return cube.origin + (static_cast<double>(i) - 0.5) * s0 +
                (static_cast<double>(j) - 0.5) * s1 + (static_cast<double>(k) - 0.5) * s2;
     };
-    std::vector<Region> regions(n_regions + 1);
+    std::vector<Region> regions(rep.regions.size() + 1);
     regions[0].id = 0;
     regions[0].name = "universe";
     regions[0].is_universe = true;
-    for (std::size_t r = 0; r < n_regions; ++r) {
+    for (std::size_t r = 0; r < rep.regions.size(); ++r) {
         regions[r + 1].id = static_cast<int>(r + 1);
         regions[r + 1].name = rep.regions[r].name;
     }
@@ -523,6 +634,11 @@ nlohmann::json to_json(const ExtractReport& r) {
             {"cell_volume", r.cell_volume},
             {"regions", regions},
             {"outside_cells", r.outside_cells},
+            {"cleanup",
+             {{"min_cells",
+               {{"pieces", r.small_pieces},
+                {"cells", r.small_piece_cells},
+                {"examples", r.small_piece_examples}}}}},
             {"values",
              {{"count", r.read.values},
               {"no_data", r.read.no_data},
