@@ -14,3 +14,6 @@ bash "$here/tet.sh" "$build"
 echo
 echo "## Surface intersection (bench/intersect.sh)"
 bash "$here/intersect.sh" "$build"
+echo
+echo "## Extraction from a velocity cube (bench/extract.sh)"
+bash "$here/extract.sh" "$build"

@@ -7,7 +7,7 @@ INPUTS := layered/horizons.ts layered/fault.ts
 all: $(OUT)/.dir $(OUT)/layered.inp $(OUT)/layered.vtu $(OUT)/layered.msh $(OUT)/layered_quality.json \
      $(OUT)/layered_150m.vtu $(OUT)/layered_150m_quality.json \
      $(OUT)/box_tet.inp $(OUT)/box_tet.vtu $(OUT)/box_tet.msh \
-     $(OUT)/layered_tet.vtu
+     $(OUT)/layered_tet.vtu extract
 
 # 1. Separate surfaces -> one model file (names, kinds, ids kept; repairs reported).
 $(OUT)/layered.inp: $(INPUTS) | $(OUT)/.dir
@@ -48,7 +48,11 @@ $(OUT)/layered_box_150m.inp: $(OUT)/layered_box.inp
 $(OUT)/layered_tet.vtu: $(OUT)/layered_box_150m.inp
 	$(BIN)/gm-tet $< -o $@ --report $(OUT)/layered_tet.json -q
 
-.PHONY: all
+# 7. The paper's sec. 6.1 workflow from a velocity cube (examples/extract, a small cube).
+extract:
+	$(MAKE) -C extract BIN=$(BIN) OUT=$(OUT)/extract
+
+.PHONY: all extract
 
 $(OUT)/.dir:
 	mkdir -p $(OUT) && touch $@

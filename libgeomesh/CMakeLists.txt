@@ -33,6 +33,9 @@ add_library(geomesh
   src/intersect/regions.cpp
   src/intersect/snap.cpp
   src/extract/extract.cpp
+  src/extract/cleanup.cpp
+  src/extract/staircase.cpp
+  src/extract/smooth.cpp
 )
 add_library(geomesh::geomesh ALIAS geomesh)
 target_include_directories(geomesh

@@ -10,7 +10,9 @@ packages=(
   libopenmesh-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev nlohmann-json3-dev
   libgtest-dev libcli11-dev libtet1.5-dev libgmsh-dev libsegyio-dev
   # real clients used by the tests
-  python3 python3-meshio gmsh calculix-ccx tetgen
+  python3 python3-meshio python3-scipy gmsh calculix-ccx tetgen
+  # benchmark peers (bench/)
+  python3-vtk9
 )
 
 missing=()

@@ -28,6 +28,8 @@ BIN = args.bin
 DATA = os.environ.get("GEOMESH_SHARED_DATA", os.path.join(args.source, "..", "shared", "data"))
 tmp = tempfile.mkdtemp(prefix="geomesh_extract_")
 passed = failed = skipped = 0
+# Every cleanup rule off (the cells as classified).
+RAW = ["--min-cells", "0", "--remove-warts", "false", "--separate", "none"]
 
 
 def run(tool, *argv, stdin=None, timeout=900):
@@ -75,8 +77,9 @@ def gfm():
     vo = os.path.join(d, "model", "GFM", "GFM_box_10x10x1km_forPhil.vo")
     names = os.path.join(d, "web", "php", "gfm", "gfm_region.json")
     out, rep = path("gfm.inp"), path("gfm.json")
+    # Every cleanup rule off: each label's cells as they are in the file.
     rc, _, err = run("gm-extract", vo, "--labels", "--property", "regionID", "--names", names,
-                     "-o", out, "--report", rep)
+                     *RAW, "-o", out, "--report", rep)
     check("gfm: exit 0", rc == 0, err[-500:])
     if rc != 0:
         return
@@ -96,7 +99,7 @@ def gfm():
           by_label[2]["name"] == [x["name"] for x in src if x["domain_id"] == 2][0], by_label[1]["name"])
     check("gfm: names unique", len({g["name"] for g in r["regions"]}) == 41)
     rc, _, err = run("gm-extract", vo, "--labels", "--property", "regionID", "--names", names,
-                     "-o", path("gfm_again.inp"), "-q")
+                     *RAW, "-o", path("gfm_again.inp"), "-q")
     check("gfm: deterministic (byte-identical output)",
           rc == 0 and open(out, "rb").read() == open(path("gfm_again.inp"), "rb").read(), err[-300:])
     rc, q, err = run("gm-quality", out)
@@ -120,7 +123,7 @@ def gfm():
         total = sum(v["volume"] for v in vols.values())
         check("gfm: the tets fill the cube", abs(total - ids.size * cell) <= 1e-9 * ids.size * cell, total)
         print(f"gfm: {len(r['regions'])} regions, {r['triangles']} triangles, {r['split_nodes']} split nodes, "
-              f"extraction {r['timings']['read_classify'] + r['timings']['staircase']:.2f} s; "
+              f"extraction {sum(r['timings'].values()):.2f} s; "
               f"tets: worst region volume error {worst:.2e}")
 
 
@@ -146,7 +149,7 @@ def gfm_min_cells(vo, ids):
     """--min-cells 36 removes the GFM's slivers (2-35 cells): the pieces numpy finds."""
     rep = path("gfm36.json")
     rc, _, err = run("gm-extract", vo, "--labels", "--property", "regionID", "--min-cells", "36",
-                     "-o", path("gfm36.inp"), "--report", rep)
+                     "--remove-warts", "false", "--separate", "none", "-o", path("gfm36.inp"), "--report", rep)
     check("gfm --min-cells 36: exit 0", rc == 0, err[-500:])
     if rc != 0:
         return
@@ -157,8 +160,8 @@ def gfm_min_cells(vo, ids):
     kept = set(cube.reshape(-1)[roots[~small]].tolist())
     mc = r["cleanup"]["min_cells"]
     check("gfm --min-cells 36: the small pieces numpy finds",
-          mc["pieces"] == int(small.sum()) and mc["cells"] == int(counts[small].sum()),
-          (mc["pieces"], mc["cells"], int(small.sum()), int(counts[small].sum())))
+          mc["applied"] == int(small.sum()) and mc["cells"] == int(counts[small].sum()),
+          (mc["applied"], mc["cells"], int(small.sum()), int(counts[small].sum())))
     check("gfm --min-cells 36: one region per label with a piece kept", len(r["regions"]) == len(kept),
           (len(r["regions"]), len(kept)))
     check("gfm --min-cells 36: every cell stays in some region",
@@ -167,7 +170,7 @@ def gfm_min_cells(vo, ids):
     q = json.loads(q) if rc == 0 else {}
     check("gfm --min-cells 36: no crossing, no open edge",
           q.get("self_intersecting_pairs", -1) == 0 and q.get("overall", {}).get("edges", {}).get("open", -1) == 0)
-    print(f"gfm --min-cells 36: {mc['pieces']} pieces ({mc['cells']} cells) given away, {len(r['regions'])} regions")
+    print(f"gfm --min-cells 36: {mc['applied']} pieces ({mc['cells']} cells) given away, {len(r['regions'])} regions")
 
 
 def pipe():
@@ -202,7 +205,7 @@ def marmousi():
                    "properties": {"vp": raw}}, f)
     bounds = [1.0, 1.6, 2.2, 2.8, 3.4, 4.8]
     out, rep = path("marmousi.inp"), path("marmousi_report.json")
-    rc, _, err = run("gm-extract", side, "--ranges", ",".join(map(str, bounds)), "-o", out, "--report", rep)
+    rc, _, err = run("gm-extract", side, "--ranges", ",".join(map(str, bounds)), *RAW, "-o", out, "--report", rep)
     check("marmousi: exit 0", rc == 0, err[-500:])
     if rc != 0:
         return
@@ -228,7 +231,7 @@ def segy():
     bytes, IEEE float big-endian)."""
     f = os.path.join(DATA, "xtgeo-segy-small", "cubes", "etc", "ex2_complete_3d_75x71x26.segy")
     out, rep = path("segy.inp"), path("segy.json")
-    rc, _, err = run("gm-extract", f, "--ranges", "-1e9,0,1e9", "-o", out, "--report", rep)
+    rc, _, err = run("gm-extract", f, "--ranges", "-1e9,0,1e9", *RAW, "-o", out, "--report", rep)
     check("segy: exit 0", rc == 0, err[-500:])
     if rc != 0:
         return
@@ -244,6 +247,274 @@ def segy():
     check("segy: no crossing, no open edge",
           q.get("self_intersecting_pairs", -1) == 0 and q.get("overall", {}).get("edges", {}).get("open", -1) == 0,
           (q.get("self_intersecting_pairs"), q.get("overall", {}).get("edges")))
+
+
+def read_classes(side):
+    meta = json.load(open(side))
+    nx, ny, nz = meta["dims"]
+    raw = os.path.join(os.path.dirname(side), meta["properties"]["region"])
+    return np.fromfile(raw, dtype="<u2").reshape(nz, ny, nx)
+
+
+def components(cls, full=False):
+    """scipy's connected components of every class: face-connected, or through edges and
+    corners too (full)."""
+    from scipy import ndimage
+    st = ndimage.generate_binary_structure(3, 3 if full else 1)
+    return sum(ndimage.label(cls == c, structure=st)[1] for c in np.unique(cls))
+
+
+def planted():
+    """A faulted cube of three dipping layers with planted features, each removed by its own
+    rule: a single cell (min-cells), a one-face wart (warts), a lens one cell thick
+    (min-thickness), two blobs touching only along an edge and two only at a corner
+    (separation). The cells each rule changes are found by comparing the classes written with
+    --classes-out to the input's, and the pieces are counted by scipy."""
+    nx, ny, nz = 30, 24, 24
+    k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
+    depth = k + 0.15 * i - 3.0 * (i >= 18)  # dipping, a fault at i = 18 with a throw of 3
+    layer = np.where(depth < 8, 1, np.where(depth < 16, 2, 3)).astype(np.int32)
+    features = {}
+    cls = layer.copy()
+    cls[3, 12, 3] = 3  # a single cell of layer 3 in layer 1
+    features["min_cells"] = [(3, 12, 3)]
+    # A wart: a cell of layer 2 on top of layer 2 at (i, j) = (8, 5), in layer 1.
+    top = int(np.argmax(layer[:, 5, 8] == 2))
+    cls[top - 1, 5, 8] = 2
+    features["warts"] = [(top - 1, 5, 8)]
+    cls[12, 14:19, 3:8] = 3  # a lens of layer 3, one cell thick, in layer 2
+    features["min_thickness"] = [(12, jj, ii) for jj in range(14, 19) for ii in range(3, 8)]
+    # Blobs of layer 1 in layer 3: two touching along a z-edge, two at a corner.
+    blobs = [(20, 2, 2), (20, 4, 4), (19, 15, 22), (21, 17, 24)]
+    for (bk, bj, bi) in blobs:
+        cls[bk:bk + 2, bj:bj + 2, bi:bi + 2] = 1
+    v = (1000.0 * cls + 1000.0 + 3.0 * k).astype("float32")
+    assert (layer[18:24, :, :] == 3).sum() > 0
+    side = sidecar("planted", [nx, ny, nz], values=v, extra={"spacing": [100, 100, 25]})
+    ranges = "1500,2500,3500,4500"
+    none = ["--min-cells", "0", "--remove-warts", "false", "--separate", "none"]
+    runs = {"min_cells": ["--min-cells", "2", "--remove-warts", "false", "--separate", "none"],
+            "warts": ["--min-cells", "0", "--remove-warts", "true", "--separate", "none"],
+            # With the single cell given away first (it is one cell thick too).
+            "min_thickness": ["--min-cells", "2", "--min-thickness", "1,1,2", "--remove-warts", "false",
+                              "--separate", "none"]}
+    rc, _, err = run("gm-extract", side, "--ranges", ranges, *none, "-o", path("planted0.obj"),
+                     "--classes-out", path("planted0_cls.json"))
+    check("planted: exit 0", rc == 0, err[-400:])
+    if rc != 0:
+        return
+    raw = read_classes(path("planted0_cls.json"))
+    check("planted: the classes as numpy sets them", np.array_equal(raw, cls), int((raw != cls).sum()))
+    for rule, flags in runs.items():
+        rep = path(f"planted_{rule}.json")
+        rc, _, err = run("gm-extract", side, "--ranges", ranges, *flags, "-o", path(f"planted_{rule}.obj"),
+                         "--report", rep, "--classes-out", path(f"planted_{rule}_cls.json"))
+        check(f"planted {rule}: exit 0", rc == 0, err[-400:])
+        if rc != 0:
+            continue
+        out = read_classes(path(f"planted_{rule}_cls.json"))
+        changed = sorted(map(tuple, np.argwhere(out != cls).tolist()))
+        expect = features[rule] + (features["min_cells"] if rule == "min_thickness" else [])
+        check(f"planted {rule}: exactly its feature's cells change", changed == sorted(expect),
+              (changed[:6], expect[:6]))
+        check(f"planted {rule}: they join the layer around them",
+              all(out[c] == layer[c] for c in features[rule]))
+        r = json.load(open(rep))["cleanup"]
+        others = {x: (len(features[x]) if (rule, x) == ("min_thickness", "min_cells") else 0)
+                  for x in runs if x != rule}
+        check(f"planted {rule}: the report counts them", r[rule]["cells"] == len(features[rule]) and
+              all(r[x]["cells"] == c for x, c in others.items()), r)
+    # Separation alone: the contacts open, nothing else changes.
+    for mode in ("discard", "duplicate"):
+        rep = path(f"planted_sep_{mode}.json")
+        out_model = path(f"planted_sep_{mode}.obj")
+        rc, _, err = run("gm-extract", side, "--ranges", ranges, "--min-cells", "0", "--remove-warts", "false",
+                         "--separate", mode, "-o", out_model, "--report", rep,
+                         "--classes-out", path(f"planted_sep_{mode}_cls.json"))
+        check(f"planted separate {mode}: exit 0", rc == 0, err[-400:])
+        if rc != 0:
+            continue
+        out = read_classes(path(f"planted_sep_{mode}_cls.json"))
+        r = json.load(open(rep))
+        rc, q, _ = run("gm-quality", out_model)
+        q = json.loads(q) if rc == 0 else {}
+        check(f"planted separate {mode}: no crossing, no open edge",
+              q.get("self_intersecting_pairs", -1) == 0 and q.get("overall", {}).get("edges", {}).get("open", -1) == 0,
+              (q.get("self_intersecting_pairs"), q.get("overall", {}).get("edges")))
+        if mode == "discard":
+            changed = np.argwhere(out != cls)
+            in_blobs = all(any(bk <= c[0] < bk + 2 and bj <= c[1] < bj + 2 and bi <= c[2] < bi + 2
+                               for (bk, bj, bi) in blobs) for c in changed.tolist())
+            check("planted discard: only cells of the touching blobs change", len(changed) > 0 and in_blobs,
+                  changed.tolist()[:5])
+            check("planted discard: no piece touches another of its class along an edge or at a corner "
+                  "(scipy: as many pieces through faces as through edges and corners)",
+                  components(out) == components(out, full=True), (components(out), components(out, full=True)))
+            check("planted discard: the report counts the cells", r["cleanup"]["separation"]["cells"] == len(changed))
+        else:
+            check("planted duplicate: no cell changes, points are duplicated",
+                  np.array_equal(out, cls) and r["cleanup"]["separation"]["duplicated_points"] > 0 and
+                  r["split_nodes"] == 0, (int((out != cls).sum()), r["cleanup"]["separation"], r["split_nodes"]))
+    # Every rule: the regions and pieces scipy counts.
+    rep = path("planted_all.json")
+    rc, _, err = run("gm-extract", side, "--ranges", ranges, "--min-thickness", "1,1,2", "-o", path("planted_all.inp"),
+                     "--report", rep, "--classes-out", path("planted_all_cls.json"))
+    check("planted all rules: exit 0", rc == 0, err[-400:])
+    if rc == 0:
+        out = read_classes(path("planted_all_cls.json"))
+        r = json.load(open(rep))
+        check("planted all rules: 3 regions, 3 layers + 4 blobs as scipy counts the pieces",
+              len(r["regions"]) == 3 and components(out) == 7 and components(out, full=True) == 7,
+              (len(r["regions"]), components(out), components(out, full=True)))
+        check("planted all rules: region cells as numpy counts the classes written",
+              [g["cells"] for g in r["regions"]] == [int((out == c).sum()) for c in (1, 2, 3)])
+        rc, _, err = run("gm-tet", path("planted_all.inp"), "-o", path("planted_tet.inp"), "--report",
+                         path("planted_tet.json"), "--sizing", "false", "--optimise", "false", "--radius-edge", "0")
+        check("planted all rules: gm-tet fills it", rc == 0, err[-400:])
+        if rc == 0:
+            vols = tet_volumes(path("planted_tet.json"))
+            worst = max(abs(vols[g["name"]]["volume"] - g["volume"]) / g["volume"] for g in r["regions"])
+            check("planted all rules: each region's tet volume = its cells (1e-9)", worst <= 1e-9, worst)
+        print(f"planted: {json.dumps({k: v['cells'] for k, v in r['cleanup'].items()})}")
+
+
+def read_obj_surfaces(p):
+    """Points and, per surface (kind, name), its triangles, from geomesh's OBJ comments."""
+    pts, surfs, cur = [], {}, None
+    for line in open(p):
+        if line.startswith("v "):
+            pts.append([float(x) for x in line.split()[1:4]])
+        elif line.startswith("# geomesh surface"):
+            kv = dict(t.split("=", 1) for t in line.split()[3:] if "=" in t)
+            cur = (kv["kind"], kv["name"])
+            surfs[cur] = []
+        elif line.startswith("f "):
+            surfs[cur].append([int(x) - 1 for x in line.split()[1:4]])
+    return np.array(pts), {k: np.array(v) for k, v in surfs.items()}
+
+
+def misfit(pts, tris, normal):
+    a, b, c = pts[tris[:, 0]], pts[tris[:, 1]], pts[tris[:, 2]]
+    n = np.cross(b - a, c - a)
+    area = np.linalg.norm(n, axis=1)
+    ang = np.degrees(np.arccos(np.clip(np.abs(n @ normal) / area, 0, 1)))
+    return float((ang * area).sum() / area.sum()), area
+
+
+def smoothing():
+    """Layers dipping 12 deg (to +x): the interior interfaces' area-weighted mean angle to the
+    layer normal, measured here on the written OBJ, before and after dip/azimuth smoothing, with
+    the dip estimated and with dip and azimuth given as properties."""
+    nx, ny, nz = 36, 12, 30
+    k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
+    t = np.tan(np.radians(12.0))
+    x, z = (i + 0.5) * 10.0, (k + 0.5) * 10.0
+    v = (1500.0 + 1000.0 * np.floor((z + x * t) / 100.0)).astype("float32")
+    dip = np.full(v.shape, 12.0, dtype="float32")
+    azi = np.full(v.shape, 90.0, dtype="float32")  # z up: the layers go down towards +x (east)
+    for name, arr in (("sm_dip", dip), ("sm_azi", azi)):
+        arr.tofile(path(name + ".raw"))
+    side = sidecar("smooth", [nx, ny, nz], values=v, extra={"spacing": [10, 10, 10]})
+    meta = json.load(open(side))
+    meta["properties"].update({"dip": "sm_dip.raw", "azimuth": "sm_azi.raw"})
+    json.dump(meta, open(side, "w"))
+    normal = np.array([np.sin(np.radians(12.0)), 0.0, np.cos(np.radians(12.0))])
+    ranges = "1000,2000,3000,4000,5000,6000,7000"
+    results = {}
+    for label, extra in (("stair", ["--smooth-iterations", "0"]),
+                         ("estimated", ["--smooth-iterations", "40"]),
+                         ("properties", ["--smooth-iterations", "40", "--dip", "dip", "--azimuth", "azimuth"])):
+        out, rep = path(f"smooth_{label}.obj"), path(f"smooth_{label}.json")
+        rc, _, err = run("gm-extract", side, "--property", "vp", "--ranges", ranges, *extra, "-o", out,
+                         "--report", rep)
+        check(f"smoothing {label}: exit 0", rc == 0, err[-400:])
+        if rc != 0:
+            continue
+        pts, surfs = read_obj_surfaces(out)
+        interior = np.concatenate([t for (kind, _), t in surfs.items() if kind == "extracted"])
+        m, area = misfit(pts, interior, normal)
+        results[label] = m
+        rc, q, _ = run("gm-quality", out)
+        q = json.loads(q) if rc == 0 else {}
+        check(f"smoothing {label}: valid (no crossing, no open edge, no degenerate face)",
+              q.get("self_intersecting_pairs", -1) == 0 and q.get("overall", {}).get("edges", {}).get("open", -1) == 0
+              and q.get("overall", {}).get("degenerate", -1) == 0 and area.min() > 0,
+              (q.get("self_intersecting_pairs"), q.get("overall", {}).get("edges"), q.get("overall", {}).get("degenerate")))
+        if label != "stair":
+            # Cube-face nodes stay on the cube's faces.
+            lo, hi = pts.min(axis=0), pts.max(axis=0)
+            check(f"smoothing {label}: the cube's extent is kept",
+                  np.allclose(lo, [-5, -5, -5]) and np.allclose(hi, [nx * 10 - 5, ny * 10 - 5, nz * 10 - 5]), (lo, hi))
+    if "stair" in results:
+        check("smoothing: the stair case is far from the layers (> 10 deg)", results["stair"] > 10.0, results)
+    for label in ("estimated", "properties"):
+        if label in results:
+            check(f"smoothing {label}: mean angle to the layer normal <= 3 deg", results[label] <= 3.0, results)
+    print("smoothing (area-weighted mean angle to the layer normal, deg): " +
+          ", ".join(f"{k} {v:.2f}" for k, v in results.items()))
+
+
+def gfm_separation():
+    """The GFM voxet with the default cleanup (single cells, warts, contacts discarded): no
+    region touches itself along an edge or at a corner any more (scipy), so no split node."""
+    d = os.path.join(DATA, "scec-gfm")
+    vo = os.path.join(d, "model", "GFM", "GFM_box_10x10x1km_forPhil.vo")
+    rep, cls = path("gfm_default.json"), path("gfm_default_cls.json")
+    rc, _, err = run("gm-extract", vo, "--labels", "--property", "regionID", "-o", path("gfm_default.inp"),
+                     "--report", rep, "--classes-out", cls)
+    check("gfm default cleanup: exit 0", rc == 0, err[-400:])
+    if rc != 0:
+        return
+    r = json.load(open(rep))
+    out = read_classes(cls)
+    check("gfm default cleanup: no split node", r["split_nodes"] == 0, r["split_nodes"])
+    check("gfm default cleanup: scipy finds no edge or corner contact of a region with itself",
+          components(out) == components(out, full=True), (components(out), components(out, full=True)))
+    check("gfm default cleanup: region cells as the classes written", all(
+        g["cells"] == int((out == g["id"]).sum()) for g in r["regions"]))
+    print("gfm default cleanup: " + json.dumps({k: v["cells"] for k, v in r["cleanup"].items()}))
+
+
+def overthrust():
+    """The Overthrust 2-D slice (ASCII, 501 rows along x by 151 columns along z, 20 m), made a
+    float32 cube by numpy, classified by velocity ranges [m/s]."""
+    f = os.path.join(DATA, "overthrust2d-swit", "examples", "case-06-overthrust-onshore", "model",
+                     "Overthrust_501_151_20m.dat")
+    vp = np.loadtxt(f).astype("float32")  # [x][z]: z fastest
+    check("overthrust: 501 x 151 values", vp.shape == (501, 151), vp.shape)
+    vp.tofile(path("overthrust.raw"))
+    side = path("overthrust.json")
+    json.dump({"dims": [501, 1, 151], "origin": [0, 0, 0], "spacing": [20, 20, 20], "dtype": "float32",
+               "order": "z-fastest", "z_positive": "down", "properties": {"vp": "overthrust.raw"}}, open(side, "w"))
+    bounds = [2000, 3000, 4000, 5000, 6001]
+    out, rep = path("overthrust.inp"), path("overthrust_report.json")
+    rc, _, err = run("gm-extract", side, "--ranges", ",".join(map(str, bounds)), *RAW, "-o", out, "--report", rep)
+    check("overthrust: exit 0", rc == 0, err[-400:])
+    if rc != 0:
+        return
+    r = json.load(open(rep))
+    counts = [int(((vp >= lo) & (vp < hi)).sum()) for lo, hi in zip(bounds, bounds[1:])]
+    check("overthrust: each stratum's cells as numpy counts them", [g["cells"] for g in r["regions"]] == counts,
+          ([g["cells"] for g in r["regions"]], counts))
+    rc, q, _ = run("gm-quality", out)
+    q = json.loads(q) if rc == 0 else {}
+    check("overthrust: no crossing, no open edge",
+          q.get("self_intersecting_pairs", -1) == 0 and q.get("overall", {}).get("edges", {}).get("open", -1) == 0)
+    # Default cleanup and 2 x 2 merging: still valid, fewer triangles.
+    rc, _, err = run("gm-extract", side, "--ranges", ",".join(map(str, bounds)), "--merge", "2,1,2", "-o",
+                     path("overthrust_m.inp"), "--report", path("overthrust_m.json"))
+    check("overthrust --merge 2,1,2: exit 0", rc == 0, err[-400:])
+    if rc == 0:
+        m = json.load(open(path("overthrust_m.json")))
+        avg = vp[:500, :150].reshape(250, 2, 75, 2).mean(axis=(1, 3))
+        check("overthrust --merge: 251 x 1 x 76 merged cells", m["dims"] == [251, 1, 76], m["dims"])
+        rc, q, _ = run("gm-quality", path("overthrust_m.inp"))
+        q = json.loads(q) if rc == 0 else {}
+        check("overthrust --merge: no crossing, no open edge, fewer triangles",
+              q.get("self_intersecting_pairs", -1) == 0 and q.get("overall", {}).get("edges", {}).get("open", -1) == 0
+              and m["triangles"] < r["triangles"])
+        print(f"overthrust: {r['triangles']} triangles; merged 2x2: {m['triangles']} triangles "
+              f"(averaged block 0: {avg[0, 0]:.1f} m/s)")
 
 
 def no_output(p):
@@ -282,6 +553,18 @@ if os.path.isdir(os.path.join(DATA, "scec-gfm")):
 else:
     skipped += 1
     print(f"SKIP gfm: {os.path.join(DATA, 'scec-gfm')} is absent")
+
+planted()
+smoothing()
+if os.path.isdir(os.path.join(DATA, "scec-gfm")):
+    gfm_separation()
+else:
+    skipped += 1
+if os.path.isdir(os.path.join(DATA, "overthrust2d-swit")):
+    overthrust()
+else:
+    skipped += 1
+    print(f"SKIP overthrust: {os.path.join(DATA, 'overthrust2d-swit')} is absent")
 
 if os.path.isdir(os.path.join(DATA, "xtgeo-segy-small")):
     segy()

@@ -1,6 +1,7 @@
 #include "geomesh/io/cube.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <bit>
 #include <cmath>
@@ -19,7 +20,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::temp_directory_path() / "geomesh_cube_test";
+    const fs::path dir =
+        fs::temp_directory_path() / ("geomesh_cube_test_" + std::to_string(::getpid()));
     fs::create_directories(dir);
     return dir / name;
 }

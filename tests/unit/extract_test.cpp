@@ -1,6 +1,7 @@
 #include "geomesh/extract.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
@@ -26,7 +27,8 @@ CubeHeader label_cube(const std::string& stem,
                       int ny,
                       int nz,
                       const std::function<float(int, int, int)>& label) {
-    const fs::path dir = fs::temp_directory_path() / "geomesh_extract_test";
+    const fs::path dir =
+        fs::temp_directory_path() / ("geomesh_extract_test_" + std::to_string(::getpid()));
     fs::create_directories(dir);
     std::ofstream out(dir / (stem + ".raw"), std::ios::binary);
     for (int k = 0; k < nz; ++k)
@@ -42,6 +44,25 @@ CubeHeader label_cube(const std::string& stem,
              "properties": {"id": ")"
         << stem << R"(.raw"}})";
     return read_cube_header((dir / (stem + ".json")).string());
+}
+
+const CleanupRule& rule_of(const ExtractReport& r, const std::string& name) {
+    for (const CleanupRule& c : r.cleanup) {
+        if (c.rule == name) return c;
+    }
+    static const CleanupRule none;
+    ADD_FAILURE() << "no cleanup rule " << name;
+    return none;
+}
+
+// Parameters that keep every cell as classified (no cleanup rule on).
+ExtractParams raw_labels() {
+    ExtractParams p;
+    p.labels = true;
+    p.min_cells = 0;
+    p.remove_warts = false;
+    p.separate = Separation::none;
+    return p;
 }
 
 // Volume each region's patch sides enclose (divergence theorem over the faces).
@@ -77,8 +98,7 @@ TEST(ExtractTest, layers_with_edge_and_corner_contacts_make_a_valid_conforming_m
         return k < 3 ? 1.0f : 2.0f;
     };
     const CubeHeader cube = label_cube("contacts", 8, 5, 6, label);
-    ExtractParams p;
-    p.labels = true;
+    ExtractParams p = raw_labels();
     p.label_names = {{1, "lower"}, {2, "upper"}};
     Model m;
     const ExtractReport r = extract_staircase(cube, p, m);
@@ -200,8 +220,8 @@ TEST(ExtractTest, min_cells_gives_small_pieces_and_holes_to_their_neighbour) {
     Model m;
     const ExtractReport r = extract_staircase(cube, p, m);
     test::expect_valid(m);
-    EXPECT_EQ(r.small_pieces, 4u);  // the three single cells and the hole
-    EXPECT_EQ(r.small_piece_cells, 5u);
+    EXPECT_EQ(rule_of(r, "min_cells").applied, 4u);  // the three single cells and the hole
+    EXPECT_EQ(rule_of(r, "min_cells").cells, 5u);
     ASSERT_EQ(r.regions.size(), 3u);
     EXPECT_EQ(r.outside_cells, 0u);                // the hole went to the upper layer
     EXPECT_EQ(r.regions[2].cells, 8u);             // the block of 7 stays
@@ -214,9 +234,9 @@ TEST(ExtractTest, min_cells_gives_small_pieces_and_holes_to_their_neighbour) {
                     1e-6);
     }
     // Off: every planted piece is a region's cells (the hole outside).
-    p.min_cells = 0;
+    p = raw_labels();
     const ExtractReport off = extract_staircase(cube, p, m);
-    EXPECT_EQ(off.small_pieces, 0u);
+    EXPECT_EQ(rule_of(off, "min_cells").applied, 0u);
     EXPECT_EQ(off.outside_cells, 2u);
     EXPECT_EQ(off.regions[2].cells, 11u);
 }

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 #include <unordered_map>
 
+#include "classes.h"
 #include "geomesh/core/error.h"
 
 namespace geomesh {
@@ -77,99 +78,6 @@ void collect_leaves(const nlohmann::json& node,
     }
 }
 
-struct Quad {
-    std::array<std::uint64_t, 4> corner;  // oriented: the normal points to the higher region
-    std::array<std::int64_t, 3> low;      // the cell below the face along `axis`
-    int axis = 0;                         // the other cell is low + e_axis
-};
-
-// The min_cells rule: face-connected pieces of one class smaller than `min_cells` take the
-// class they share most faces with (cells inside the cube only). Votes are taken on the classes
-// before any change, so the result does not depend on the order of the pieces.
-void remove_small_pieces(const CubeHeader& cube,
-                         std::int64_t min_cells,
-                         std::vector<std::uint16_t>& cls,
-                         ExtractReport& rep,
-                         const std::function<std::string(int)>& name) {
-    const std::int64_t nu = cube.dims[0], nv = cube.dims[1], nw = cube.dims[2];
-    const std::size_t n = cls.size();
-    constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
-    std::vector<std::uint32_t> piece(n, kNone);
-    std::vector<std::uint64_t> size;
-    std::vector<std::size_t> first_cell;
-    std::vector<std::size_t> stack;
-    auto neighbours = [&](std::size_t c, auto&& f) {
-        const auto i = static_cast<std::int64_t>(c % static_cast<std::size_t>(nu));
-        const auto j = static_cast<std::int64_t>(c / static_cast<std::size_t>(nu) %
-                                                 static_cast<std::size_t>(nv));
-        const auto k = static_cast<std::int64_t>(c / static_cast<std::size_t>(nu * nv));
-        const std::size_t du = 1, dv = static_cast<std::size_t>(nu),
-                          dw = static_cast<std::size_t>(nu * nv);
-        if (i > 0) f(c - du);
-        if (i + 1 < nu) f(c + du);
-        if (j > 0) f(c - dv);
-        if (j + 1 < nv) f(c + dv);
-        if (k > 0) f(c - dw);
-        if (k + 1 < nw) f(c + dw);
-    };
-    for (std::size_t seed = 0; seed < n; ++seed) {
-        if (piece[seed] != kNone) continue;
-        const auto id = static_cast<std::uint32_t>(size.size());
-        size.push_back(0);
-        first_cell.push_back(seed);
-        piece[seed] = id;
-        stack.assign(1, seed);
-        while (!stack.empty()) {
-            const std::size_t c = stack.back();
-            stack.pop_back();
-            ++size[id];
-            neighbours(c, [&](std::size_t d) {
-                if (piece[d] == kNone && cls[d] == cls[c]) {
-                    piece[d] = id;
-                    stack.push_back(d);
-                }
-            });
-        }
-    }
-    const auto small = [&](std::uint32_t p) {
-        return size[p] < static_cast<std::uint64_t>(min_cells);
-    };
-    std::map<std::uint32_t, std::map<std::uint16_t, std::uint64_t>> votes;
-    for (std::size_t c = 0; c < n; ++c) {
-        if (!small(piece[c])) continue;
-        neighbours(c, [&](std::size_t d) {
-            if (piece[d] != piece[c]) ++votes[piece[c]][cls[d]];
-        });
-    }
-    std::map<std::uint32_t, std::uint16_t> to;
-    for (const auto& [p, v] : votes) {
-        std::uint16_t best = 0;
-        std::uint64_t most = 0;
-        for (const auto& [c, count] : v) {
-            if (count > most) {
-                best = c;
-                most = count;
-            }
-        }
-        to[p] = best;
-        ++rep.small_pieces;
-        rep.small_piece_cells += size[p];
-        if (rep.small_piece_examples.size() < 10) {
-            const std::size_t c = first_cell[p];
-            rep.small_piece_examples.push_back(
-                std::to_string(size[p]) + " cells of " + name(cls[c]) + " at cell (" +
-                std::to_string(c % static_cast<std::size_t>(nu)) + ", " +
-                std::to_string(c / static_cast<std::size_t>(nu) % static_cast<std::size_t>(nv)) +
-                ", " + std::to_string(c / static_cast<std::size_t>(nu * nv)) + ") -> " +
-                name(best));
-        }
-    }
-    for (std::size_t c = 0; c < n; ++c) {
-        auto it = to.find(piece[c]);
-        if (it != to.end()) cls[c] = it->second;
-    }
-}
-
 }  // namespace
 
 void validate(const ExtractParams& p) {
@@ -193,6 +101,43 @@ void validate(const ExtractParams& p) {
     if (p.strata.size() > 65535) throw InvalidInput("more than 65535 ranges");
     if (p.slab_layers < 1) throw InvalidInput("slab_layers must be >= 1");
     if (p.min_cells < 0) throw InvalidInput("min_cells must be >= 0");
+    for (int d = 0; d < 3; ++d) {
+        const char* axis[] = {"u", "v", "w"};
+        if (p.merge[static_cast<std::size_t>(d)] < 1) {
+            throw InvalidInput(std::string("merge must be >= 1 along each axis (") + axis[d] + ")");
+        }
+        if (p.min_thickness[static_cast<std::size_t>(d)] < 1) {
+            throw InvalidInput(std::string("min_thickness must be >= 1 along each axis (") +
+                               axis[d] + ")");
+        }
+    }
+    if (!(p.separation_offset >= 0.0) || !std::isfinite(p.separation_offset)) {
+        throw InvalidInput("separation_offset must be >= 0");
+    }
+    if (p.max_rounds < 1) throw InvalidInput("max_rounds must be >= 1");
+    if (p.smooth_iterations < 0) throw InvalidInput("smooth_iterations must be >= 0");
+    if (p.dip_property.empty() != p.azimuth_property.empty()) {
+        throw InvalidInput("give both a dip and an azimuth property, or neither (estimated)");
+    }
+}
+
+const char* to_string(Separation s) {
+    switch (s) {
+        case Separation::none:
+            return "none";
+        case Separation::discard:
+            return "discard";
+        case Separation::duplicate:
+            return "duplicate";
+    }
+    return "?";
+}
+
+Separation parse_separation(const std::string& text) {
+    for (Separation s : {Separation::none, Separation::discard, Separation::duplicate}) {
+        if (text == to_string(s)) return s;
+    }
+    throw InvalidInput("separate: '" + text + "' is not one of none, discard, duplicate");
 }
 
 std::vector<Stratum> strata_from_bounds(const std::vector<double>& b) {
@@ -281,72 +226,282 @@ std::map<long long, std::string> label_names_from_json(const nlohmann::json& j) 
     return out;
 }
 
+namespace {
+
+// Classes while the cube is read: one byte per cell until a 256th class appears, then two.
+struct ClassStore {
+    std::vector<std::uint8_t> c8;
+    std::vector<std::uint16_t> c16;
+    bool wide = false;
+    void init(std::size_t n, bool start_wide) {
+        wide = start_wide;
+        if (wide) {
+            c16.assign(n, 0);
+        } else {
+            c8.assign(n, 0);
+        }
+    }
+    void set(std::size_t i, std::uint16_t v) {
+        if (!wide && v > 255) {
+            c16.assign(c8.begin(), c8.end());
+            c8 = std::vector<std::uint8_t>();
+            wide = true;
+        }
+        if (wide) {
+            c16[i] = v;
+        } else {
+            c8[i] = static_cast<std::uint8_t>(v);
+        }
+    }
+    std::uint16_t get(std::size_t i) const { return wide ? c16[i] : c8[i]; }
+};
+
+std::string fmt_coord(double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.2f", v);
+    return buf;
+}
+
+template <class C>
+void finish(extract_detail::Classes<C>& g,
+            const CubeHeader& cube,
+            const extract_detail::Frame& fr,
+            const ExtractParams& params,
+            ExtractReport& rep,
+            Model& model) {
+    using extract_detail::Index3;
+    auto class_name = [&](int c) {
+        return c == 0 ? std::string("outside") : rep.regions[static_cast<std::size_t>(c - 1)].name;
+    };
+    auto cell_name = [&](const Index3& q) {
+        const Vec3 x = fr.origin + static_cast<double>(q[0]) * fr.step[0] +
+                       static_cast<double>(q[1]) * fr.step[1] +
+                       static_cast<double>(q[2]) * fr.step[2];
+        return "cell (" + std::to_string(q[0]) + ", " + std::to_string(q[1]) + ", " +
+               std::to_string(q[2]) + ") at (" + fmt_coord(x[0]) + ", " + fmt_coord(x[1]) + ", " +
+               fmt_coord(x[2]) + ")";
+    };
+    const auto t0 = std::chrono::steady_clock::now();
+    if (params.progress) params.progress("cleanup", 0.0);
+    extract_detail::cleanup(g, params, rep, class_name, cell_name);
+    for (const char* r : {"min_cells", "min_thickness", "warts", "separation"}) {
+        bool found = false;
+        for (const CleanupRule& c : rep.cleanup) found = found || c.rule == r;
+        if (!found) rep.cleanup.push_back({r, 0, 0, {}});
+    }
+    std::sort(rep.cleanup.begin(), rep.cleanup.end(),
+              [](const CleanupRule& a, const CleanupRule& b) {
+                  auto rank = [](const std::string& r) {
+                      return r == "min_cells" ? 0 : r == "min_thickness" ? 1 : r == "warts" ? 2 : 3;
+                  };
+                  return rank(a.rule) < rank(b.rule);
+              });
+    for (C c : g.c) {
+        if (c == 0) {
+            ++rep.outside_cells;
+        } else {
+            ++rep.regions[c - 1u].cells;
+        }
+    }
+    // A stratum or label left without cells (none in the cube, or all given away by the
+    // cleanup) is no region: the others are numbered 1.. in order.
+    {
+        std::vector<C> renumber(rep.regions.size() + 1, 0);
+        std::vector<ExtractRegion> kept;
+        for (std::size_t i = 0; i < rep.regions.size(); ++i) {
+            if (rep.regions[i].cells == 0) continue;
+            kept.push_back(rep.regions[i]);
+            renumber[i + 1] = static_cast<C>(kept.size());
+        }
+        if (kept.size() != rep.regions.size()) {
+            for (C& c : g.c) c = renumber[c];
+            rep.regions = std::move(kept);
+        }
+    }
+    for (std::size_t i = 0; i < rep.regions.size(); ++i) {
+        rep.regions[i].id = static_cast<int>(i + 1);
+        rep.regions[i].volume = static_cast<double>(rep.regions[i].cells) * rep.cell_volume;
+    }
+    rep.seconds_cleanup = seconds_since(t0);
+    if (rep.outside_cells == g.c.size()) {
+        throw InvalidInput(cube.source + ": nothing selected: no cell " +
+                           (params.labels ? std::string("has data")
+                                          : "has a value in the ranges (the values run from " +
+                                                fmt_number(rep.read.min) + " to " +
+                                                fmt_number(rep.read.max) + ")"));
+    }
+    if (rep.read.nan > 0) {
+        rep.warnings.push_back(std::to_string(rep.read.nan) +
+                               " cells hold NaN: taken as no data (outside the model)");
+    }
+
+    if (params.classes_out) params.classes_out->assign(g.c.begin(), g.c.end());
+    const auto t1 = std::chrono::steady_clock::now();
+    std::vector<std::string> names(rep.regions.size() + 1, "outside");
+    for (std::size_t i = 0; i < rep.regions.size(); ++i) names[i + 1] = rep.regions[i].name;
+    extract_detail::build_staircase(g, fr, names, params, model, rep);
+    model.meta.name = std::filesystem::path(cube.source).stem().string();
+    model.meta.z_positive_down = cube.z_positive_down;
+    rep.seconds_staircase = seconds_since(t1);
+    if (params.progress) params.progress("staircase", 1.0);
+
+    if (params.smooth_iterations > 0) {
+        const auto t2 = std::chrono::steady_clock::now();
+        extract_detail::smooth_staircase(g, fr, cube, params, model, rep);
+        rep.seconds_smooth = seconds_since(t2);
+    }
+    for (const auto& e : model.links.non_manifold_edges(model)) {
+        (void)e;
+        ++rep.curves;
+    }
+}
+
+}  // namespace
+
 ExtractReport extract_staircase(const CubeHeader& cube, const ExtractParams& params, Model& model) {
+    using extract_detail::Index3;
     validate(params);
     ExtractReport rep;
-    rep.dims = cube.dims;
-    const std::int64_t nu = cube.dims[0], nv = cube.dims[1], nw = cube.dims[2];
-    const Vec3 &s0 = cube.step[0], &s1 = cube.step[1], &s2 = cube.step[2];
-    const double det = OpenMesh::dot(s0, OpenMesh::cross(s1, s2));
-    if (det == 0.0) throw InvalidInput(cube.source + ": the cube's axes are coplanar");
-    rep.cell_volume = std::abs(det);
-    const std::uint64_t n_cells = cube.cells();
+    rep.separation = params.separate;
+    rep.input_dims = cube.dims;
+    const auto& m = params.merge;
+    Index3 n{};
+    extract_detail::Frame fr;
+    fr.origin = cube.origin;
+    for (std::size_t d = 0; d < 3; ++d) {
+        n[d] = (cube.dims[d] + m[d] - 1) / m[d];
+        fr.step[d] = static_cast<double>(m[d]) * cube.step[d];
+        fr.origin += 0.5 * static_cast<double>(m[d] - 1) * cube.step[d];
+        if (cube.dims[d] % m[d] != 0) {
+            const char* axis[] = {"u", "v", "w"};
+            rep.warnings.push_back(
+                std::string("merge: ") + std::to_string(cube.dims[d]) + " cells along " + axis[d] +
+                " are not a multiple of " + std::to_string(m[d]) +
+                ": the last merged cells hold fewer cells and the grid reaches " +
+                std::to_string(m[d] * n[d] - cube.dims[d]) + " cells beyond the cube");
+        }
+    }
+    rep.dims = n;
+    fr.det = OpenMesh::dot(fr.step[0], OpenMesh::cross(fr.step[1], fr.step[2]));
+    if (fr.det == 0.0) throw InvalidInput(cube.source + ": the cube's axes are coplanar");
+    rep.cell_volume = std::abs(fr.det);
+    const std::uint64_t n_cells = static_cast<std::uint64_t>(n[0] * n[1] * n[2]);
     if (n_cells > (std::uint64_t(1) << 34)) {
         throw InvalidInput(cube.source + ": " + std::to_string(n_cells) +
                            " cells: more than extraction holds in memory (2^34)");
     }
 
-    // -- classification (streamed) ------------------------------------------------------------
+    // -- read and classify (streamed), merging blocks of cells -------------------------------
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<std::uint16_t> cls(static_cast<std::size_t>(n_cells), 0);
+    double classify_seconds = 0.0;
+    ClassStore store;
+    store.init(static_cast<std::size_t>(n_cells), !params.labels && params.strata.size() > 255);
     std::map<long long, std::uint16_t> label_class;  // label -> provisional class
-    const std::size_t layer = static_cast<std::size_t>(nu * nv);
+    const std::int64_t nu = cube.dims[0], nv = cube.dims[1], nw = cube.dims[2];
+    auto cell_text = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+        return "(" + std::to_string(i) + ", " + std::to_string(j) + ", " + std::to_string(k) + ")";
+    };
+    auto check_label = [&](double x, std::int64_t i, std::int64_t j, std::int64_t k) {
+        if (x != std::floor(x) || std::abs(x) > 9e15) {
+            throw InvalidInput(cube.source + ": value " + fmt_number(x) + " at cell " +
+                               cell_text(i, j, k) +
+                               " is not an integer: a labels cube holds integer labels");
+        }
+    };
+    auto class_of = [&](double x) -> std::uint16_t {
+        if (std::isnan(x)) return 0;
+        if (params.labels) {
+            auto [it, fresh] = label_class.emplace(static_cast<long long>(x), 0);
+            if (fresh) {
+                if (label_class.size() > 65535) {
+                    throw InvalidInput(cube.source + ": more than 65535 labels");
+                }
+                it->second = static_cast<std::uint16_t>(label_class.size());
+            }
+            return it->second;
+        }
+        auto it = std::upper_bound(params.strata.begin(), params.strata.end(), x,
+                                   [](double val, const Stratum& s) { return val < s.lo; });
+        if (it == params.strata.begin()) return 0;
+        --it;
+        return x < it->hi ? static_cast<std::uint16_t>(it - params.strata.begin() + 1) : 0;
+    };
+    const bool merging = m[0] > 1 || m[1] > 1 || m[2] > 1;
+    const std::int64_t slab = m[2] * ((params.slab_layers + m[2] - 1) / m[2]);
+    std::vector<double> block;
     rep.read = read_cube_slabs(
-        cube, params.property, params.slab_layers,
-        [&](std::int64_t k0, std::int64_t, const std::vector<double>& v) {
-            std::uint16_t* out = cls.data() + static_cast<std::size_t>(k0) * layer;
-            for (std::size_t n = 0; n < v.size(); ++n) {
-                const double x = v[n];
-                if (std::isnan(x)) continue;
-                if (params.labels) {
-                    if (x != std::floor(x) || std::abs(x) > 9e15) {
-                        const std::size_t c = static_cast<std::size_t>(k0) * layer + n;
-                        throw InvalidInput(
-                            cube.source + ": value " + fmt_number(x) + " at cell (" +
-                            std::to_string(c % static_cast<std::size_t>(nu)) + ", " +
-                            std::to_string(c / static_cast<std::size_t>(nu) %
-                                           static_cast<std::size_t>(nv)) +
-                            ", " + std::to_string(c / layer) +
-                            ") is not an integer: a labels cube holds integer labels");
+        cube, params.property, slab,
+        [&](std::int64_t k0, std::int64_t nk, const std::vector<double>& v) {
+            const auto tc = std::chrono::steady_clock::now();
+            const std::size_t layer = static_cast<std::size_t>(nu * nv);
+            if (!merging) {
+                const std::size_t base = static_cast<std::size_t>(k0) * layer;
+                for (std::size_t q = 0; q < v.size(); ++q) {
+                    const double x = v[q];
+                    if (params.labels && !std::isnan(x)) {
+                        const std::size_t c = base + q;
+                        check_label(x, static_cast<std::int64_t>(c % static_cast<std::size_t>(nu)),
+                                    static_cast<std::int64_t>(c / static_cast<std::size_t>(nu) %
+                                                              static_cast<std::size_t>(nv)),
+                                    static_cast<std::int64_t>(c / layer));
                     }
-                    auto [it, fresh] = label_class.emplace(static_cast<long long>(x), 0);
-                    if (fresh) {
-                        if (label_class.size() > 65535) {
-                            throw InvalidInput(cube.source + ": more than 65535 labels");
+                    store.set(base + q, class_of(x));
+                }
+            } else {
+                for (std::int64_t K = k0 / m[2]; K * m[2] < k0 + nk; ++K) {
+                    for (std::int64_t J = 0; J < n[1]; ++J) {
+                        for (std::int64_t I = 0; I < n[0]; ++I) {
+                            block.clear();
+                            for (std::int64_t k = K * m[2]; k < std::min((K + 1) * m[2], nw); ++k) {
+                                for (std::int64_t j = J * m[1]; j < std::min((J + 1) * m[1], nv);
+                                     ++j) {
+                                    for (std::int64_t i = I * m[0];
+                                         i < std::min((I + 1) * m[0], nu); ++i) {
+                                        const double x = v[static_cast<std::size_t>(
+                                            i + nu * (j + nv * (k - k0)))];
+                                        if (std::isnan(x)) continue;
+                                        if (params.labels) check_label(x, i, j, k);
+                                        block.push_back(x);
+                                    }
+                                }
+                            }
+                            double x = std::numeric_limits<double>::quiet_NaN();
+                            if (!block.empty() && params.labels) {
+                                // The most frequent label; ties to the lower.
+                                std::sort(block.begin(), block.end());
+                                std::size_t best = 0, run = 0;
+                                for (std::size_t q = 0; q < block.size(); ++q) {
+                                    run = q > 0 && block[q] == block[q - 1] ? run + 1 : 1;
+                                    if (run > best) {
+                                        best = run;
+                                        x = block[q];
+                                    }
+                                }
+                            } else if (!block.empty()) {
+                                double sum = 0.0;
+                                for (double b : block) sum += b;
+                                x = sum / static_cast<double>(block.size());
+                            }
+                            store.set(static_cast<std::size_t>(I + n[0] * (J + n[1] * K)),
+                                      class_of(x));
                         }
-                        it->second = static_cast<std::uint16_t>(label_class.size());
-                    }
-                    out[n] = it->second;
-                } else {
-                    auto it =
-                        std::upper_bound(params.strata.begin(), params.strata.end(), x,
-                                         [](double val, const Stratum& s) { return val < s.lo; });
-                    if (it == params.strata.begin()) continue;
-                    --it;
-                    if (x < it->hi) {
-                        out[n] = static_cast<std::uint16_t>(it - params.strata.begin() + 1);
                     }
                 }
             }
+            classify_seconds += seconds_since(tc);
+            if (params.progress) {
+                params.progress("read", static_cast<double>(k0 + nk) / static_cast<double>(nw));
+            }
         });
+    rep.seconds_classify = classify_seconds;
+    rep.seconds_read = seconds_since(t0) - classify_seconds;
+
     // Regions in label order (labels were numbered as they came).
-    std::vector<std::uint16_t> remap(label_class.size() + 1, 0);
-    {
+    if (params.labels) {
+        std::vector<std::uint16_t> remap(label_class.size() + 1, 0);
         std::uint16_t next = 0;
         for (auto& [label, c] : label_class) remap[c] = ++next;
-        if (params.labels) {
-            for (std::uint16_t& c : cls) c = remap[c];
-        }
+        for (std::size_t q = 0; q < n_cells; ++q) store.set(q, remap[store.get(q)]);
     }
     const std::size_t n_regions = params.labels ? label_class.size() : params.strata.size();
     rep.regions.resize(n_regions);
@@ -377,243 +532,17 @@ ExtractReport extract_staircase(const CubeHeader& cube, const ExtractParams& par
                     "_" + std::to_string(r.is_label ? r.label : static_cast<long long>(k + 1));
         }
     }
-    if (params.min_cells > 1) {
-        remove_small_pieces(cube, params.min_cells, cls, rep, [&](int c) {
-            return c == 0 ? std::string("outside")
-                          : rep.regions[static_cast<std::size_t>(c - 1)].name;
-        });
+    if (store.wide) {
+        extract_detail::Classes<std::uint16_t> g;
+        g.n = n;
+        g.c = std::move(store.c16);
+        finish(g, cube, fr, params, rep, model);
+    } else {
+        extract_detail::Classes<std::uint8_t> g;
+        g.n = n;
+        g.c = std::move(store.c8);
+        finish(g, cube, fr, params, rep, model);
     }
-    for (std::uint16_t c : cls) {
-        if (c == 0) {
-            ++rep.outside_cells;
-        } else {
-            ++rep.regions[c - 1u].cells;
-        }
-    }
-    // A stratum or label left without cells (none in the cube, or all given away by the
-    // cleanup) is no region: the others are numbered 1.. in order.
-    {
-        std::vector<std::uint16_t> renumber(rep.regions.size() + 1, 0);
-        std::vector<ExtractRegion> kept;
-        for (std::size_t i = 0; i < rep.regions.size(); ++i) {
-            if (rep.regions[i].cells == 0) continue;
-            kept.push_back(rep.regions[i]);
-            renumber[i + 1] = static_cast<std::uint16_t>(kept.size());
-        }
-        if (kept.size() != rep.regions.size()) {
-            for (std::uint16_t& c : cls) c = renumber[c];
-            rep.regions = std::move(kept);
-        }
-    }
-    for (std::size_t i = 0; i < rep.regions.size(); ++i) {
-        rep.regions[i].id = static_cast<int>(i + 1);
-        rep.regions[i].volume = static_cast<double>(rep.regions[i].cells) * rep.cell_volume;
-    }
-    if (rep.outside_cells == n_cells) {
-        throw InvalidInput(cube.source + ": nothing selected: no cell " +
-                           (params.labels ? std::string("has data")
-                                          : "has a value in the ranges (the values run from " +
-                                                fmt_number(rep.read.min) + " to " +
-                                                fmt_number(rep.read.max) + ")"));
-    }
-    if (rep.read.nan > 0) {
-        rep.warnings.push_back(std::to_string(rep.read.nan) +
-                               " cells hold NaN: taken as no data (outside the model)");
-    }
-    rep.seconds_read_classify = seconds_since(t0);
-
-    // -- stair case ---------------------------------------------------------------------------
-    const auto t1 = std::chrono::steady_clock::now();
-    auto cls_at = [&](std::int64_t i, std::int64_t j, std::int64_t k) -> std::uint16_t {
-        if (i < 0 || j < 0 || k < 0 || i >= nu || j >= nv || k >= nw) return 0;
-        return cls[static_cast<std::size_t>(i + nu * (j + nv * k))];
-    };
-    auto corner_id = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
-        return static_cast<std::uint64_t>(i + (nu + 1) * (j + (nv + 1) * k));
-    };
-    std::map<std::pair<int, int>, std::size_t> surface_of;  // (lower, higher) class -> index
-    std::vector<std::vector<Quad>> quads;
-    const std::array<std::int64_t, 3> n = {nu, nv, nw};
-    for (int a = 0; a < 3; ++a) {
-        const int b = (a + 1) % 3, c = (a + 2) % 3;  // e_b x e_c = e_a
-        std::array<std::int64_t, 3> idx{};
-        for (std::int64_t r = 0; r < n[static_cast<std::size_t>(c)]; ++r) {
-            for (std::int64_t q = 0; q < n[static_cast<std::size_t>(b)]; ++q) {
-                for (std::int64_t p = 0; p <= n[static_cast<std::size_t>(a)]; ++p) {
-                    idx[static_cast<std::size_t>(a)] = p;
-                    idx[static_cast<std::size_t>(b)] = q;
-                    idx[static_cast<std::size_t>(c)] = r;
-                    std::array<std::int64_t, 3> lo = idx;
-                    --lo[static_cast<std::size_t>(a)];
-                    const std::uint16_t cl = cls_at(lo[0], lo[1], lo[2]);
-                    const std::uint16_t ch = cls_at(idx[0], idx[1], idx[2]);
-                    if (cl == ch) continue;
-                    const int lower = std::min(cl, ch), higher = std::max(cl, ch);
-                    auto [it, fresh] =
-                        surface_of.emplace(std::make_pair(lower, higher), quads.size());
-                    if (fresh) quads.emplace_back();
-                    Quad quad;
-                    std::array<std::array<std::int64_t, 3>, 4> cs;
-                    for (int k = 0; k < 4; ++k) {
-                        cs[static_cast<std::size_t>(k)] = idx;
-                        cs[static_cast<std::size_t>(k)][static_cast<std::size_t>(b)] +=
-                            (k == 1 || k == 2);
-                        cs[static_cast<std::size_t>(k)][static_cast<std::size_t>(c)] += (k >= 2);
-                    }
-                    // (q,r) (q+1,r) (q+1,r+1) (q,r+1) turns about +e_a in index space; the
-                    // normal must point to the higher class.
-                    const bool toward_high = ch == higher;
-                    const bool keep = toward_high == (det > 0.0);
-                    for (int k = 0; k < 4; ++k) {
-                        const auto& cc = cs[static_cast<std::size_t>(keep ? k : 3 - k)];
-                        quad.corner[static_cast<std::size_t>(k)] = corner_id(cc[0], cc[1], cc[2]);
-                    }
-                    quad.low = lo;
-                    quad.axis = a;
-                    quads[it->second].push_back(quad);
-                }
-            }
-        }
-    }
-
-    // Names: the regions, then one surface per pair.
-    auto region_name = [&](int c) {
-        return c == 0 ? std::string("outside") : rep.regions[static_cast<std::size_t>(c - 1)].name;
-    };
-    model = Model();
-    model.meta.name = std::filesystem::path(cube.source).stem().string();
-    model.meta.z_positive_down = cube.z_positive_down;
-    std::unordered_map<std::uint64_t, int> node_of;  // corner -> node id
-    auto node = [&](std::uint64_t corner) {
-        auto [it, fresh] = node_of.emplace(corner, static_cast<int>(node_of.size()));
-        return it->second;
-    };
-    auto corner_point = [&](std::uint64_t id) {
-        const auto i = static_cast<std::int64_t>(id % static_cast<std::uint64_t>(nu + 1));
-        const auto j = static_cast<std::int64_t>(id / static_cast<std::uint64_t>(nu + 1) %
-                                                 static_cast<std::uint64_t>(nv + 1));
-        const auto k =
-            static_cast<std::int64_t>(id / static_cast<std::uint64_t>((nu + 1) * (nv + 1)));
-        return cube.origin + (static_cast<double>(i) - 0.5) * s0 +
-               (static_cast<double>(j) - 0.5) * s1 + (static_cast<double>(k) - 0.5) * s2;
-    };
-    std::vector<Region> regions(rep.regions.size() + 1);
-    regions[0].id = 0;
-    regions[0].name = "universe";
-    regions[0].is_universe = true;
-    for (std::size_t r = 0; r < rep.regions.size(); ++r) {
-        regions[r + 1].id = static_cast<int>(r + 1);
-        regions[r + 1].name = rep.regions[r].name;
-    }
-    std::unordered_map<std::uint64_t, std::size_t> split_corners;
-    for (const auto& [pair, si] : surface_of) {
-        const auto& qs = quads[si];
-        const std::string name = pair.first == 0
-                                     ? "boundary_" + region_name(pair.second)
-                                     : region_name(pair.first) + "|" + region_name(pair.second);
-        Surface& surf = model.add_surface(
-            name, pair.first == 0 ? SurfaceKind::boundary : SurfaceKind::extracted);
-        const int patch = model.add_patch(surf.id);
-        regions[static_cast<std::size_t>(pair.second)].sides.push_back({patch, true});
-        regions[static_cast<std::size_t>(pair.first)].sides.push_back({patch, false});
-        // One vertex per fan of the surface at each corner. Around a corner the 8 cells fall
-        // into face-connected groups of one class; the quads between one group of the lower
-        // region and one group of the higher region make one fan. Two cells of a region that
-        // touch the corner only along an edge or at the corner itself are different groups, so
-        // their sheets get their own vertices (same node: linked, not cracked).
-        std::unordered_map<std::uint64_t, VertexHandle> vertex_of;  // corner * 64 + fan
-        std::unordered_map<std::uint64_t, int> fans_at;             // corner -> fans made
-        auto vertex = [&](const Quad& quad, int k) {
-            const std::uint64_t corner = quad.corner[static_cast<std::size_t>(k)];
-            const std::array<std::int64_t, 3> c = {
-                static_cast<std::int64_t>(corner % static_cast<std::uint64_t>(nu + 1)),
-                static_cast<std::int64_t>(corner / static_cast<std::uint64_t>(nu + 1) %
-                                          static_cast<std::uint64_t>(nv + 1)),
-                static_cast<std::int64_t>(corner /
-                                          static_cast<std::uint64_t>((nu + 1) * (nv + 1)))};
-            // Octant o = di + 2 dj + 4 dk holds cell (c - 1 + d).
-            std::array<std::uint16_t, 8> oc;
-            for (int o = 0; o < 8; ++o) {
-                oc[static_cast<std::size_t>(o)] =
-                    cls_at(c[0] - 1 + (o & 1), c[1] - 1 + ((o >> 1) & 1), c[2] - 1 + (o >> 2));
-            }
-            std::array<int, 8> group;
-            group.fill(-1);
-            for (int o = 0; o < 8; ++o) {
-                if (group[static_cast<std::size_t>(o)] >= 0) continue;
-                group[static_cast<std::size_t>(o)] = o;
-                int stack[8], top = 0;
-                stack[top++] = o;
-                while (top > 0) {
-                    const int x = stack[--top];
-                    for (int bit : {1, 2, 4}) {
-                        const int y = x ^ bit;
-                        if (group[static_cast<std::size_t>(y)] < 0 &&
-                            oc[static_cast<std::size_t>(y)] == oc[static_cast<std::size_t>(o)]) {
-                            group[static_cast<std::size_t>(y)] = o;
-                            stack[top++] = y;
-                        }
-                    }
-                }
-            }
-            auto octant = [&](const std::array<std::int64_t, 3>& cell) {
-                return static_cast<int>((cell[0] - c[0] + 1) + 2 * (cell[1] - c[1] + 1) +
-                                        4 * (cell[2] - c[2] + 1));
-            };
-            std::array<std::int64_t, 3> high = quad.low;
-            ++high[static_cast<std::size_t>(quad.axis)];
-            const int g0 = group[static_cast<std::size_t>(octant(quad.low))];
-            const int g1 = group[static_cast<std::size_t>(octant(high))];
-            const std::uint64_t key =
-                corner * 64 + static_cast<std::uint64_t>(8 * std::min(g0, g1) + std::max(g0, g1));
-            auto it = vertex_of.find(key);
-            if (it != vertex_of.end()) return it->second;
-            if (++fans_at[corner] == 2) ++split_corners[corner];
-            const VertexHandle v = surf.add_vertex(corner_point(corner), node(corner));
-            vertex_of.emplace(key, v);
-            return v;
-        };
-        // Corners of triangle t (0 or 1) of a quad: (0, 1, 2) and (0, 2, 3).
-        auto corners_of = [](int t) { return std::array<std::size_t, 3>{0, 1u + t, 2u + t}; };
-        std::vector<std::pair<std::size_t, int>> failed;  // quad, triangle
-        for (std::size_t q = 0; q < qs.size(); ++q) {
-            const std::array<VertexHandle, 4> v = {vertex(qs[q], 0), vertex(qs[q], 1),
-                                                   vertex(qs[q], 2), vertex(qs[q], 3)};
-            for (int t = 0; t < 2; ++t) {
-                const auto c = corners_of(t);
-                if (!surf.add_face(v[c[0]], v[c[1]], v[c[2]], patch).is_valid()) {
-                    failed.emplace_back(q, t);
-                }
-            }
-        }
-        // OpenMesh may refuse a face for the order faces come in around a vertex: once more;
-        // where a fan still is not a disk (two sheets of one group that meet only at the
-        // corner), the face gets vertices of its own (same nodes: linked, not cracked).
-        for (const auto& [q, t] : failed) {
-            const std::array<VertexHandle, 4> v = {vertex(qs[q], 0), vertex(qs[q], 1),
-                                                   vertex(qs[q], 2), vertex(qs[q], 3)};
-            const auto c = corners_of(t);
-            if (surf.add_face(v[c[0]], v[c[1]], v[c[2]], patch).is_valid()) continue;
-            std::array<VertexHandle, 3> own;
-            for (std::size_t k = 0; k < 3; ++k) {
-                const std::uint64_t corner = qs[q].corner[c[k]];
-                own[k] = surf.add_vertex(corner_point(corner), node(corner));
-            }
-            if (!surf.add_face(own[0], own[1], own[2], patch).is_valid()) {
-                throw InvariantViolation("extract: surface '" + name +
-                                         "': an isolated face was refused");
-            }
-            ++rep.isolated_faces;
-        }
-        rep.triangles += surf.mesh.n_faces();
-    }
-    model.regions = std::move(regions);
-    model.rebuild_links();
-    model.assign_face_regions();
-    rep.surfaces = model.surfaces.size();
-    rep.nodes = node_of.size();
-    rep.split_nodes = split_corners.size();
-    rep.seconds_staircase = seconds_since(t1);
     return rep;
 }
 
@@ -630,15 +559,18 @@ nlohmann::json to_json(const ExtractReport& r) {
         j["volume"] = g.volume;
         regions.push_back(j);
     }
+    nlohmann::json cleanup = nlohmann::json::object();
+    for (const CleanupRule& c : r.cleanup) {
+        cleanup[c.rule] = {{"applied", c.applied}, {"cells", c.cells}, {"examples", c.examples}};
+    }
+    cleanup["separation"]["mode"] = to_string(r.separation);
+    cleanup["separation"]["duplicated_points"] = r.duplicated_points;
     return {{"dims", r.dims},
+            {"input_dims", r.input_dims},
             {"cell_volume", r.cell_volume},
             {"regions", regions},
             {"outside_cells", r.outside_cells},
-            {"cleanup",
-             {{"min_cells",
-               {{"pieces", r.small_pieces},
-                {"cells", r.small_piece_cells},
-                {"examples", r.small_piece_examples}}}}},
+            {"cleanup", cleanup},
             {"values",
              {{"count", r.read.values},
               {"no_data", r.read.no_data},
@@ -648,10 +580,22 @@ nlohmann::json to_json(const ExtractReport& r) {
             {"surfaces", r.surfaces},
             {"triangles", r.triangles},
             {"nodes", r.nodes},
+            {"curves", r.curves},
             {"split_nodes", r.split_nodes},
             {"isolated_faces", r.isolated_faces},
+            {"smoothing",
+             {{"iterations", r.smooth_iterations},
+              {"nodes_moved", r.smooth_moved},
+              {"moves_refused", r.smooth_refused},
+              {"misfit_deg_before", r.misfit_before},
+              {"misfit_deg_after", r.misfit_after}}},
             {"timings",
-             {{"read_classify", r.seconds_read_classify}, {"staircase", r.seconds_staircase}}},
+             {{"read", r.seconds_read},
+              {"classify", r.seconds_classify},
+              {"cleanup", r.seconds_cleanup},
+              {"staircase", r.seconds_staircase},
+              {"smooth", r.seconds_smooth},
+              {"write", r.seconds_write}}},
             {"warnings", r.warnings}};
 }
 

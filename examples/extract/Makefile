@@ -1,0 +1,44 @@
+# The paper's sec. 6.1 workflow as a Makefile: a velocity cube -> gm-extract (strata by velocity
+# ranges, features thinner than 2 cells removed, contacts separated, dip/azimuth smoothing) ->
+# gm-remesh (curvature sizing between two spacings) -> gm-tet (one region per stratum).
+#
+# The cube is generated (bench/extract_gen.py: five layers dipping 8 degrees, a normal fault,
+# small lenses; cells 25 x 25 x 10 m). `make demo` runs it at 60 x 40 x 40 cells; the paper's
+# size is NX=500 NY=500 NZ=1000 with SPACING_MIN=100 SPACING_MAX=500 (a bench-sized run).
+#   make -C examples/extract BIN=../../build/bin OUT=/tmp/sec61 NX=200 NY=150 NZ=100
+# Not yet here: the paper's three inserted planes through gm-intersect.
+BIN ?= ../../build/bin
+OUT ?= ../../build/demo/extract
+PYTHON ?= /usr/bin/python3
+NX ?= 60
+NY ?= 40
+NZ ?= 40
+RANGES ?= 1400,1920,2470,3120,3870,4600
+SPACING_MIN ?= 50
+SPACING_MAX ?= 150
+TOLERANCE ?= 5
+
+all: $(OUT)/tet.vtu $(OUT)/tet.inp $(OUT)/remeshed_quality.json
+
+$(OUT)/cube/cube.json: ../../bench/extract_gen.py
+	mkdir -p $(OUT)
+	$(PYTHON) $< $(OUT)/cube --nx $(NX) --ny $(NY) --nz $(NZ) --lenses 6 > /dev/null
+
+# Stair case: strata by velocity, features under 2 cells in any direction removed, contacts
+# discarded, 20 iterations of dip/azimuth smoothing (dip estimated from the stair case).
+$(OUT)/extracted.inp: $(OUT)/cube/cube.json
+	$(BIN)/gm-extract $< --ranges $(RANGES) --min-thickness 2,2,2 --smooth-iterations 20 \
+	  -o $@ --report $(OUT)/extract.json -q
+
+# Curvature-controlled remeshing between the two spacings.
+$(OUT)/remeshed.inp: $(OUT)/extracted.inp
+	$(BIN)/gm-remesh $< --spacing $(SPACING_MAX) --curvature-tolerance $(TOLERANCE) \
+	  --min-spacing $(SPACING_MIN) --max-spacing $(SPACING_MAX) -o $@ --report $(OUT)/remesh.json -q
+$(OUT)/remeshed_quality.json: $(OUT)/remeshed.inp
+	$(BIN)/gm-quality $< --spacing $(SPACING_MAX) -q > $@
+
+# Tetrahedra, one region per stratum.
+$(OUT)/tet.inp $(OUT)/tet.vtu: $(OUT)/remeshed.inp
+	$(BIN)/gm-tet $< -o $@ --report $(OUT)/tet.json -q
+
+.PHONY: all
