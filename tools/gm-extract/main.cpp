@@ -1,8 +1,11 @@
 // gm-extract: a velocity or label cube (GOCAD Voxet, raw cube with a JSON sidecar) to a
 // conforming multi-region stair-case surface model (paper sec. 2), ready for gm-remesh or gm-tet.
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -54,6 +57,28 @@ std::vector<double> parse_bounds(const std::string& text) {
         }
     }
     return out;
+}
+
+// A large cube's extraction spends a third of its time faulting in fresh 4 KB pages (the
+// classes, the stair case's arrays, the meshes), and again each time a large block freed to
+// the system is allocated anew. glibc tunables, read at start-up only, fix both: transparent
+// huge pages for the heap (glibc.malloc.hugetlb=1), and every block from the heap, kept
+// there when freed (mmap_max=0, a high trim_threshold). So the tool starts itself again with
+// them (once; not when GEOMESH_NO_HUGE_PAGES is set, and nothing changes where
+// /proc/self/exe cannot be run). The output is the same either way (bench/RESULTS.md).
+void use_huge_pages(char** argv) {
+    if (std::getenv("GEOMESH_NO_HUGE_PAGES") != nullptr) return;
+    const char* tunables = std::getenv("GLIBC_TUNABLES");
+    std::string t = tunables ? tunables : "";
+    if (t.find("glibc.malloc.hugetlb") != std::string::npos) return;
+    const std::string ours =
+        "glibc.malloc.hugetlb=1:glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=4294967296";
+    t = t.empty() ? ours : t + ":" + ours;
+    if (::setenv("GLIBC_TUNABLES", t.c_str(), 1) != 0) return;
+    std::fflush(nullptr);
+    ::execv("/proc/self/exe", argv);
+    ::unsetenv("GLIBC_TUNABLES");  // not run: go on as we are
+    if (tunables) ::setenv("GLIBC_TUNABLES", tunables, 1);
 }
 
 }  // namespace
@@ -155,6 +180,7 @@ int main(int argc, char** argv) {
             throw UsageError(e.what());
         }
         const CubeHeader cube = read_cube_header(input, cube_options);
+        if (cube.cells() >= 20'000'000) use_huge_pages(argv);
         log(common, "gm-extract: " + input + ": " + std::to_string(cube.dims[0]) + " x " +
                         std::to_string(cube.dims[1]) + " x " + std::to_string(cube.dims[2]) +
                         " cells");

@@ -22,27 +22,49 @@ NodePair edge_nodes(const Surface& s, EdgeHandle e) {
 void LinkLayer::rebuild(const Model& model) {
     nodes_.clear();
     shared_.clear();
+    // Sized once: occurrences counted first, each node's list allocated once.
+    std::vector<std::uint32_t> count;
     for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
         const Surface& s = model.surfaces[si];
         for (auto v : s.mesh.vertices()) {
             int node = s.mesh.property(s.prop.node, v);
             GM_CHECK(node >= 0, "surface '" + s.name + "', vertex " + std::to_string(v.idx()) +
                                     ": no node id");
-            if (static_cast<std::size_t>(node) >= nodes_.size()) {
-                nodes_.resize(static_cast<std::size_t>(node) + 1);
+            if (static_cast<std::size_t>(node) >= count.size()) {
+                count.resize(std::max(static_cast<std::size_t>(node) + 1, 2 * count.size()), 0);
             }
+            ++count[static_cast<std::size_t>(node)];
+        }
+    }
+    std::size_t n_nodes = count.size();
+    while (n_nodes > 0 && count[n_nodes - 1] == 0) --n_nodes;
+    nodes_.resize(n_nodes);
+    for (std::size_t n = 0; n < n_nodes; ++n) {
+        if (count[n] > 0) nodes_[n].reserve(count[n]);
+    }
+    for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+        const Surface& s = model.surfaces[si];
+        for (auto v : s.mesh.vertices()) {
+            const int node = s.mesh.property(s.prop.node, v);
             nodes_[static_cast<std::size_t>(node)].push_back(NodeRef{static_cast<int>(si), v});
         }
     }
     // Shared edges: edges of which both nodes are linked, held more than once.
     std::unordered_map<std::uint64_t, std::vector<EdgeRef>> candidates;
+    std::vector<std::uint8_t> linked;  // per vertex of one surface: its node is linked
     for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
         const Surface& s = model.surfaces[si];
+        linked.assign(s.mesh.n_vertices(), 0);
+        for (auto v : s.mesh.vertices()) {
+            linked[static_cast<std::size_t>(v.idx())] = is_linked(s.mesh.property(s.prop.node, v));
+        }
         for (auto e : s.mesh.edges()) {
-            NodePair p = edge_nodes(s, e);
-            if (is_linked(p.a) && is_linked(p.b)) {
-                candidates[p.key()].push_back(EdgeRef{static_cast<int>(si), e});
+            const auto h = s.mesh.halfedge_handle(e, 0);
+            if (!linked[static_cast<std::size_t>(s.mesh.from_vertex_handle(h).idx())] ||
+                !linked[static_cast<std::size_t>(s.mesh.to_vertex_handle(h).idx())]) {
+                continue;
             }
+            candidates[edge_nodes(s, e).key()].push_back(EdgeRef{static_cast<int>(si), e});
         }
     }
     for (auto& [key, refs] : candidates) {

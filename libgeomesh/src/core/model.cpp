@@ -263,6 +263,10 @@ NodeNumbering number_nodes(const Model& model) {
             pos[static_cast<std::size_t>(node)] = s.mesh.point(v);
         }
     }
+    const auto used =
+        static_cast<std::size_t>(std::count(n.node_to_index.begin(), n.node_to_index.end(), 0));
+    n.index_to_node.reserve(used);
+    n.points.reserve(used);
     for (std::size_t node = 0; node < n.node_to_index.size(); ++node) {
         if (n.node_to_index[node] == 0) {
             n.node_to_index[node] = static_cast<int>(n.index_to_node.size());

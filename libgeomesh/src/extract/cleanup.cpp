@@ -8,8 +8,11 @@
 // and time even for hundreds of millions of cells.
 
 #include <algorithm>
+#include <cstring>
+#include <functional>
 #include <limits>
 #include <map>
+#include <thread>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -273,26 +276,51 @@ void remove_warts(Classes<C>& g,
         g.for_face_neighbours(idx, [&](std::size_t d) { n += g.c[d] == g.c[idx]; });
         return n;
     };
-    std::vector<std::pair<std::size_t, C>> change;
-    const std::size_t n = g.c.size();
-    for (std::size_t idx = 0; idx < n; ++idx) {
-        const auto i = static_cast<std::int64_t>(idx % static_cast<std::size_t>(nu));
-        // Inside a run both u-neighbours are of the class: not a wart.
-        if (i > 0 && i + 1 < nu && g.c[idx - 1] == g.c[idx] && g.c[idx + 1] == g.c[idx]) continue;
-        std::size_t mate = 0;
-        int same = 0;
-        std::map<C, std::uint64_t> v;
-        g.for_face_neighbours(idx, [&](std::size_t d) {
-            if (g.c[d] == g.c[idx]) {
-                ++same;
-                mate = d;
-            } else {
-                ++v[g.c[d]];
+    const std::int64_t nv = g.n[1], nw = g.n[2];
+    const std::size_t dv = static_cast<std::size_t>(nu), dw = static_cast<std::size_t>(nu * nv);
+    // Two halves of the layers at once; each lists its warts in cell order.
+    auto scan = [&](std::int64_t k0, std::int64_t k1, std::vector<std::pair<std::size_t, C>>& out) {
+        for (std::int64_t k = k0; k < k1; ++k) {
+            for (std::int64_t j = 0; j < nv; ++j) {
+                const std::size_t base = g.index(0, j, k);
+                const C* row = g.c.data() + base;
+                for (std::int64_t i = 0; i < nu; ++i) {
+                    // Inside a run both u-neighbours are of the class: not a wart.
+                    if (i > 0 && i + 1 < nu && row[i - 1] == row[i] && row[i + 1] == row[i])
+                        continue;
+                    const std::size_t idx = base + static_cast<std::size_t>(i);
+                    const C own = row[i];
+                    int same = 0;
+                    std::size_t mate = 0;
+                    auto look = [&](bool inside, std::size_t d) {
+                        if (inside && g.c[d] == own) {
+                            ++same;
+                            mate = d;
+                        }
+                    };
+                    look(i > 0, idx - 1);
+                    look(i + 1 < nu, idx + 1);
+                    look(j > 0, idx - dv);
+                    look(j + 1 < nv, idx + dv);
+                    look(k > 0, idx - dw);
+                    look(k + 1 < nw, idx + dw);
+                    if (same != 1 || same_count(mate) < 2) continue;
+                    std::map<C, std::uint64_t> v;
+                    g.for_face_neighbours(idx, [&](std::size_t d) {
+                        if (g.c[d] != own) ++v[g.c[d]];
+                    });
+                    if (!v.empty()) out.emplace_back(idx, best_vote(v, C(0)));
+                }
             }
-        });
-        if (same != 1 || v.empty() || same_count(mate) < 2) continue;
-        change.emplace_back(idx, best_vote(v, C(0)));
+        }
+    };
+    std::vector<std::pair<std::size_t, C>> change, second;
+    {
+        std::thread other(scan, nw / 2, nw, std::ref(second));
+        scan(0, nw / 2, change);
+        other.join();
     }
+    change.insert(change.end(), second.begin(), second.end());
     if (change.empty()) return;
     CleanupRule& rr = rule(rep, "warts");
     for (const auto& [idx, target] : change) {
@@ -365,27 +393,45 @@ void separate(Classes<C>& g,
               const CellNameFn& cell_name) {
     const std::int64_t nu = g.n[0], nv = g.n[1], nw = g.n[2];
     const bool only_crowded = p.separate == Separation::duplicate;
-    std::vector<Index3> corners;
-    // First round: every corner whose 8 cells are not all of one class.
-    for (std::int64_t k = 0; k <= nw; ++k) {
-        for (std::int64_t j = 0; j <= nv; ++j) {
-            for (std::int64_t i = 0; i <= nu; ++i) {
-                const bool edge = i == 0 || j == 0 || k == 0 || i == nu || j == nv || k == nw;
-                if (!edge) {
-                    const C c0 = g.c[g.index(i, j, k)];
-                    const std::size_t a = g.index(i - 1, j - 1, k - 1),
-                                      dv = static_cast<std::size_t>(nu),
-                                      dw = static_cast<std::size_t>(nu * nv);
-                    if (g.c[a] == c0 && g.c[a + 1] == c0 && g.c[a + dv] == c0 &&
-                        g.c[a + dv + 1] == c0 && g.c[a + dw] == c0 && g.c[a + dw + 1] == c0 &&
-                        g.c[a + dw + dv] == c0) {
-                        continue;
+    // First round: every corner whose 8 cells are not all of one class; two halves of the
+    // corner planes at once, eight corners at a time where four rows of cells agree.
+    auto scan = [&](std::int64_t k0, std::int64_t k1, std::vector<Index3>& out) {
+        constexpr std::int64_t kw = 8 / static_cast<std::int64_t>(sizeof(C));
+        for (std::int64_t k = k0; k < k1; ++k) {
+            for (std::int64_t j = 0; j <= nv; ++j) {
+                const bool edge_row = j == 0 || k == 0 || j == nv || k == nw;
+                const C* r00 = edge_row ? nullptr : g.c.data() + g.index(0, j - 1, k - 1);
+                const C* r01 = edge_row ? nullptr : g.c.data() + g.index(0, j, k - 1);
+                const C* r10 = edge_row ? nullptr : g.c.data() + g.index(0, j - 1, k);
+                const C* r11 = edge_row ? nullptr : g.c.data() + g.index(0, j, k);
+                for (std::int64_t i = 0; i <= nu; ++i) {
+                    if (!edge_row && i > 0 && i < nu) {
+                        // Corners i .. i + kw - 1 see cells i - 1 .. i + kw - 1 of the rows.
+                        while (i + kw < nu &&
+                               std::memcmp(r00 + i - 1, r01 + i - 1, 8 + sizeof(C)) == 0 &&
+                               std::memcmp(r00 + i - 1, r10 + i - 1, 8 + sizeof(C)) == 0 &&
+                               std::memcmp(r00 + i - 1, r11 + i - 1, 8 + sizeof(C)) == 0 &&
+                               std::memcmp(r00 + i - 1, r00 + i, 8) == 0) {
+                            i += kw;
+                        }
+                        const C c0 = r11[i];
+                        if (r00[i - 1] == c0 && r00[i] == c0 && r01[i - 1] == c0 && r01[i] == c0 &&
+                            r10[i - 1] == c0 && r10[i] == c0 && r11[i - 1] == c0) {
+                            continue;
+                        }
                     }
+                    out.push_back({i, j, k});
                 }
-                corners.push_back({i, j, k});
             }
         }
+    };
+    std::vector<Index3> corners, second;
+    {
+        std::thread other(scan, (nw + 1) / 2, nw + 1, std::ref(second));
+        scan(0, (nw + 1) / 2, corners);
+        other.join();
     }
+    corners.insert(corners.end(), second.begin(), second.end());
     CleanupRule* rr = nullptr;
     for (int round = 0; round < p.max_rounds && !corners.empty(); ++round) {
         std::map<std::size_t, C> change;  // cell -> class, votes on the classes before

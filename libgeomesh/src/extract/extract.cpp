@@ -18,6 +18,7 @@
 #include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <thread>
 #include <unordered_map>
 
 #include "classes.h"
@@ -408,6 +409,12 @@ ExtractReport extract_staircase(const CubeHeader& cube, const ExtractParams& par
                                " is not an integer: a labels cube holds integer labels");
         }
     };
+    std::vector<double> lows, highs;
+    for (const Stratum& st : params.strata) {
+        lows.push_back(st.lo);
+        highs.push_back(st.hi);
+    }
+    const bool few_strata = !params.labels && params.strata.size() <= 16;
     auto class_of = [&](double x) -> std::uint16_t {
         if (std::isnan(x)) return 0;
         if (params.labels) {
@@ -419,6 +426,12 @@ ExtractReport extract_staircase(const CubeHeader& cube, const ExtractParams& par
                 it->second = static_cast<std::uint16_t>(label_class.size());
             }
             return it->second;
+        }
+        if (few_strata) {
+            // Branch-free: the number of lower bounds at or below x (NaN: none).
+            std::size_t c = 0;
+            for (std::size_t q = 0; q < lows.size(); ++q) c += x >= lows[q];
+            return c > 0 && x < highs[c - 1] ? static_cast<std::uint16_t>(c) : 0;
         }
         auto it = std::upper_bound(params.strata.begin(), params.strata.end(), x,
                                    [](double val, const Stratum& s) { return val < s.lo; });
@@ -434,7 +447,16 @@ ExtractReport extract_staircase(const CubeHeader& cube, const ExtractParams& par
         [&](std::int64_t k0, std::int64_t nk, const std::vector<double>& v) {
             const auto tc = std::chrono::steady_clock::now();
             const std::size_t layer = static_cast<std::size_t>(nu * nv);
-            if (!merging) {
+            if (!merging && !params.labels && v.size() >= (std::size_t(1) << 20)) {
+                // Ranges: no shared state, the slab in two halves at once.
+                const std::size_t base = static_cast<std::size_t>(k0) * layer, half = v.size() / 2;
+                auto part = [&](std::size_t from, std::size_t to) {
+                    for (std::size_t q = from; q < to; ++q) store.set(base + q, class_of(v[q]));
+                };
+                std::thread other(part, half, v.size());
+                part(0, half);
+                other.join();
+            } else if (!merging) {
                 const std::size_t base = static_cast<std::size_t>(k0) * layer;
                 for (std::size_t q = 0; q < v.size(); ++q) {
                     const double x = v[q];

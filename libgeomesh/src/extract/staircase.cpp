@@ -17,7 +17,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <thread>
 #include <unordered_map>
@@ -65,8 +67,133 @@ struct Plane {
     }
 };
 
+// The first index >= i below n where a and b differ (n if none), eight bytes at a time.
+template <class C>
+std::int64_t next_difference(const C* a, const C* b, std::int64_t i, std::int64_t n) {
+    constexpr std::int64_t k = 8 / sizeof(C);
+    while (i + k <= n) {
+        std::uint64_t x, y;
+        std::memcpy(&x, a + i, 8);
+        std::memcpy(&y, b + i, 8);
+        if (x != y) break;
+        i += k;
+    }
+    while (i < n && a[i] == b[i]) ++i;
+    return i;
+}
+
 constexpr std::uint32_t kKnown = 1u << 31, kSimple = 1u << 30, kDuplicate = 1u << 29,
                         kCountedSplit = 1u << 28;
+
+// Builds the connectivity of `tris` over the vertices `vh` of `m` directly (the halfedges of
+// each edge paired through a table of the vertices' edges), which is several times faster
+// than OpenMesh's add_face for millions of faces. Returns false, with `m` unchanged, where the
+// triangles are not a manifold OpenMesh can hold (an edge with more than two faces or two
+// faces the same way round, a vertex with two boundary fans or two separate fans): the caller
+// then adds the faces one by one.
+bool build_connectivity(TriMesh& m,
+                        const std::vector<VertexHandle>& vh,
+                        const std::vector<std::array<int, 3>>& tris,
+                        std::vector<FaceHandle>& faces) {
+    const std::size_t nv = vh.size(), nt = tris.size();
+    // Directed edges grouped by their lower vertex: slot t * 3 + k is tris[t][k] -> next.
+    std::vector<std::uint32_t> start(nv + 1, 0);
+    for (const auto& t : tris) {
+        for (int k = 0; k < 3; ++k) {
+            ++start[static_cast<std::size_t>(std::min(t[static_cast<std::size_t>(k)],
+                                                      t[static_cast<std::size_t>((k + 1) % 3)])) +
+                    1];
+        }
+    }
+    for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+    std::vector<std::uint32_t> slot(3 * nt), fill(start.begin(), start.end() - 1);
+    for (std::size_t t = 0; t < nt; ++t) {
+        for (int k = 0; k < 3; ++k) {
+            const int a = tris[t][static_cast<std::size_t>(k)],
+                      b = tris[t][static_cast<std::size_t>((k + 1) % 3)];
+            slot[fill[static_cast<std::size_t>(std::min(a, b))]++] =
+                static_cast<std::uint32_t>(3 * t + static_cast<std::size_t>(k));
+        }
+    }
+    auto from = [&](std::uint32_t sl) { return tris[sl / 3][sl % 3]; };
+    auto to = [&](std::uint32_t sl) { return tris[sl / 3][(sl % 3 + 1) % 3]; };
+    std::vector<HalfedgeHandle> he(3 * nt);
+    std::vector<int> boundary_out(nv, -1);  // the boundary halfedge leaving each vertex
+    std::vector<HalfedgeHandle> boundary;
+    // Pair them: per lower vertex, the slots with the same upper vertex.
+    std::vector<std::uint32_t> group;
+    for (std::size_t v = 0; v < nv; ++v) {
+        for (std::uint32_t i = start[v]; i < start[v + 1]; ++i) {
+            const std::uint32_t si = slot[i];
+            if (si == std::numeric_limits<std::uint32_t>::max()) continue;
+            const int other = std::max(from(si), to(si));
+            group.assign(1, si);
+            for (std::uint32_t j = i + 1; j < start[v + 1]; ++j) {
+                const std::uint32_t sj = slot[j];
+                if (sj != std::numeric_limits<std::uint32_t>::max() &&
+                    std::max(from(sj), to(sj)) == other) {
+                    group.push_back(sj);
+                    slot[j] = std::numeric_limits<std::uint32_t>::max();
+                }
+            }
+            if (group.size() > 2 || (group.size() == 2 && from(group[0]) == from(group[1])))
+                return false;
+            const HalfedgeHandle h = m.new_edge(vh[static_cast<std::size_t>(from(group[0]))],
+                                                vh[static_cast<std::size_t>(to(group[0]))]);
+            he[group[0]] = h;
+            if (group.size() == 2) {
+                he[group[1]] = m.opposite_halfedge_handle(h);
+            } else {
+                const HalfedgeHandle b = m.opposite_halfedge_handle(h);
+                int& out = boundary_out[static_cast<std::size_t>(to(group[0]))];
+                if (out >= 0) return false;  // two boundary fans at one vertex
+                out = b.idx();
+                boundary.push_back(b);
+            }
+        }
+    }
+    faces.resize(nt);
+    for (std::size_t t = 0; t < nt; ++t) {
+        const FaceHandle f = m.new_face();
+        faces[t] = f;
+        m.set_halfedge_handle(f, he[3 * t]);
+        for (std::size_t k = 0; k < 3; ++k) {
+            m.set_face_handle(he[3 * t + k], f);
+            m.set_next_halfedge_handle(he[3 * t + k], he[3 * t + (k + 1) % 3]);
+        }
+    }
+    for (const HalfedgeHandle b : boundary) {
+        const int out = boundary_out[static_cast<std::size_t>(m.to_vertex_handle(b).idx())];
+        if (out < 0) return false;
+        m.set_next_halfedge_handle(b, HalfedgeHandle(out));
+    }
+    // Each vertex's halfedge: its boundary one, else any going out of it.
+    for (std::size_t v = 0; v < nv; ++v) {
+        if (boundary_out[v] >= 0) m.set_halfedge_handle(vh[v], HalfedgeHandle(boundary_out[v]));
+    }
+    for (std::size_t sl = 0; sl < 3 * nt; ++sl) {
+        const VertexHandle a = vh[static_cast<std::size_t>(from(static_cast<std::uint32_t>(sl)))];
+        if (!m.halfedge_handle(a).is_valid()) m.set_halfedge_handle(a, he[sl]);
+    }
+    // One fan per vertex: circulating from its halfedge meets all its faces.
+    std::vector<std::uint32_t> degree(nv, 0);
+    for (const auto& t : tris) {
+        for (int k = 0; k < 3; ++k)
+            ++degree[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])];
+    }
+    for (std::size_t v = 0; v < nv; ++v) {
+        if (degree[v] == 0) continue;
+        std::uint32_t n = 0;
+        const HalfedgeHandle h0 = m.halfedge_handle(vh[v]);
+        HalfedgeHandle h = h0;
+        do {
+            if (m.face_handle(h).is_valid()) ++n;
+            h = m.next_halfedge_handle(m.opposite_halfedge_handle(h));
+        } while (h != h0 && n <= degree[v]);
+        if (n != degree[v]) return false;
+    }
+    return true;
+}
 
 }  // namespace
 
@@ -221,6 +348,8 @@ void build_staircase(const Classes<C>& g,
             const C* below = p > 0 ? g.c.data() + g.index(0, j, p - 1) : nullptr;
             const C* above = p < nw ? g.c.data() + g.index(0, j, p) : nullptr;
             for (std::int64_t i = 0; i < nu; ++i) {
+                if (below && above) i = next_difference(below, above, i, nu);
+                if (i >= nu) break;
                 const C cl = below ? below[i] : C(0), ch = above ? above[i] : C(0);
                 if (cl == ch) continue;
                 quad(cl, ch, {i, j, p - 1}, {i, j, p},
@@ -233,6 +362,7 @@ void build_staircase(const Classes<C>& g,
         for (std::int64_t j = 0; j < nv; ++j) {
             const C* row = g.c.data() + g.index(0, j, p);
             for (std::int64_t i = 0; i <= nu; ++i) {
+                if (i > 0) i = 1 + next_difference(row, row + 1, i - 1, nu - 1);
                 const C cl = i > 0 ? row[i - 1] : C(0), ch = i < nu ? row[i] : C(0);
                 if (cl == ch) continue;
                 quad(cl, ch, {i - 1, j, p}, {i, j, p},
@@ -244,6 +374,8 @@ void build_staircase(const Classes<C>& g,
             const C* before = j > 0 ? g.c.data() + g.index(0, j - 1, p) : nullptr;
             const C* row = j < nv ? g.c.data() + g.index(0, j, p) : nullptr;
             for (std::int64_t i = 0; i < nu; ++i) {
+                if (before && row) i = next_difference(before, row, i, nu);
+                if (i >= nu) break;
                 const C cl = before ? before[i] : C(0), ch = row ? row[i] : C(0);
                 if (cl == ch) continue;
                 quad(cl, ch, {i, j - 1, p}, {i, j, p},
@@ -291,8 +423,16 @@ void build_staircase(const Classes<C>& g,
     std::vector<std::size_t> isolated(order.size(), 0);
     std::atomic<std::size_t> next{0};
     std::atomic<bool> failed{false};
+    // The largest first, so that the two workers end together.
+    std::vector<std::size_t> by_size(order.size());
+    for (std::size_t q = 0; q < by_size.size(); ++q) by_size[q] = q;
+    std::stable_sort(by_size.begin(), by_size.end(), [&](std::size_t a, std::size_t b) {
+        return surfs[static_cast<std::size_t>(order[a])].tris.size() >
+               surfs[static_cast<std::size_t>(order[b])].tris.size();
+    });
     auto work = [&]() {
-        for (std::size_t q; (q = next++) < order.size();) {
+        for (std::size_t n; (n = next++) < order.size();) {
+            const std::size_t q = by_size[n];
             SurfBuild& sb = surfs[static_cast<std::size_t>(order[q])];
             Surface& surf = model.surfaces[q];
             TriMesh& m = surf.mesh;
@@ -310,6 +450,22 @@ void build_staircase(const Classes<C>& g,
                 m.property(surf.prop.patch, f) = patch_of[q];
                 m.property(surf.prop.region, f) = OpenMesh::Vec2i(kNoRegion, kNoRegion);
             };
+            std::vector<FaceHandle> built;
+            if (build_connectivity(m, vh, sb.tris, built)) {
+                for (FaceHandle f : built) set_props(f);
+                sb = SurfBuild();
+                continue;
+            }
+            // Not a manifold as it is: the faces one by one, on fresh vertices.
+            m.clear();
+            m.reserve(sb.points.size(), sb.tris.size() * 2 + 16, sb.tris.size());
+            for (std::size_t v = 0; v < sb.points.size(); ++v) {
+                vh[v] = m.add_vertex(sb.points[v]);
+                m.property(surf.prop.node, vh[v]) = sb.nodes[v];
+                m.property(surf.prop.vertex_flags, vh[v]) = 0;
+                m.property(surf.prop.spacing, vh[v]) = 0.0;
+                m.property(surf.prop.curvature, vh[v]) = 0.0;
+            }
             std::vector<std::size_t> refused;
             for (std::size_t t = 0; t < sb.tris.size(); ++t) {
                 const auto& tr = sb.tris[t];

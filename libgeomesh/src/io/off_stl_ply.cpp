@@ -534,6 +534,13 @@ void write_ply(const Model& model, std::ostream& out, bool binary) {
         }
         buf.append(reinterpret_cast<const char*>(&le), sizeof(le));
     };
+    // Written in pieces of about 16 MB: a model of millions of faces is not held twice.
+    auto flush = [&](bool always) {
+        if (always || buf.size() >= (std::size_t(16) << 20)) {
+            out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+            buf.clear();
+        }
+    };
     for (const Vec3& p : nodes.points) {
         if (binary) {
             put(p[0]);
@@ -543,6 +550,7 @@ void write_ply(const Model& model, std::ostream& out, bool binary) {
             put_point(buf, p);
             buf += '\n';
         }
+        flush(false);
     }
     for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
         const Surface& s = model.surfaces[si];
@@ -558,9 +566,10 @@ void write_ply(const Model& model, std::ostream& out, bool binary) {
                     buf += ' ' + std::to_string(nodes.index(model, static_cast<int>(si), v));
                 buf += ' ' + std::to_string(s.id) + '\n';
             }
+            flush(false);
         }
     }
-    out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+    flush(true);
 }
 
 }  // namespace geomesh
