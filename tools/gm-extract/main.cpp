@@ -196,7 +196,11 @@ int main(int argc, char** argv) {
         }
         std::vector<std::uint16_t> classes;
         if (!classes_out.empty()) params.classes_out = &classes;
-        Model model;
+        // The model lives until the process ends: the system takes its memory back at once,
+        // where tearing down millions of mesh elements one by one takes a good part of a
+        // second (still reachable, so no leak checker counts it).
+        static Model* const kept = new Model;
+        Model& model = *kept;
         ExtractReport r = extract_staircase(cube, params, model);
         if (!classes_out.empty()) {
             std::string raw = classes_out;

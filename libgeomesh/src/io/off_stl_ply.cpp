@@ -2,6 +2,8 @@
 // little/big endian; a `surface_id` face property keeps surfaces apart).
 
 #include <algorithm>
+#include <thread>
+#include <atomic>
 #include <bit>
 #include <cstring>
 #include <map>
@@ -551,6 +553,41 @@ void write_ply(const Model& model, std::ostream& out, bool binary) {
             buf += '\n';
         }
         flush(false);
+    }
+    if (binary && model.face_count() >= (std::size_t(1) << 20)) {
+        // Millions of faces: each surface's records made apart, two surfaces at once, written
+        // in order.
+        flush(true);
+        std::vector<std::string> part(model.surfaces.size());
+        std::atomic<std::size_t> next{0};
+        auto work = [&]() {
+            for (std::size_t si; (si = next++) < model.surfaces.size();) {
+                const Surface& s = model.surfaces[si];
+                std::string& b = part[si];
+                b.reserve(s.mesh.n_faces() * 17);
+                for (auto f : s.mesh.faces()) {
+                    char rec[17];
+                    rec[0] = 3;
+                    int k = 0;
+                    for (auto v : s.mesh.fv_range(f)) {
+                        const auto idx =
+                            static_cast<std::int32_t>(nodes.index(model, static_cast<int>(si), v));
+                        std::memcpy(rec + 1 + 4 * k++, &idx, 4);
+                    }
+                    const auto id = static_cast<std::int32_t>(s.id);
+                    std::memcpy(rec + 13, &id, 4);
+                    if constexpr (std::endian::native == std::endian::big) {
+                        for (int q = 0; q < 4; ++q) std::reverse(rec + 1 + 4 * q, rec + 5 + 4 * q);
+                    }
+                    b.append(rec, 17);
+                }
+            }
+        };
+        std::thread other(work);
+        work();
+        other.join();
+        for (const std::string& b : part) out.write(b.data(), static_cast<std::streamsize>(b.size()));
+        return;
     }
     for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
         const Surface& s = model.surfaces[si];
