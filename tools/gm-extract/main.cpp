@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
             throw UsageError(e.what());
         }
         const CubeHeader cube = read_cube_header(input, cube_options);
-        if (cube.cells() >= 20'000'000) use_huge_pages(argv);
+        if (cube.cells() >= 4'000'000) use_huge_pages(argv);
         log(common, "gm-extract: " + input + ": " + std::to_string(cube.dims[0]) + " x " +
                         std::to_string(cube.dims[1]) + " x " + std::to_string(cube.dims[2]) +
                         " cells");

@@ -2,12 +2,12 @@
 // little/big endian; a `surface_id` face property keeps surfaces apart).
 
 #include <algorithm>
-#include <thread>
 #include <atomic>
 #include <bit>
 #include <cstring>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include "format_util.h"
 #include "geomesh/core/error.h"
@@ -586,7 +586,8 @@ void write_ply(const Model& model, std::ostream& out, bool binary) {
         std::thread other(work);
         work();
         other.join();
-        for (const std::string& b : part) out.write(b.data(), static_cast<std::streamsize>(b.size()));
+        for (const std::string& b : part)
+            out.write(b.data(), static_cast<std::streamsize>(b.size()));
         return;
     }
     for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
