@@ -18,4 +18,4 @@ echo "Whole chain: $out/layered_box.inp (the layered example's separate surfaces
 echo "box by gm-intersect, regions named; report $out/layered_box_intersect.json), remeshed to"
 echo "150 m and filled: $out/layered_tet.vtu."
 echo "From a velocity cube (paper sec. 6.1): $out/extract/ (extracted.inp: stair case, smoothed;"
-echo "remeshed.inp; tet.vtu/tet.inp; reports extract.json, remesh.json, tet.json)."
+echo "remeshed.inp; tet.vtu/tet.inp; with the three planes of Fig. 9: with_planes.inp, planes_tet.vtu)."

@@ -6,7 +6,8 @@
 # small lenses; cells 25 x 25 x 10 m). `make demo` runs it at 60 x 40 x 40 cells; the paper's
 # size is NX=500 NY=500 NZ=1000 with SPACING_MIN=100 SPACING_MAX=500 (a bench-sized run).
 #   make -C examples/extract BIN=../../build/bin OUT=/tmp/sec61 NX=200 NY=150 NZ=100
-# Not yet here: the paper's three inserted planes through gm-intersect.
+# Then the paper's three inserted planes (Fig. 9-10): gm-intersect cuts them into the extracted
+# model inside the cube, gm-remesh makes it uniform, gm-tet fills every region.
 BIN ?= ../../build/bin
 OUT ?= ../../build/demo/extract
 PYTHON ?= /usr/bin/python3
@@ -18,11 +19,13 @@ SPACING_MIN ?= 50
 SPACING_MAX ?= 150
 TOLERANCE ?= 5
 
-all: $(OUT)/tet.vtu $(OUT)/tet.inp $(OUT)/remeshed_quality.json
+PLANE_SPACING ?= 80
+
+all: $(OUT)/tet.vtu $(OUT)/tet.inp $(OUT)/remeshed_quality.json $(OUT)/planes_tet.vtu
 
 $(OUT)/cube/cube.json: ../../bench/extract_gen.py
 	mkdir -p $(OUT)
-	$(PYTHON) $< $(OUT)/cube --nx $(NX) --ny $(NY) --nz $(NZ) --lenses 6 > /dev/null
+	$(PYTHON) $< $(OUT)/cube --nx $(NX) --ny $(NY) --nz $(NZ) --lenses 6 > /dev/null 2>&1
 
 # Stair case: strata by velocity, features under 2 cells in any direction removed, contacts
 # discarded, 20 iterations of dip/azimuth smoothing (dip estimated from the stair case).
@@ -40,5 +43,18 @@ $(OUT)/remeshed_quality.json: $(OUT)/remeshed.inp
 # Tetrahedra, one region per stratum.
 $(OUT)/tet.inp $(OUT)/tet.vtu: $(OUT)/remeshed.inp
 	$(BIN)/gm-tet $< -o $@ --report $(OUT)/tet.json -q
+
+# The three planes, placed from the cube's extent; cut into the model, remeshed, filled.
+PLANES := $(OUT)/planes_across.obj $(OUT)/planes_deep.obj $(OUT)/planes_corner.obj
+$(PLANES) $(OUT)/planes_box.txt: $(OUT)/cube/cube.json planes.py
+	$(PYTHON) planes.py $< $(OUT)/planes --step $(PLANE_SPACING)
+$(OUT)/with_planes.inp: $(OUT)/extracted.inp $(PLANES) $(OUT)/planes_box.txt
+	$(BIN)/gm-intersect $(OUT)/extracted.inp $(PLANES) --box $$(cat $(OUT)/planes_box.txt) \
+	  --spacing $(PLANE_SPACING) -o $@ \
+	  --report $(OUT)/with_planes_intersect.json -q
+$(OUT)/with_planes_remeshed.inp: $(OUT)/with_planes.inp
+	$(BIN)/gm-remesh $< --spacing $(PLANE_SPACING) -o $@ --report $(OUT)/with_planes_remesh.json -q
+$(OUT)/planes_tet.vtu: $(OUT)/with_planes_remeshed.inp
+	$(BIN)/gm-tet $< -o $@ --report $(OUT)/planes_tet.json -q
 
 .PHONY: all

@@ -368,6 +368,11 @@ def planted():
               (len(r["regions"]), components(out), components(out, full=True)))
         check("planted all rules: region cells as numpy counts the classes written",
               [g["cells"] for g in r["regions"]] == [int((out == c).sum()) for c in (1, 2, 3)])
+        from scipy import ndimage
+        scipy_pieces = [ndimage.label(out == c)[1] for c in (1, 2, 3)]
+        check("planted all rules: each region's pieces as scipy counts them (stratum 1: its layer and "
+              "the 4 blobs)", [g["pieces"] for g in r["regions"]] == scipy_pieces == [5, 1, 1],
+              ([g["pieces"] for g in r["regions"]], scipy_pieces))
         rc, _, err = run("gm-tet", path("planted_all.inp"), "-o", path("planted_tet.inp"), "--report",
                          path("planted_tet.json"), "--sizing", "false", "--optimise", "false", "--radius-edge", "0")
         check("planted all rules: gm-tet fills it", rc == 0, err[-400:])
@@ -472,20 +477,24 @@ def gfm_separation():
           components(out) == components(out, full=True), (components(out), components(out, full=True)))
     check("gfm default cleanup: region cells as the classes written", all(
         g["cells"] == int((out == g["id"]).sum()) for g in r["regions"]))
+    from scipy import ndimage
+    check("gfm default cleanup: each region's pieces as scipy counts them",
+          all(g["pieces"] == ndimage.label(out == g["id"])[1] for g in r["regions"]),
+          [(g["id"], g["pieces"], ndimage.label(out == g["id"])[1]) for g in r["regions"]][:5])
     print("gfm default cleanup: " + json.dumps({k: v["cells"] for k, v in r["cleanup"].items()}))
 
 
 def overthrust():
-    """The Overthrust 2-D slice (ASCII, 501 rows along x by 151 columns along z, 20 m), made a
-    float32 cube by numpy, classified by velocity ranges [m/s]."""
-    f = os.path.join(DATA, "overthrust2d-swit", "examples", "case-06-overthrust-onshore", "model",
-                     "Overthrust_501_151_20m.dat")
-    vp = np.loadtxt(f).astype("float32")  # [x][z]: z fastest
+    """The Overthrust 2-D slice, read as it is: an ASCII matrix (501 rows along x by 151
+    columns along z, 20 m; a sidecar with "dtype": "text"), classified by velocity ranges [m/s]
+    and checked against numpy's loadtxt; then merged 2 x 2."""
+    f = os.path.abspath(os.path.join(DATA, "overthrust2d-swit", "examples", "case-06-overthrust-onshore",
+                                     "model", "Overthrust_501_151_20m.dat"))
+    vp = np.loadtxt(f)  # [x][z]: z fastest
     check("overthrust: 501 x 151 values", vp.shape == (501, 151), vp.shape)
-    vp.tofile(path("overthrust.raw"))
     side = path("overthrust.json")
-    json.dump({"dims": [501, 1, 151], "origin": [0, 0, 0], "spacing": [20, 20, 20], "dtype": "float32",
-               "order": "z-fastest", "z_positive": "down", "properties": {"vp": "overthrust.raw"}}, open(side, "w"))
+    json.dump({"dims": [501, 1, 151], "origin": [0, 0, 0], "spacing": [20, 20, 20], "dtype": "text",
+               "order": "z-fastest", "z_positive": "down", "properties": {"vp": f}}, open(side, "w"))
     bounds = [2000, 3000, 4000, 5000, 6001]
     out, rep = path("overthrust.inp"), path("overthrust_report.json")
     rc, _, err = run("gm-extract", side, "--ranges", ",".join(map(str, bounds)), *RAW, "-o", out, "--report", rep)
@@ -515,6 +524,22 @@ def overthrust():
               and m["triangles"] < r["triangles"])
         print(f"overthrust: {r['triangles']} triangles; merged 2x2: {m['triangles']} triangles "
               f"(averaged block 0: {avg[0, 0]:.1f} m/s)")
+
+
+def text_cube_errors():
+    """Text cubes: a token that is not a number (its line named), too few numbers."""
+    with open(path("bad_text.txt"), "w") as f:
+        f.write("1 2 3\n4 x5 6\n")
+    side = path("bad_text.json")
+    json.dump({"dims": [3, 1, 2], "origin": [0, 0, 0], "spacing": [1, 1, 1], "dtype": "text",
+               "properties": {"vp": "bad_text.txt"}}, open(side, "w"))
+    rc, _, err = run("gm-extract", side, "--ranges", "0,10", "-o", path("bad_text.inp"))
+    check("text cube: a bad token is named with its line, exit 3",
+          rc == 3 and "bad_text.txt:2" in err and "x5" in err and no_output(path("bad_text.inp")), (rc, err[-300:]))
+    with open(path("bad_text.txt"), "w") as f:
+        f.write("1 2 3\n4 5\n")
+    rc, _, err = run("gm-extract", side, "--ranges", "0,10", "-o", path("bad_text.inp"))
+    check("text cube: too few numbers, exit 3", rc == 3 and "holds 5 numbers" in err, (rc, err[-300:]))
 
 
 def no_output(p):
@@ -556,6 +581,7 @@ else:
 
 planted()
 smoothing()
+text_cube_errors()
 if os.path.isdir(os.path.join(DATA, "scec-gfm")):
     gfm_separation()
 else:

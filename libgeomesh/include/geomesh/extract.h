@@ -106,7 +106,8 @@ struct ExtractRegion {
     long long label = 0;        ///< with labels
     double lo = 0.0, hi = 0.0;  ///< with strata
     std::uint64_t cells = 0;
-    double volume = 0.0;  ///< cells x cell volume [model units^3]
+    std::uint64_t pieces = 0;  ///< face-connected pieces of its cells (a stratum may have several)
+    double volume = 0.0;       ///< cells x cell volume [model units^3]
 };
 
 /// What one cleanup rule did.

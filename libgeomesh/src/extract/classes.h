@@ -77,6 +77,10 @@ void cleanup(Classes<C>& g,
              const ClassNameFn& class_name,
              const CellNameFn& cell_name);
 
+/// The face-connected pieces of each class (index: class, 0 = outside).
+template <class C>
+std::vector<std::uint64_t> count_pieces(const Classes<C>& g, std::size_t classes);
+
 /// Geometry of the stair case: the cube's cell centres.
 struct Frame {
     Vec3 origin;               ///< centre of cell (0, 0, 0)

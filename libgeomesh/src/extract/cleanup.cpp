@@ -506,6 +506,20 @@ void cleanup(Classes<C>& g,
     if (p.separate != Separation::none) separate(g, p, rep, class_name, cell_name);
 }
 
+template <class C>
+std::vector<std::uint64_t> count_pieces(const Classes<C>& g, std::size_t classes) {
+    Pieces<C> pc(g);
+    std::vector<std::uint64_t> out(classes, 0);
+    for (std::size_t row = 0; row + 1 < pc.row_begin.size(); ++row) {
+        for (std::size_t r = pc.row_begin[row]; r < pc.row_begin[row + 1]; ++r) {
+            if (pc.parent[r] == r) ++out[pc.run_class(r, row)];
+        }
+    }
+    return out;
+}
+
+template std::vector<std::uint64_t> count_pieces(const Classes<std::uint8_t>&, std::size_t);
+template std::vector<std::uint64_t> count_pieces(const Classes<std::uint16_t>&, std::size_t);
 template CornerGroups corner_groups(const Classes<std::uint8_t>&,
                                     std::int64_t,
                                     std::int64_t,

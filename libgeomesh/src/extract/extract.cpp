@@ -323,6 +323,10 @@ void finish(extract_detail::Classes<C>& g,
         rep.regions[i].id = static_cast<int>(i + 1);
         rep.regions[i].volume = static_cast<double>(rep.regions[i].cells) * rep.cell_volume;
     }
+    {
+        const auto pieces = extract_detail::count_pieces(g, rep.regions.size() + 1);
+        for (std::size_t i = 0; i < rep.regions.size(); ++i) rep.regions[i].pieces = pieces[i + 1];
+    }
     rep.seconds_cleanup = seconds_since(t0);
     if (rep.outside_cells == g.c.size()) {
         throw InvalidInput(cube.source + ": nothing selected: no cell " +
@@ -578,6 +582,7 @@ nlohmann::json to_json(const ExtractReport& r) {
             j["range"] = {g.lo, g.hi};
         }
         j["cells"] = g.cells;
+        j["pieces"] = g.pieces;
         j["volume"] = g.volume;
         regions.push_back(j);
     }

@@ -11,7 +11,9 @@
 
 #include <algorithm>
 #include <bit>
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -59,6 +61,46 @@ std::uint64_t checked_cells(const std::array<std::int64_t, 3>& d, const std::str
     return n;
 }
 
+// The numbers of a text cube (whitespace-separated, in the file's order). \throws IoError
+// naming the line of a token that is not a number, or InvalidInput when there are not `cells`.
+std::vector<double> read_text_values(const CubeHeader& h,
+                                     const CubeProperty& p,
+                                     std::uint64_t cells) {
+    std::ifstream in(p.file, std::ios::binary);
+    if (!in) throw IoError(p.file + ": cannot open");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<double> out;
+    out.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(cells, text.size() / 2 + 1)));
+    std::size_t line = 1;
+    const char* c = text.c_str();
+    const char* end = c + text.size();
+    while (c < end) {
+        if (*c == '\n') ++line;
+        if (std::isspace(static_cast<unsigned char>(*c))) {
+            ++c;
+            continue;
+        }
+        char* stop = nullptr;
+        const double v = std::strtod(c, &stop);
+        if (stop == c || (stop < end && !std::isspace(static_cast<unsigned char>(*stop)))) {
+            const char* e = c;
+            while (e < end && !std::isspace(static_cast<unsigned char>(*e)) && e - c < 40) ++e;
+            throw IoError(p.file + ":" + std::to_string(line) + ": '" + std::string(c, e) +
+                          "' is not a number");
+        }
+        out.push_back(v);
+        c = stop;
+    }
+    if (out.size() != cells) {
+        throw InvalidInput(h.source + ": property '" + p.name + "': the header declares " +
+                           std::to_string(h.dims[0]) + " x " + std::to_string(h.dims[1]) + " x " +
+                           std::to_string(h.dims[2]) + " = " + std::to_string(cells) +
+                           " values but " + p.file + " holds " + std::to_string(out.size()) +
+                           " numbers");
+    }
+    return out;
+}
+
 // Every property file exists and holds the declared values.
 void check_files(const CubeHeader& h) {
     const std::uint64_t cells = checked_cells(h.dims, h.source);
@@ -73,6 +115,14 @@ void check_files(const CubeHeader& h) {
         if (ec) {
             throw IoError(h.source + ": property '" + p.name + "': cannot read its file " + p.file +
                           " (" + ec.message() + ")");
+        }
+        if (p.dtype == CubeDtype::text) {
+            if (p.offset != 0 || p.column_gap != 0) {
+                throw InvalidInput(h.source + ": property '" + p.name +
+                                   "': a text cube has no byte offset");
+            }
+            (void)read_text_values(h, p, cells);
+            continue;
         }
         const std::uint64_t columns = cells / static_cast<std::uint64_t>(h.dims[2]);
         const std::uint64_t need = p.offset +
@@ -557,6 +607,10 @@ void convert(const unsigned char* in, std::size_t n, const CubeProperty& p, doub
                 out[i] = ((u >> 31) ? -1.0 : 1.0) * std::ldexp(frac, 4 * exp16 - 24);
                 break;
             }
+            case CubeDtype::text: {
+                out[i] = std::numeric_limits<double>::quiet_NaN();  // read apart
+                break;
+            }
         }
     }
 }
@@ -569,12 +623,12 @@ CubeDtype parse_cube_dtype(const std::string& name) {
         {"uint16", CubeDtype::uint16},   {"int16", CubeDtype::int16},
         {"uint32", CubeDtype::uint32},   {"int32", CubeDtype::int32},
         {"float32", CubeDtype::float32}, {"float64", CubeDtype::float64},
-        {"ibm32", CubeDtype::ibm32}};
+        {"ibm32", CubeDtype::ibm32},     {"text", CubeDtype::text}};
     auto it = kNames.find(name);
     if (it == kNames.end()) {
         throw InvalidInput(
             "unknown dtype '" + name +
-            "' (uint8, int8, uint16, int16, uint32, int32, float32, float64, ibm32)");
+            "' (uint8, int8, uint16, int16, uint32, int32, float32, float64, ibm32, text)");
     }
     return it->second;
 }
@@ -599,6 +653,8 @@ const char* to_string(CubeDtype dtype) {
             return "float64";
         case CubeDtype::ibm32:
             return "ibm32";
+        case CubeDtype::text:
+            return "text";
     }
     return "?";
 }
@@ -618,6 +674,8 @@ int dtype_size(CubeDtype dtype) {
             return 4;
         case CubeDtype::float64:
             return 8;
+        case CubeDtype::text:
+            return 0;
     }
     return 1;
 }
@@ -663,7 +721,9 @@ CubeReadStats read_cube_slabs(const CubeHeader& h,
                               std::int64_t layers,
                               const CubeSlabFn& slab) {
     const CubeProperty& p = h.property(name);
-    checked_cells(h.dims, h.source);
+    const std::uint64_t n_cells = checked_cells(h.dims, h.source);
+    std::vector<double> text_values;
+    if (p.dtype == CubeDtype::text) text_values = read_text_values(h, p, n_cells);
     std::ifstream in(p.file, std::ios::binary);
     if (!in) throw IoError(p.file + ": cannot open");
     const std::int64_t nu = h.dims[0], nv = h.dims[1], nw = h.dims[2];
@@ -688,7 +748,21 @@ CubeReadStats read_cube_slabs(const CubeHeader& h,
         const std::size_t n = layer * static_cast<std::size_t>(nk);
         raw.resize(n * sz);
         values.resize(n);
-        if (h.u_fastest) {
+        if (!text_values.empty()) {
+            for (std::int64_t k = k0; k < k0 + nk; ++k) {
+                for (std::int64_t j = 0; j < nv; ++j) {
+                    for (std::int64_t i = 0; i < nu; ++i) {
+                        const auto column =
+                            static_cast<std::size_t>(h.v_columns ? i * nv + j : j * nu + i);
+                        values[static_cast<std::size_t>(i + nu * (j + nv * (k - k0)))] =
+                            h.u_fastest
+                                ? text_values[static_cast<std::size_t>(i + nu * (j + nv * k))]
+                                : text_values[column * static_cast<std::size_t>(nw) +
+                                              static_cast<std::size_t>(k)];
+                    }
+                }
+            }
+        } else if (h.u_fastest) {
             read_at(p.offset + static_cast<std::uint64_t>(k0) * layer * sz, raw.data(), n * sz);
             convert(raw.data(), n, p, values.data());
         } else {

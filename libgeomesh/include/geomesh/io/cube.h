@@ -18,13 +18,14 @@
 
 namespace geomesh {
 
-/// How one value is stored (ibm32: IBM System/360 single precision, SEG-Y's format 1).
-enum class CubeDtype { uint8, int8, uint16, int16, uint32, int32, float32, float64, ibm32 };
+/// How one value is stored (ibm32: IBM System/360 single precision, SEG-Y's format 1; text:
+/// whitespace-separated numbers, such as an ASCII matrix, in the file order the header gives).
+enum class CubeDtype { uint8, int8, uint16, int16, uint32, int32, float32, float64, ibm32, text };
 
 /// "uint8", "int16", "float32", ... \throws InvalidInput for an unknown name.
 CubeDtype parse_cube_dtype(const std::string& name);
 const char* to_string(CubeDtype dtype);
-/// Bytes per value.
+/// Bytes per value (0 for text).
 int dtype_size(CubeDtype dtype);
 
 /// Where one property's values are and how they are stored.
