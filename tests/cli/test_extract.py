@@ -542,6 +542,23 @@ def text_cube_errors():
     check("text cube: too few numbers, exit 3", rc == 3 and "holds 5 numbers" in err, (rc, err[-300:]))
 
 
+def huge_pages():
+    """From 4M cells gm-extract restarts itself with glibc's huge-page tunables: the output is
+    byte-identical to a run without them (GEOMESH_NO_HUGE_PAGES)."""
+    nx, ny, nz = 200, 160, 130  # 4.16M cells
+    k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
+    v = (1000.0 * ((k + 0.1 * i + 0.05 * j) // 30) + 1500.0).astype("float32")
+    side = sidecar("big", [nx, ny, nz], values=v)
+    outs = []
+    for env in ({}, {"GEOMESH_NO_HUGE_PAGES": "1"}):
+        out = path("big%d.ply" % len(outs))
+        p = subprocess.run([os.path.join(BIN, "gm-extract"), side, "--ranges", "1000,2000,3000,4000,5000,6000,7000,8000",
+                            "--binary", "-o", out, "-q"], capture_output=True, env={**os.environ, **env})
+        check(f"huge pages {env or 'on'}: exit 0", p.returncode == 0, p.stderr.decode()[-300:])
+        outs.append(open(out, "rb").read() if p.returncode == 0 else b"")
+    check("huge pages: the same bytes with and without", outs[0] == outs[1] and len(outs[0]) > 0)
+
+
 def no_output(p):
     return not os.path.exists(p) and not any(f.startswith(os.path.basename(p) + ".") for f in os.listdir(tmp))
 
@@ -582,6 +599,7 @@ else:
 planted()
 smoothing()
 text_cube_errors()
+huge_pages()
 if os.path.isdir(os.path.join(DATA, "scec-gfm")):
     gfm_separation()
 else:
