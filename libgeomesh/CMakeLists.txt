@@ -36,6 +36,8 @@ add_library(geomesh
   src/extract/cleanup.cpp
   src/extract/staircase.cpp
   src/extract/smooth.cpp
+  src/triangulate/picks.cpp
+  src/triangulate/triangulate.cpp
 )
 add_library(geomesh::geomesh ALIAS geomesh)
 target_include_directories(geomesh
