@@ -38,6 +38,7 @@ add_library(geomesh
   src/extract/smooth.cpp
   src/triangulate/picks.cpp
   src/triangulate/triangulate.cpp
+  src/extend/extend.cpp
 )
 add_library(geomesh::geomesh ALIAS geomesh)
 target_include_directories(geomesh

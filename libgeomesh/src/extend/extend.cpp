@@ -1,0 +1,433 @@
+// Gap closure (paper sec. 3.4, Algorithm 2). See extend.h.
+
+#include "geomesh/extend.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <tuple>
+#include <unordered_map>
+
+#include "geomesh/core/error.h"
+#include "geomesh/core/predicates.h"
+#include "geomesh/quality.h"
+
+namespace geomesh {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Tri {
+    std::array<Vec3, 3> p;
+    int surface;  // index in the model; -1 - i for the i-th bounding surface
+    int face;     // face index, or -1 for a new strip triangle
+};
+
+// Triangles in a hash grid of cells of size h, by their bounding boxes.
+struct Grid {
+    double h = 1.0;
+    std::vector<Tri> tris;
+    std::unordered_map<std::uint64_t, std::vector<int>> cells;
+    static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k) {
+        auto b = [](std::int64_t v) {
+            return static_cast<std::uint64_t>(v + (1 << 20)) & 0x1fffff;
+        };
+        return b(i) << 42 | b(j) << 21 | b(k);
+    }
+    std::int64_t cell(double v) const { return static_cast<std::int64_t>(std::floor(v / h)); }
+    void add(const Tri& t) {
+        const int id = static_cast<int>(tris.size());
+        tris.push_back(t);
+        Vec3 lo = t.p[0], hi = t.p[0];
+        for (const Vec3& q : t.p) lo.minimize(q), hi.maximize(q);
+        for (std::int64_t i = cell(lo[0]); i <= cell(hi[0]); ++i)
+            for (std::int64_t j = cell(lo[1]); j <= cell(hi[1]); ++j)
+                for (std::int64_t k = cell(lo[2]); k <= cell(hi[2]); ++k)
+                    cells[key(i, j, k)].push_back(id);
+    }
+    template <class F>
+    void near(Vec3 lo, Vec3 hi, F&& f) const {
+        std::set<int> seen;
+        for (std::int64_t i = cell(lo[0]); i <= cell(hi[0]); ++i)
+            for (std::int64_t j = cell(lo[1]); j <= cell(hi[1]); ++j)
+                for (std::int64_t k = cell(lo[2]); k <= cell(hi[2]); ++k) {
+                    auto it = cells.find(key(i, j, k));
+                    if (it == cells.end()) continue;
+                    for (int t : it->second) {
+                        if (seen.insert(t).second) f(tris[static_cast<std::size_t>(t)]);
+                    }
+                }
+    }
+};
+
+std::array<Vec3, 3> face_points(const TriMesh& m, FaceHandle f) {
+    auto fv = m.cfv_iter(f);
+    return {m.point(*fv), m.point(*++fv), m.point(*++fv)};
+}
+
+bool degenerate(const std::array<Vec3, 3>& t) { return collinear(t[0], t[1], t[2]); }
+
+}  // namespace
+
+void validate(const ExtendParams& p) {
+    if (!(p.tolerance >= 0.0) || !std::isfinite(p.tolerance)) {
+        throw InvalidInput("tolerance must be > 0 (the close proximity, in model units)");
+    }
+    for (const auto& [name, t] : p.tolerances) {
+        if (!(t > 0.0) || !std::isfinite(t)) {
+            throw InvalidInput("tolerance of '" + name + "' must be > 0");
+        }
+    }
+    if (p.tolerance == 0.0 && p.tolerances.empty()) {
+        throw InvalidInput("tolerance must be > 0 (the close proximity, in model units)");
+    }
+    if (!(p.corner_angle_deg > 0.0 && p.corner_angle_deg < 180.0)) {
+        throw InvalidInput("corner_angle_deg must be in (0, 180)");
+    }
+    if (!(p.overshoot >= 0.0) || !std::isfinite(p.overshoot)) {
+        throw InvalidInput("overshoot must be >= 0");
+    }
+}
+
+ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendParams& p) {
+    validate(p);
+    ExtendReport rep;
+    const std::size_t ns = model.surfaces.size();
+    for (const std::string& name : p.fixed) {
+        if (model.find_surface(name) < 0) {
+            std::string names;
+            for (const Surface& s : model.surfaces) names += (names.empty() ? "" : ", ") + s.name;
+            throw InvalidInput("fixed: no surface called '" + name + "' (there are: " + names +
+                               ")");
+        }
+    }
+    std::vector<bool> fixed(ns, false), target(ns, false);
+    for (std::size_t s = 0; s < ns; ++s) {
+        const Surface& surf = model.surfaces[s];
+        const bool named = std::find(p.fixed.begin(), p.fixed.end(), surf.name) != p.fixed.end();
+        const bool fault = surf.kind == SurfaceKind::fault;
+        fixed[s] = named || (fault && !p.extend_faults) || surf.kind == SurfaceKind::boundary;
+        target[s] = named || fault || surf.kind == SurfaceKind::boundary;
+    }
+    rep.fixed_surfaces = static_cast<std::size_t>(std::count(target.begin(), target.end(), true)) +
+                         bounds.surfaces.size();
+    if (rep.fixed_surfaces == 0) {
+        throw InvalidInput(
+            "no fixed surface: no fault, no --fixed surface and no domain (--box or --polygon)");
+    }
+    if (std::count(fixed.begin(), fixed.end(), false) == 0) {
+        throw InvalidInput("every surface is fixed: nothing to extend");
+    }
+    auto tolerance_of = [&](const Surface& s) {
+        auto it = p.tolerances.find(s.name);
+        if (it == p.tolerances.end()) it = p.tolerances.find(std::string(to_string(s.kind)));
+        return it != p.tolerances.end() ? it->second : p.tolerance;
+    };
+    double h = 0.0;
+    for (const Surface& s : model.surfaces) h = std::max(h, tolerance_of(s));
+    // Targets, and every face (for the crossing checks), in grids.
+    Grid targets, all;
+    targets.h = all.h = std::max(h, 1e-9);
+    for (std::size_t s = 0; s < ns; ++s) {
+        const TriMesh& m = model.surfaces[s].mesh;
+        for (auto f : m.faces()) {
+            const Tri t{face_points(m, f), static_cast<int>(s), f.idx()};
+            if (degenerate(t.p)) continue;
+            all.add(t);
+            if (target[s]) targets.add(t);
+        }
+    }
+    for (std::size_t b = 0; b < bounds.surfaces.size(); ++b) {
+        const TriMesh& m = bounds.surfaces[b].mesh;
+        for (auto f : m.faces()) {
+            const Tri t{face_points(m, f), -1 - static_cast<int>(b), f.idx()};
+            if (!degenerate(t.p)) targets.add(t);
+        }
+    }
+    int next_node = 0;
+    for (const Surface& s : model.surfaces)
+        for (auto v : s.mesh.vertices())
+            next_node = std::max(next_node, s.mesh.property(s.prop.node, v) + 1);
+    const double corner_cos = std::cos(p.corner_angle_deg * kPi / 180.0);
+
+    for (std::size_t s = 0; s < ns; ++s) {
+        if (fixed[s]) continue;
+        Surface& surf = model.surfaces[s];
+        TriMesh& m = surf.mesh;
+        ExtendSurfaceReport sr;
+        sr.name = surf.name;
+        sr.tolerance = tolerance_of(surf);
+        const double T = sr.tolerance;
+        auto normal_of = [&](FaceHandle f) {
+            const auto t = face_points(m, f);
+            return OpenMesh::cross(t[1] - t[0], t[2] - t[0]);
+        };
+        auto outward = [&](HalfedgeHandle hb) {  // hb: a boundary halfedge a -> b
+            const Vec3 a = m.point(m.from_vertex_handle(hb)), b = m.point(m.to_vertex_handle(hb));
+            const Vec3 n = normal_of(m.face_handle(m.opposite_halfedge_handle(hb)));
+            const Vec3 o = OpenMesh::cross(n, b - a);
+            return o.norm() > 0.0 ? Vec3(o / o.norm()) : Vec3(0.0, 0.0, 0.0);
+        };
+        // Loops of open edges, in order.
+        std::vector<std::vector<HalfedgeHandle>> loops;
+        std::set<int> seen;
+        for (auto hh : m.halfedges()) {
+            if (!m.is_boundary(hh) || seen.count(hh.idx()) ||
+                m.is_boundary(m.opposite_halfedge_handle(hh)))
+                continue;
+            std::vector<HalfedgeHandle> loop;
+            HalfedgeHandle cur = hh;
+            do {
+                seen.insert(cur.idx());
+                loop.push_back(cur);
+                cur = m.next_halfedge_handle(cur);
+            } while (cur != hh && loop.size() <= m.n_halfedges());
+            loops.push_back(loop);
+        }
+        const int patch = loops.empty() ? -1 : model.add_patch(surf.id, "extension");
+        struct Ray {
+            bool hit = false, crossing = false;
+            double length = 0.0;
+            int target = 0;
+            Vec3 dir;
+            std::vector<VertexHandle> chain;  // base vertex first
+        };
+        std::vector<std::tuple<VertexHandle, VertexHandle, VertexHandle>> new_faces;
+        for (const auto& loop : loops) {
+            sr.open_edges += loop.size();
+            const std::size_t n = loop.size();
+            // Per node of the loop (the start of loop[i]): its direction, corner, target.
+            std::vector<Ray> ray(n);
+            std::vector<bool> corner(n, false);
+            for (std::size_t i = 0; i < n; ++i) {
+                const HalfedgeHandle in = loop[(i + n - 1) % n], out = loop[i];
+                const VertexHandle v = m.from_vertex_handle(out);
+                const Vec3 x = m.point(v);
+                const Vec3 e0 = x - m.point(m.from_vertex_handle(in)),
+                           e1 = m.point(m.to_vertex_handle(out)) - x;
+                if (e0.norm() > 0.0 && e1.norm() > 0.0 &&
+                    OpenMesh::dot(e0, e1) / (e0.norm() * e1.norm()) < corner_cos) {
+                    corner[i] = true;
+                }
+                // Outward, in the tangent plane of the node.
+                Vec3 vn(0.0, 0.0, 0.0);
+                for (auto f : m.vf_range(v)) vn += normal_of(f);
+                Vec3 d = outward(in) + outward(out);
+                if (vn.norm() > 0.0) {
+                    vn /= vn.norm();
+                    d -= OpenMesh::dot(d, vn) * vn;
+                }
+                if (d.norm() == 0.0) continue;
+                d /= d.norm();
+                ray[i].dir = d;
+                ray[i].chain.assign(1, v);
+                // The nearest fixed surface along it, within the tolerance.
+                const Vec3 y = x + T * d;
+                Vec3 lo = x, hi = x;
+                lo.minimize(y), hi.maximize(y);
+                double best = std::numeric_limits<double>::infinity();
+                int best_target = 0;
+                targets.near(lo, hi, [&](const Tri& t) {
+                    if (t.surface == static_cast<int>(s)) return;
+                    if (!segment_intersects_triangle(x, y, t.p[0], t.p[1], t.p[2])) return;
+                    const Vec3 nt = OpenMesh::cross(t.p[1] - t.p[0], t.p[2] - t.p[0]);
+                    const double den = OpenMesh::dot(nt, d);
+                    // Along the surface's plane (the ray in it, as on a face of the box it
+                    // runs along): not ahead of the node.
+                    if (den == 0.0) return;
+                    const double dist = OpenMesh::dot(nt, t.p[0] - x) / den;
+                    if (dist < best) {
+                        best = std::max(0.0, dist);
+                        best_target = t.surface;
+                    }
+                });
+                if (best <= T) {
+                    ray[i].hit = true;
+                    ray[i].length = best;
+                    ray[i].target = best_target;
+                }
+            }
+            sr.corners += static_cast<std::size_t>(std::count(corner.begin(), corner.end(), true));
+            sr.segments += std::max<std::size_t>(
+                1, static_cast<std::size_t>(std::count(corner.begin(), corner.end(), true)));
+            // Edges to extend: both ends reach a fixed surface, the edge's face does not already
+            // cross one. Interior nodes of a run overshoot; corners and run ends stop on it.
+            std::vector<bool> edge_on(n, false);
+            for (std::size_t i = 0; i < n; ++i) {
+                const std::size_t j = (i + 1) % n;
+                if (!ray[i].hit || !ray[j].hit) continue;
+                const FaceHandle f = m.face_handle(m.opposite_halfedge_handle(loop[i]));
+                const auto ft = face_points(m, f);
+                bool crosses = false;
+                Vec3 lo = ft[0], hi = ft[0];
+                for (const Vec3& q : ft) lo.minimize(q), hi.maximize(q);
+                targets.near(lo, hi, [&](const Tri& t) {
+                    // Only the surface it would be extended to counts.
+                    if (!crosses && (t.surface == ray[i].target || t.surface == ray[j].target) &&
+                        triangles_intersect(ft[0], ft[1], ft[2], t.p[0], t.p[1], t.p[2])) {
+                        crosses = true;
+                    }
+                });
+                if (crosses) {
+                    ++sr.already_crossing;
+                    continue;
+                }
+                if (ray[i].length == 0.0 && ray[j].length == 0.0) continue;  // on it already
+                edge_on[i] = true;
+            }
+            auto local_edge = [&](std::size_t i) {
+                const Vec3 x = m.point(m.from_vertex_handle(loop[i]));
+                return 0.5 * ((x - m.point(m.to_vertex_handle(loop[i]))).norm() +
+                              (x - m.point(m.from_vertex_handle(loop[(i + n - 1) % n]))).norm());
+            };
+            for (std::size_t i = 0; i < n; ++i) {
+                if (!edge_on[i]) continue;
+                const std::size_t j = (i + 1) % n;
+                // The two chains of points along the rays of i and j.
+                auto points_of = [&](std::size_t q) {
+                    const bool end = corner[q] || !edge_on[q] || !edge_on[(q + n - 1) % n];
+                    const double len = ray[q].length + (end ? 0.0 : p.overshoot * local_edge(q));
+                    const double le = std::max(local_edge(q), 1e-12);
+                    const int k = std::max(1, static_cast<int>(std::ceil(len / le - 1e-9)));
+                    std::vector<Vec3> pts;
+                    const Vec3 x = m.point(ray[q].chain[0]);
+                    for (int r = 0; r <= k; ++r) pts.push_back(x + (len * r / k) * ray[q].dir);
+                    return pts;
+                };
+                const std::vector<Vec3> pa = points_of(i), pb = points_of(j);
+                // The ladder between the chains: advance the side whose next point is lower.
+                std::vector<std::array<std::pair<int, int>, 3>> tris;  // (side, index)
+                std::size_t ia = 0, ib = 0;
+                while (ia + 1 < pa.size() || ib + 1 < pb.size()) {
+                    const double fa =
+                        ia + 1 < pa.size() ? double(ia + 1) / double(pa.size() - 1) : 2.0;
+                    const double fb =
+                        ib + 1 < pb.size() ? double(ib + 1) / double(pb.size() - 1) : 2.0;
+                    if (fb <= fa) {
+                        tris.push_back({{{0, static_cast<int>(ia)},
+                                         {1, static_cast<int>(ib)},
+                                         {1, static_cast<int>(ib + 1)}}});
+                        ++ib;
+                    } else {
+                        tris.push_back({{{0, static_cast<int>(ia)},
+                                         {1, static_cast<int>(ib)},
+                                         {0, static_cast<int>(ia + 1)}}});
+                        ++ia;
+                    }
+                }
+                auto at = [&](const std::pair<int, int>& c) {
+                    return c.first == 0 ? pa[static_cast<std::size_t>(c.second)]
+                                        : pb[static_cast<std::size_t>(c.second)];
+                };
+                // Exact checks: no strip triangle meets another surface (but its targets at
+                // the far end) or this surface away from the edge, or an earlier strip.
+                bool ok = true;
+                for (const auto& t : tris) {
+                    const std::array<Vec3, 3> q = {at(t[0]), at(t[1]), at(t[2])};
+                    if (degenerate(q)) {
+                        ok = false;
+                        break;
+                    }
+                    Vec3 lo = q[0], hi = q[0];
+                    for (const Vec3& x : q) lo.minimize(x), hi.maximize(x);
+                    all.near(lo, hi, [&](const Tri& o) {
+                        if (!ok) return;
+                        if (o.surface == ray[i].target || o.surface == ray[j].target) return;
+                        // Corners at the same point are one node: triangles may share
+                        // them (the edge's nodes, a neighbouring strip's ray), and must meet
+                        // nowhere else (exact).
+                        std::array<int, 3> qa = {0, 1, 2}, ob = {3, 4, 5};
+                        for (std::size_t u = 0; u < 3; ++u) {
+                            for (std::size_t w = 0; w < 3; ++w) {
+                                if (o.p[w] == q[u]) ob[w] = qa[u];
+                            }
+                        }
+                        if (triangles_meet(q, qa, o.p, ob)) ok = false;
+                    });
+                    if (!ok) break;
+                }
+                if (!ok) {
+                    ++sr.refused_crossing;
+                    edge_on[i] = false;
+                    continue;
+                }
+                // Make the chains' vertices (shared with the neighbouring edges' strips).
+                auto vertex_at = [&](std::size_t q, const std::vector<Vec3>& pts, int r) {
+                    Ray& ry = ray[q];
+                    if (ry.chain.size() != pts.size()) {
+                        ry.chain.resize(1);
+                        for (std::size_t c = 1; c < pts.size(); ++c) {
+                            ry.chain.push_back(surf.add_vertex(pts[c], next_node++));
+                        }
+                        ++sr.nodes_extended;
+                        sr.longest_extension =
+                            std::max(sr.longest_extension, (pts.back() - pts[0]).norm());
+                    }
+                    return ry.chain[static_cast<std::size_t>(r)];
+                };
+                for (const auto& t : tris) {
+                    std::array<VertexHandle, 3> v;
+                    for (std::size_t c = 0; c < 3; ++c) {
+                        v[c] = t[c].first == 0 ? vertex_at(i, pa, t[c].second)
+                                               : vertex_at(j, pb, t[c].second);
+                    }
+                    new_faces.emplace_back(v[0], v[1], v[2]);
+                    all.add(Tri{{at(t[0]), at(t[1]), at(t[2])}, static_cast<int>(s), -1});
+                }
+            }
+            for (std::size_t i = 0; i < n; ++i) {
+                if (!edge_on[i] && !(ray[i].hit && ray[(i + 1) % n].hit)) {
+                    ++sr.left_open;
+                    if (rep.open_examples.size() < 10) {
+                        const Vec3 a = m.point(m.from_vertex_handle(loop[i])),
+                                   b = m.point(m.to_vertex_handle(loop[i]));
+                        rep.open_examples.push_back(
+                            {surf.name, 0.5 * (a + b),
+                             "no fixed surface within " + std::to_string(T)});
+                    }
+                }
+            }
+        }
+        std::streambuf* saved = std::cerr.rdbuf(nullptr);
+        for (const auto& [a, b, c] : new_faces) {
+            if (surf.add_face(a, b, c, patch).is_valid()) {
+                ++sr.strip_triangles;
+            } else {
+                ++sr.refused_crossing;
+            }
+        }
+        std::cerr.rdbuf(saved);
+        rep.surfaces.push_back(sr);
+    }
+    model.rebuild_links();
+    return rep;
+}
+
+nlohmann::json to_json(const ExtendReport& r) {
+    nlohmann::json surfaces = nlohmann::json::array();
+    for (const ExtendSurfaceReport& s : r.surfaces) {
+        surfaces.push_back({{"name", s.name},
+                            {"tolerance", s.tolerance},
+                            {"open_edges", s.open_edges},
+                            {"segments", s.segments},
+                            {"corners", s.corners},
+                            {"nodes_extended", s.nodes_extended},
+                            {"strip_triangles", s.strip_triangles},
+                            {"refused_crossing", s.refused_crossing},
+                            {"already_crossing", s.already_crossing},
+                            {"left_open", s.left_open},
+                            {"longest_extension", s.longest_extension}});
+    }
+    nlohmann::json open = nlohmann::json::array();
+    for (const ExtendOpen& o : r.open_examples) {
+        open.push_back(
+            {{"surface", o.surface}, {"at", {o.at[0], o.at[1], o.at[2]}}, {"why", o.why}});
+    }
+    return {{"fixed_surfaces", r.fixed_surfaces}, {"surfaces", surfaces}, {"left_open", open}};
+}
+
+}  // namespace geomesh

@@ -1,0 +1,189 @@
+#!/usr/bin/env python3
+"""gm-extend tests (issue 14, paper sec. 3.4): generated faulted layer cakes whose horizons stop
+short of a vertical fault. Checked through gm-intersect's own report (regions, open edges,
+exact self-intersections) and on the written OBJ (the extension strips' normals against the
+border strip's).
+
+- gaps shorter than the tolerance are closed: without gm-extend gm-intersect finds 2 regions
+  and open edges, with it the 4 the model has and none;
+- a gap longer than the tolerance is left open and reported;
+- dipping horizons: each strip follows the dip of its border (normals within 2 deg);
+- a horizon stopping short of a face of the --box is extended to it;
+- bad input: tolerance <= 0, an unknown --fixed name, nothing to extend: exit 2/3, nothing
+  written.
+
+Run by CTest with Debian's /usr/bin/python3 (numpy)."""
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--bin", required=True)
+ap.add_argument("--source", required=True)
+ap.add_argument("--keep", action="store_true")
+args = ap.parse_args()
+BIN = args.bin
+tmp = tempfile.mkdtemp(prefix="geomesh_extend_")
+passed = failed = 0
+
+
+def run(tool, *argv, timeout=600):
+    p = subprocess.run([os.path.join(BIN, tool), *argv], capture_output=True, timeout=timeout)
+    return p.returncode, p.stdout, p.stderr.decode(errors="replace")
+
+
+def check(name, cond, detail=""):
+    global passed, failed
+    if cond:
+        passed += 1
+    else:
+        failed += 1
+        print(f"FAIL {name}: {detail}")
+
+
+def path(name):
+    return os.path.join(tmp, name)
+
+
+def tsurf(name, pts, tris, kind="top"):
+    with open(path(name + ".ts"), "w") as f:
+        f.write(f"GOCAD TSurf 1\nHEADER {{\nname: {name}\n}}\nGEOLOGICAL_TYPE {kind}\nTFACE\n")
+        for i, p in enumerate(pts):
+            f.write("VRTX %d %.6f %.6f %.6f\n" % (i + 1, *p))
+        for t in tris:
+            f.write("TRGL %d %d %d\n" % tuple(np.asarray(t) + 1))
+        f.write("END\n")
+    return path(name + ".ts")
+
+
+def grid(name, u0, u1, v0, v1, f, step=50.0, kind="top", vertical=False):
+    us, vs = np.arange(u0, u1 + 1e-9, step), np.arange(v0, v1 + 1e-9, step)
+    pts, tris = [], []
+    for j, v in enumerate(vs):
+        for i, u in enumerate(us):
+            pts.append((f(u, v), u, v) if vertical else (u, v, f(u, v)))
+    nu = len(us)
+    for j in range(len(vs) - 1):
+        for i in range(nu - 1):
+            a, b, c, d = j * nu + i, j * nu + i + 1, (j + 1) * nu + i + 1, (j + 1) * nu + i
+            tris += [(a, b, c), (a, c, d)]
+    return tsurf(name, pts, tris, kind)
+
+
+def intersect(inputs, name):
+    out, rep = path(name + ".inp"), path(name + ".json")
+    rc, _, err = run("gm-intersect", *inputs, "--box", "0,0,-1400,1000,1000,-600", "--spacing", "50", "-o", out,
+                     "--report", rep, "-q")
+    r = json.load(open(rep)) if rc == 0 else {}
+    regions = [g for g in r.get("regions", []) if not g.get("universe")]
+    return rc, err, r, regions
+
+
+def read_obj(p):
+    pts, faces, cur, patch = [], [], None, None
+    for line in open(p):
+        if line.startswith("v "):
+            pts.append([float(x) for x in line.split()[1:4]])
+        elif line.startswith("# geomesh surface"):
+            cur = dict(t.split("=", 1) for t in line.split()[3:] if "=" in t)["name"]
+        elif line.startswith("# geomesh patch"):
+            patch = "extension" if "name=extension" in line else "surface"
+        elif line.startswith("f "):
+            faces.append((cur, patch, [int(x) - 1 for x in line.split()[1:4]]))
+    return np.array(pts), faces
+
+
+def closing():
+    fault = grid("F", -100, 1100, -1500, -500, lambda u, v: 500.0, kind="fault", vertical=True)
+    h1 = grid("h1", -100, 470, -100, 1100, lambda x, y: -1000 - 0.05 * x)  # 30 m short
+    h2 = grid("h2", 540, 1100, -100, 1100, lambda x, y: -1100 - 0.05 * x)  # 40 m short
+    rc, err, r0, regions0 = intersect([h1, h2, fault], "raw")
+    check("closing: gm-intersect alone runs", rc == 0, err[-300:])
+    check("closing: without gm-extend the gaps leak (2 regions, open edges)",
+          len(regions0) == 2 and r0.get("open_edges", 0) > 0, (len(regions0), r0.get("open_edges")))
+    out, rep = path("ext.obj"), path("ext.json")
+    rc, _, err = run("gm-extend", h1, h2, fault, "--tolerance", "60", "-o", out, "--report", rep)
+    check("closing: gm-extend exit 0", rc == 0, err[-300:])
+    if rc != 0:
+        return
+    e = json.load(open(rep))
+    check("closing: both horizons extended, the fault fixed",
+          [s["name"] for s in e["surfaces"]] == ["h1", "h2"] and all(s["nodes_extended"] >= 21 for s in e["surfaces"]),
+          [(s["name"], s["nodes_extended"]) for s in e["surfaces"]])
+    rc, err, r1, regions1 = intersect([out], "closed")
+    check("closing: after gm-extend, 4 regions, no open edge, no crossing",
+          rc == 0 and len(regions1) == 4 and r1.get("open_edges", -1) == 0 and r1.get("self_intersecting_pairs", -1) == 0,
+          (rc, err[-200:], len(regions1), r1.get("open_edges"), r1.get("self_intersecting_pairs")))
+    # The strips follow the dip of the border strip they continue.
+    pts, faces = read_obj(out)
+    worst = 0.0
+    for name in ("h1", "h2"):
+        body = [t for s, p, t in faces if s == name and p == "surface"]
+        strip = [t for s, p, t in faces if s == name and p == "extension"]
+        nrm = lambda t: np.cross(pts[t[1]] - pts[t[0]], pts[t[2]] - pts[t[0]])
+        ref = np.mean([nrm(t) / np.linalg.norm(nrm(t)) for t in body], axis=0)
+        for t in strip:
+            n = nrm(t) / np.linalg.norm(nrm(t))
+            worst = max(worst, np.degrees(np.arccos(np.clip(n @ ref / np.linalg.norm(ref), -1, 1))))
+    check("closing: every strip within 2 deg of its horizon's dip", worst <= 2.0, worst)
+    print(f"closing: regions {len(regions0)} -> {len(regions1)}, open edges {r0.get('open_edges')} -> "
+          f"{r1.get('open_edges')}, worst strip angle {worst:.3f} deg")
+
+
+def too_far():
+    fault = path("F.ts")
+    h3 = grid("h3", -100, 400, -100, 1100, lambda x, y: -1000.0)  # 100 m short
+    h2 = path("h2.ts")
+    rc, _, err = run("gm-extend", h3, h2, fault, "--tolerance", "60", "-o", path("far.obj"), "--report", path("far.json"))
+    check("too far: exit 0", rc == 0, err[-300:])
+    if rc != 0:
+        return
+    e = json.load(open(path("far.json")))
+    s3 = [s for s in e["surfaces"] if s["name"] == "h3"][0]
+    check("too far: the gap longer than the tolerance is left open and reported",
+          s3["nodes_extended"] == 0 and s3["left_open"] > 0 and any(o["surface"] == "h3" for o in e["left_open"]),
+          (s3, e["left_open"][:2]))
+    rc, err, r, regions = intersect([path("far.obj")], "far")
+    check("too far: gm-intersect still finds the leak (3 regions)", rc == 0 and len(regions) == 3, (rc, len(regions)))
+
+
+def box_face():
+    h4 = grid("h4", -100, 970, -100, 1100, lambda x, y: -900.0)  # 30 m short of the box's xmax face
+    rc, _, err = run("gm-extend", h4, "--tolerance", "60", "--box", "0,0,-1400,1000,1000,-600", "-o",
+                     path("box.obj"), "--report", path("box.json"))
+    check("box face: exit 0", rc == 0, err[-300:])
+    if rc == 0:
+        e = json.load(open(path("box.json")))
+        check("box face: the horizon is extended to the box's face", e["surfaces"][0]["nodes_extended"] >= 21,
+              e["surfaces"][0])
+        rc, err, r, regions = intersect([path("box.obj")], "box")
+        check("box face: 2 regions, no open edge", rc == 0 and len(regions) == 2 and r.get("open_edges", -1) == 0,
+              (rc, len(regions), r.get("open_edges")))
+
+
+def bad_input():
+    h1, fault = path("h1.ts"), path("F.ts")
+    for name, argv, code in (("tolerance 0", ["--tolerance", "0"], 2),
+                             ("negative tolerance", ["--tolerance", "-5"], 2),
+                             ("unknown fixed surface", ["--tolerance", "10", "--fixed", "nope"], 3)):
+        out = path("bad.obj")
+        rc, _, err = run("gm-extend", h1, fault, *argv, "-o", out)
+        check(f"bad input ({name}): exit {code}, nothing written", rc == code and not os.path.exists(out), (rc, err[-200:]))
+    rc, _, err = run("gm-extend", fault, "--tolerance", "10", "-o", path("bad.obj"))
+    check("bad input (only a fault: nothing to extend): exit 3", rc == 3 and "nothing to extend" in err, (rc, err[-200:]))
+
+
+closing()
+too_far()
+box_face()
+bad_input()
+print(f"test_extend: {passed} passed, {failed} failed")
+if not args.keep:
+    shutil.rmtree(tmp, ignore_errors=True)
+sys.exit(1 if failed else 0)
