@@ -166,10 +166,31 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
             const auto t = face_points(m, f);
             return OpenMesh::cross(t[1] - t[0], t[2] - t[0]);
         };
+        // Area-weighted normals of the nodes: a thin triangle at the border (a hull sliver)
+        // does not turn them.
+        // Area-weighted, over the faces of the node and, at the border, of its neighbours too
+        // (two rings): a border node with only thin triangles around it (hull slivers) still
+        // gets the surface's orientation there.
+        std::vector<Vec3> vnormal(m.n_vertices(), Vec3(0.0, 0.0, 0.0));
+        for (auto f : m.faces()) {
+            const Vec3 nf = normal_of(f);
+            for (auto v : m.fv_range(f)) vnormal[static_cast<std::size_t>(v.idx())] += nf;
+        }
+        {
+            const std::vector<Vec3> one = vnormal;
+            for (auto v : m.vertices()) {
+                if (!m.is_boundary(v)) continue;
+                for (auto w : m.vv_range(v)) {
+                    vnormal[static_cast<std::size_t>(v.idx())] +=
+                        one[static_cast<std::size_t>(w.idx())];
+                }
+            }
+        }
         auto outward = [&](HalfedgeHandle hb) {  // hb: a boundary halfedge a -> b
-            const Vec3 a = m.point(m.from_vertex_handle(hb)), b = m.point(m.to_vertex_handle(hb));
-            const Vec3 n = normal_of(m.face_handle(m.opposite_halfedge_handle(hb)));
-            const Vec3 o = OpenMesh::cross(n, b - a);
+            const VertexHandle va = m.from_vertex_handle(hb), vb = m.to_vertex_handle(hb);
+            const Vec3 n = vnormal[static_cast<std::size_t>(va.idx())] +
+                           vnormal[static_cast<std::size_t>(vb.idx())];
+            const Vec3 o = OpenMesh::cross(n, m.point(vb) - m.point(va));
             return o.norm() > 0.0 ? Vec3(o / o.norm()) : Vec3(0.0, 0.0, 0.0);
         };
         // Loops of open edges, in order.
@@ -214,8 +235,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     corner[i] = true;
                 }
                 // Outward, in the tangent plane of the node.
-                Vec3 vn(0.0, 0.0, 0.0);
-                for (auto f : m.vf_range(v)) vn += normal_of(f);
+                Vec3 vn = vnormal[static_cast<std::size_t>(v.idx())];
                 Vec3 d = outward(in) + outward(out);
                 if (vn.norm() > 0.0) {
                     vn /= vn.norm();
