@@ -9,6 +9,7 @@ border strip's).
 - a gap longer than the tolerance is left open and reported;
 - dipping horizons: each strip follows the dip of its border (normals within 2 deg);
 - a horizon stopping short of a face of the --box is extended to it;
+- Drogon: no open horizon edge within 50 m of F5 after gm-extend;
 - bad input: tolerance <= 0, an unknown --fixed name, nothing to extend: exit 2/3, nothing
   written.
 
@@ -29,6 +30,7 @@ ap.add_argument("--source", required=True)
 ap.add_argument("--keep", action="store_true")
 args = ap.parse_args()
 BIN = args.bin
+DATA = os.environ.get("GEOMESH_SHARED_DATA", os.path.join(args.source, "..", "shared", "data"))
 tmp = tempfile.mkdtemp(prefix="geomesh_extend_")
 passed = failed = 0
 
@@ -97,6 +99,69 @@ def read_obj(p):
         elif line.startswith("f "):
             faces.append((cur, patch, [int(x) - 1 for x in line.split()[1:4]]))
     return np.array(pts), faces
+
+
+def point_tri_dist(P, A, B, C):
+    # distance from points P (n,3) to triangles (m,3) each: returns (n,) min over m, chunked
+    best = np.full(len(P), np.inf)
+    for s in range(0, len(A), 256):
+        a, b, c = A[s:s+256], B[s:s+256], C[s:s+256]
+        ab, ac = b - a, c - a
+        p = P[:, None, :]
+        ap = p - a
+        d1 = (ab*ap).sum(-1); d2 = (ac*ap).sum(-1)
+        bp = p - b; d3 = (ab*bp).sum(-1); d4 = (ac*bp).sum(-1)
+        cp = p - c; d5 = (ab*cp).sum(-1); d6 = (ac*cp).sum(-1)
+        va = d3*d6 - d5*d4; vb = d5*d2 - d1*d6; vc = d1*d4 - d3*d2
+        # barycentric closest point (Ericson), simplified: clamp via projection then fallback to edges
+        denom = va + vb + vc
+        denom = np.where(denom == 0, 1e-300, denom)
+        v = vb/denom; w = vc/denom
+        inside = (va >= 0) & (vb >= 0) & (vc >= 0)
+        q = a + ab*v[...,None] + ac*w[...,None]
+        dist = np.where(inside, np.linalg.norm(p - q, axis=-1), np.inf)
+        for e0, e1 in ((a, b), (b, c), (c, a)):
+            e = e1 - e0; t = np.clip(((p - e0)*e).sum(-1) / np.maximum((e*e).sum(-1), 1e-300), 0, 1)
+            dist = np.minimum(dist, np.linalg.norm(p - (e0 + e*t[...,None]), axis=-1))
+        best = np.minimum(best, dist.min(axis=1))
+    return best
+
+
+def open_edge_samples(pts, tris):
+    """The open edges of a triangle set, sampled at their ends and three points between."""
+    import collections
+    c = collections.Counter()
+    for t in tris:
+        for e in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0])):
+            c[tuple(sorted(e))] += 1
+    be = np.array([e for e, n in c.items() if n == 1])
+    if len(be) == 0:
+        return be, np.zeros((0, 3))
+    return be, np.concatenate([pts[be[:, 0]] * (1 - f) + pts[be[:, 1]] * f for f in (0, .25, .5, .75, 1)])
+
+
+def drogon():
+    """Drogon's four horizons and F5 (SOURCE.md): after gm-extend --tolerance 50, no open edge
+    of a horizon within 50 m of F5 (distances sampled densely along the edges, numpy)."""
+    d = os.path.join(DATA, "equinor-drogon", "surfaces", "drogon")
+    horizons = sorted(os.path.join(d, "1", f) for f in os.listdir(os.path.join(d, "1")) if f.endswith(".gri"))
+    out = path("drogon.obj")
+    rc, _, err = run("gm-extend", *horizons, os.path.join(d, "3", "F5.ts"), "--fixed", "F5", "--tolerance", "50",
+                     "-o", out, "--report", path("drogon.json"))
+    check("drogon: exit 0", rc == 0, err[-300:])
+    if rc != 0:
+        return
+    pts, faces = read_obj(out)
+    tri = lambda name: np.array([t for s, p, t in faces if s == name])
+    F = tri("F5")
+    A, B, C = pts[F[:, 0]], pts[F[:, 1]], pts[F[:, 2]]
+    nearest = []
+    for name in sorted({s for s, p, t in faces} - {"F5"}):
+        be, S = open_edge_samples(pts, tri(name))
+        dd = point_tri_dist(S, A, B, C).reshape(5, -1).min(axis=0) if len(be) else np.array([np.inf])
+        nearest.append((name, float(dd.min()), int((dd <= 50).sum())))
+    check("drogon: no open horizon edge within 50 m of F5", all(n == 0 for _, _, n in nearest), nearest)
+    print("drogon: nearest open horizon edge to F5: " + ", ".join(f"{n} {m:.0f} m" for n, m, _ in nearest))
 
 
 def closing():
@@ -181,6 +246,10 @@ def bad_input():
 
 closing()
 too_far()
+if os.path.isdir(os.path.join(DATA, "equinor-drogon")):
+    drogon()
+else:
+    print(f"SKIP drogon: {os.path.join(DATA, 'equinor-drogon')} is absent")
 box_face()
 bad_input()
 print(f"test_extend: {passed} passed, {failed} failed")
