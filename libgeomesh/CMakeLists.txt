@@ -30,6 +30,7 @@ add_library(geomesh
   src/tet/optimise.cpp
   src/intersect/corefine.cpp
   src/intersect/intersect.cpp
+  src/intersect/trim.cpp
   src/intersect/regions.cpp
   src/intersect/snap.cpp
   src/extract/extract.cpp

@@ -9,6 +9,8 @@ border strip's).
 - a gap longer than the tolerance is left open and reported;
 - dipping horizons: each strip follows the dip of its border (normals within 2 deg);
 - a horizon stopping short of a face of the --box is extended to it;
+- gm-intersect --trim: a 40 m overshoot past the fault is removed (not with --trim 20); gm-extend
+  --overshoot then --trim closes the gaps through crossings;
 - Drogon: no open horizon edge within 50 m of F5 after gm-extend;
 - bad input: tolerance <= 0, an unknown --fixed name, nothing to extend: exit 2/3, nothing
   written.
@@ -78,10 +80,10 @@ def grid(name, u0, u1, v0, v1, f, step=50.0, kind="top", vertical=False):
     return tsurf(name, pts, tris, kind)
 
 
-def intersect(inputs, name):
+def intersect(inputs, name, *extra):
     out, rep = path(name + ".inp"), path(name + ".json")
     rc, _, err = run("gm-intersect", *inputs, "--box", "0,0,-1400,1000,1000,-600", "--spacing", "50", "-o", out,
-                     "--report", rep, "-q")
+                     "--report", rep, "-q", *extra)
     r = json.load(open(rep)) if rc == 0 else {}
     regions = [g for g in r.get("regions", []) if not g.get("universe")]
     return rc, err, r, regions
@@ -232,6 +234,32 @@ def box_face():
               (rc, len(regions), r.get("open_edges")))
 
 
+def trimming():
+    """gm-intersect --trim: a horizon overshooting the fault by 40 m leaves a flap with open
+    edges, which --trim 60 removes; gm-extend --overshoot then --trim closes gaps through a
+    crossing instead of a touch."""
+    fault = path("F.ts")
+    o1 = grid("o1", -100, 500, -100, 1100, lambda x, y: -1000 - 0.05 * x)  # ends on the fault
+    o2 = grid("o2", 460, 1100, -100, 1100, lambda x, y: -1100 - 0.05 * x)  # 40 m past it
+    rc, err, r0, reg0 = intersect([o1, o2, fault], "over0")
+    rc1, err1, r1, reg1 = intersect([o1, o2, fault], "over1", "--trim", "60")
+    check("trim: the overshoot leaves open edges without --trim", rc == 0 and r0.get("open_edges", 0) > 0,
+          (rc, err[-200:], r0.get("open_edges")))
+    check("trim: --trim 60 removes the flap: 4 regions, no open edge, no crossing",
+          rc1 == 0 and len(reg1) == 4 and r1.get("open_edges", -1) == 0 and r1.get("self_intersecting_pairs", -1) == 0
+          and r1.get("trimmed", {}).get("patches") == 1, (rc1, err1[-200:], len(reg1), r1.get("open_edges"), r1.get("trimmed")))
+    rc2, err2, r2, reg2 = intersect([o1, o2, fault], "over2", "--trim", "20")
+    check("trim: a flap farther than the trim distance stays (--trim 20)",
+          rc2 == 0 and r2.get("trimmed", {}).get("patches") == 0 and r2.get("open_edges", 0) > 0, (rc2, r2.get("trimmed")))
+    out = path("ext_over.obj")
+    rc, _, err = run("gm-extend", path("h1.ts"), path("h2.ts"), fault, "--tolerance", "60", "--overshoot", "0.5", "-o", out)
+    check("extend --overshoot: exit 0", rc == 0, err[-200:])
+    rc, err, r, reg = intersect([out], "ext_over", "--trim", "60")
+    check("extend --overshoot, then --trim: 4 regions, no open edge, the overshoots trimmed",
+          rc == 0 and len(reg) == 4 and r.get("open_edges", -1) == 0 and r.get("trimmed", {}).get("patches", 0) >= 1,
+          (rc, err[-200:], len(reg), r.get("open_edges"), r.get("trimmed")))
+
+
 def bad_input():
     h1, fault = path("h1.ts"), path("F.ts")
     for name, argv, code in (("tolerance 0", ["--tolerance", "0"], 2),
@@ -246,6 +274,7 @@ def bad_input():
 
 closing()
 too_far()
+trimming()
 if os.path.isdir(os.path.join(DATA, "equinor-drogon")):
     drogon()
 else:

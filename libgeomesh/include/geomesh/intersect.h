@@ -43,6 +43,10 @@ struct IntersectParams {
     double sliver_angle_deg = 5.0;  ///< (0,30): cleanup works on triangles below this angle
     double tiny_edge_rel = 0.02;    ///< (0,0.5): and on edges shorter than this fraction of the
                                     ///< surface's median edge length
+    /// >= 0: after the intersection, a piece of a horizon between a curve and its own open
+    /// edges that lies within this distance of the curve (an extension or overshoot beyond a
+    /// fault) is removed; 0 = off
+    double trim = 0.0;
     /// Region names by automatic name or id ("between_h1_and_h2" or "3" -> "reservoir"); JSON
     /// key "region_names".
     std::map<std::string, std::string> region_names;
@@ -91,6 +95,8 @@ struct IntersectReport {
     std::size_t micro_collapses = 0;  ///< edges shorter than 1% of the snap tolerance collapsed
     std::size_t collapses = 0, flips = 0;  ///< cleanup
     double min_angle_deg = 0.0;            ///< smallest triangle angle of the result
+    std::size_t trimmed_patches = 0, trimmed_triangles = 0;  ///< by `trim`
+    std::vector<std::string> trimmed;                        ///< the first few, where
     std::vector<std::string> insertion_order;
     std::vector<std::string> dropped_surfaces;  ///< wholly outside the domain (allow_outside)
     std::vector<std::string> warnings;
@@ -109,6 +115,17 @@ using IntersectProgress = std::function<void(const std::string&)>;
 IntersectReport intersect(Model& model,
                           const IntersectParams& params,
                           const IntersectProgress& progress = {});
+
+/// What trim_overshoots removed.
+struct TrimReport {
+    std::size_t patches = 0, triangles = 0;
+    std::vector<std::string> examples;
+};
+/// Removes the patches of horizons (not faults, not the domain's faces) that have open edges
+/// and lie wholly within `distance` of the curves bounding them (sec. 3.4: the portion between
+/// the intersection curve and the extended open edges). Garbage-collects the model; the
+/// patches and regions are then to be identified again.
+TrimReport trim_overshoots(Model& model, double distance);
 
 /// Region identification alone, on a conforming model (every crossing already a shared curve):
 /// recomputes the patches (connected pieces of each surface between shared edges) and the

@@ -49,6 +49,9 @@ const std::vector<ParamField<IntersectParams>>& intersect_fields() {
          "(0,30): cleanup acts on triangles with an angle below this [deg]"},
         {"tiny_edge_rel", &P::tiny_edge_rel,
          "(0,0.5): and on edges shorter than this fraction of the surface's median edge"},
+        {"trim", &P::trim,
+         "remove pieces of horizons beyond a curve, with open edges, within this distance of "
+         "it (extensions, overshoots); 0 = off"},
     };
     return fields;
 }
@@ -73,6 +76,9 @@ void validate(const IntersectParams& p) {
     }
     if (!(p.tiny_edge_rel > 0.0 && p.tiny_edge_rel < 0.5)) {
         throw InvalidInput("tiny_edge_rel must be in (0, 0.5)");
+    }
+    if (!(std::isfinite(p.trim) && p.trim >= 0.0)) {
+        throw InvalidInput("trim must be >= 0 (0 = off)");
     }
 }
 
@@ -897,6 +903,13 @@ IntersectReport intersect(Model& input,
     }
     if (params.cleanup) cleanup(out, params, report);
     identify_regions(out, params.region_names);
+    if (params.trim > 0.0) {
+        const TrimReport tr = trim_overshoots(out, params.trim);
+        report.trimmed_patches = tr.patches;
+        report.trimmed_triangles = tr.triangles;
+        report.trimmed = tr.examples;
+        if (tr.patches > 0) identify_regions(out, params.region_names);
+    }
     report.seconds_regions =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_regions).count();
 
@@ -973,6 +986,9 @@ nlohmann::ordered_json to_json(const IntersectReport& r, const Model& model) {
     j["curve_edges"] = r.curve_edges;
     j["non_manifold_edges"] = r.non_manifold_edges;
     j["open_edges"] = r.open_edges;
+    j["trimmed"] = {{"patches", r.trimmed_patches},
+                    {"triangles", r.trimmed_triangles},
+                    {"examples", r.trimmed}};
     j["self_intersecting_pairs"] = r.self_intersecting_pairs;
     j["min_angle_deg"] = r.min_angle_deg;
     j["cleanup"] = {{"micro_edge_collapses", r.micro_collapses},
