@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <tuple>
@@ -162,29 +163,40 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
         sr.name = surf.name;
         sr.tolerance = tolerance_of(surf);
         const double T = sr.tolerance;
-        auto normal_of = [&](FaceHandle f) {
-            const auto t = face_points(m, f);
-            return OpenMesh::cross(t[1] - t[0], t[2] - t[0]);
-        };
         // Area-weighted normals of the nodes: a thin triangle at the border (a hull sliver)
         // does not turn them.
-        // Area-weighted, over the faces of the node and, at the border, of its neighbours too
-        // (two rings): a border node with only thin triangles around it (hull slivers) still
-        // gets the surface's orientation there.
+        // Area-weighted over the faces of the node that are not slivers (smallest angle under
+        // 10 deg: the thin triangles along a border of picks do not say which way the surface
+        // goes), then, at the border, over the nodes within two rings, and farther out (up to
+        // six rings) where that still finds none.
         std::vector<Vec3> vnormal(m.n_vertices(), Vec3(0.0, 0.0, 0.0));
+        const double sliver = std::sin(10.0 * kPi / 180.0);
         for (auto f : m.faces()) {
-            const Vec3 nf = normal_of(f);
+            const auto t = face_points(m, f);
+            const Vec3 nf = OpenMesh::cross(t[1] - t[0], t[2] - t[0]);
+            // sin(angle at each corner) = |n| / (|e1| |e2|)
+            const double l0 = (t[1] - t[0]).norm(), l1 = (t[2] - t[1]).norm(),
+                         l2 = (t[0] - t[2]).norm();
+            const double a2 = nf.norm();
+            const double smin =
+                std::min({a2 / std::max(l0 * l2, 1e-300), a2 / std::max(l0 * l1, 1e-300),
+                          a2 / std::max(l1 * l2, 1e-300)});
+            if (smin < sliver) continue;
             for (auto v : m.fv_range(f)) vnormal[static_cast<std::size_t>(v.idx())] += nf;
         }
-        {
-            const std::vector<Vec3> one = vnormal;
+        for (int round = 0; round < 6; ++round) {
+            const std::vector<Vec3> prev = vnormal;
+            bool missing = false;
             for (auto v : m.vertices()) {
                 if (!m.is_boundary(v)) continue;
+                if (round >= 2 && prev[static_cast<std::size_t>(v.idx())].sqrnorm() > 0.0) continue;
                 for (auto w : m.vv_range(v)) {
                     vnormal[static_cast<std::size_t>(v.idx())] +=
-                        one[static_cast<std::size_t>(w.idx())];
+                        prev[static_cast<std::size_t>(w.idx())];
                 }
+                missing = missing || vnormal[static_cast<std::size_t>(v.idx())].sqrnorm() == 0.0;
             }
+            if (round >= 1 && !missing) break;
         }
         auto outward = [&](HalfedgeHandle hb) {  // hb: a boundary halfedge a -> b
             const VertexHandle va = m.from_vertex_handle(hb), vb = m.to_vertex_handle(hb);
@@ -211,9 +223,10 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
         }
         const int patch = loops.empty() ? -1 : model.add_patch(surf.id, "extension");
         struct Ray {
-            bool hit = false, crossing = false;
+            bool hit = false;
             double length = 0.0;
-            int target = 0;
+            std::vector<int> targets;  // the fixed surfaces the ray meets within the tolerance
+            bool domain = false;       // the nearest is a face of the domain
             Vec3 dir;
             std::vector<VertexHandle> chain;  // base vertex first
         };
@@ -249,8 +262,8 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                 const Vec3 y = x + T * d;
                 Vec3 lo = x, hi = x;
                 lo.minimize(y), hi.maximize(y);
-                double best = std::numeric_limits<double>::infinity();
-                int best_target = 0;
+                // Per fixed surface met, its nearest point along the ray.
+                std::map<int, double> met;
                 targets.near(lo, hi, [&](const Tri& t) {
                     if (t.surface == static_cast<int>(s)) return;
                     if (!segment_intersects_triangle(x, y, t.p[0], t.p[1], t.p[2])) return;
@@ -259,17 +272,27 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     // Along the surface's plane (the ray in it, as on a face of the box it
                     // runs along): not ahead of the node.
                     if (den == 0.0) return;
-                    const double dist = OpenMesh::dot(nt, t.p[0] - x) / den;
-                    if (dist < best) {
-                        best = std::max(0.0, dist);
-                        best_target = t.surface;
-                    }
+                    const double dist = std::max(0.0, OpenMesh::dot(nt, t.p[0] - x) / den);
+                    auto [it, fresh] = met.emplace(t.surface, dist);
+                    if (!fresh) it->second = std::min(it->second, dist);
                 });
-                if (best <= T) {
-                    ray[i].hit = true;
-                    ray[i].length = best;
-                    ray[i].target = best_target;
+                if (met.empty()) continue;
+                // The nearest. Where it is a face of the domain, the extension goes on to the
+                // tolerance: beyond the face is outside, removed by gm-intersect, and near a
+                // corner of the box the strips on either side then cover the corner. A fault is
+                // never passed (but by the overshoot).
+                ray[i].hit = true;
+                ray[i].length = std::numeric_limits<double>::infinity();
+                int nearest = 0;
+                for (const auto& [surface, dist] : met) {
+                    if (dist < ray[i].length) {
+                        ray[i].length = dist;
+                        nearest = surface;
+                    }
+                    ray[i].targets.push_back(surface);
                 }
+                ray[i].domain = nearest < 0;
+                if (ray[i].domain) ray[i].length = T;
             }
             sr.corners += static_cast<std::size_t>(std::count(corner.begin(), corner.end(), true));
             sr.segments += std::max<std::size_t>(
@@ -287,7 +310,10 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                 for (const Vec3& q : ft) lo.minimize(q), hi.maximize(q);
                 targets.near(lo, hi, [&](const Tri& t) {
                     // Only the surface it would be extended to counts.
-                    if (!crosses && (t.surface == ray[i].target || t.surface == ray[j].target) &&
+                    const bool its =
+                        std::count(ray[i].targets.begin(), ray[i].targets.end(), t.surface) > 0 ||
+                        std::count(ray[j].targets.begin(), ray[j].targets.end(), t.surface) > 0;
+                    if (!crosses && its &&
                         triangles_intersect(ft[0], ft[1], ft[2], t.p[0], t.p[1], t.p[2])) {
                         crosses = true;
                     }
@@ -310,7 +336,8 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                 // The two chains of points along the rays of i and j.
                 auto points_of = [&](std::size_t q) {
                     const bool end = corner[q] || !edge_on[q] || !edge_on[(q + n - 1) % n];
-                    const double len = ray[q].length + (end ? 0.0 : p.overshoot * local_edge(q));
+                    const double len =
+                        ray[q].length + (end || ray[q].domain ? 0.0 : p.overshoot * local_edge(q));
                     const double le = std::max(local_edge(q), 1e-12);
                     const int k = std::max(1, static_cast<int>(std::ceil(len / le - 1e-9)));
                     std::vector<Vec3> pts;
@@ -356,7 +383,12 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     for (const Vec3& x : q) lo.minimize(x), hi.maximize(x);
                     all.near(lo, hi, [&](const Tri& o) {
                         if (!ok) return;
-                        if (o.surface == ray[i].target || o.surface == ray[j].target) return;
+                        if (std::count(ray[i].targets.begin(), ray[i].targets.end(), o.surface) >
+                                0 ||
+                            std::count(ray[j].targets.begin(), ray[j].targets.end(), o.surface) >
+                                0) {
+                            return;
+                        }
                         // Corners at the same point are one node: triangles may share
                         // them (the edge's nodes, a neighbouring strip's ray), and must meet
                         // nowhere else (exact).
