@@ -10,10 +10,10 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <tuple>
-#include <unordered_map>
 
 #include "geomesh/core/error.h"
 #include "geomesh/core/predicates.h"
+#include "geomesh/core/spatial_index.h"
 #include "geomesh/quality.h"
 
 namespace geomesh {
@@ -28,40 +28,23 @@ struct Tri {
     int face;     // face index, or -1 for a new strip triangle
 };
 
-// Triangles in a hash grid of cells of size h, by their bounding boxes.
+// Triangles by their bounding boxes (the project's box index; queries come back sorted).
 struct Grid {
-    double h = 1.0;
     std::vector<Tri> tris;
-    std::unordered_map<std::uint64_t, std::vector<int>> cells;
-    static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k) {
-        auto b = [](std::int64_t v) {
-            return static_cast<std::uint64_t>(v + (1 << 20)) & 0x1fffff;
-        };
-        return b(i) << 42 | b(j) << 21 | b(k);
-    }
-    std::int64_t cell(double v) const { return static_cast<std::int64_t>(std::floor(v / h)); }
+    BoxIndex index;
+    explicit Grid(double cell) : index(cell) {}
     void add(const Tri& t) {
-        const int id = static_cast<int>(tris.size());
+        Box3 box;
+        for (const Vec3& q : t.p) box.extend(q);
+        index.insert(tris.size(), box);
         tris.push_back(t);
-        Vec3 lo = t.p[0], hi = t.p[0];
-        for (const Vec3& q : t.p) lo.minimize(q), hi.maximize(q);
-        for (std::int64_t i = cell(lo[0]); i <= cell(hi[0]); ++i)
-            for (std::int64_t j = cell(lo[1]); j <= cell(hi[1]); ++j)
-                for (std::int64_t k = cell(lo[2]); k <= cell(hi[2]); ++k)
-                    cells[key(i, j, k)].push_back(id);
     }
     template <class F>
-    void near(Vec3 lo, Vec3 hi, F&& f) const {
-        std::set<int> seen;
-        for (std::int64_t i = cell(lo[0]); i <= cell(hi[0]); ++i)
-            for (std::int64_t j = cell(lo[1]); j <= cell(hi[1]); ++j)
-                for (std::int64_t k = cell(lo[2]); k <= cell(hi[2]); ++k) {
-                    auto it = cells.find(key(i, j, k));
-                    if (it == cells.end()) continue;
-                    for (int t : it->second) {
-                        if (seen.insert(t).second) f(tris[static_cast<std::size_t>(t)]);
-                    }
-                }
+    void near(const Vec3& lo, const Vec3& hi, F&& f) const {
+        Box3 box;
+        box.extend(lo);
+        box.extend(hi);
+        for (std::uint64_t id : index.query(box)) f(tris[static_cast<std::size_t>(id)]);
     }
 };
 
@@ -131,8 +114,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
     double h = 0.0;
     for (const Surface& s : model.surfaces) h = std::max(h, tolerance_of(s));
     // Targets, and every face (for the crossing checks), in grids.
-    Grid targets, all;
-    targets.h = all.h = std::max(h, 1e-9);
+    Grid targets(std::max(h, 1e-9)), all(std::max(h, 1e-9));
     for (std::size_t s = 0; s < ns; ++s) {
         const TriMesh& m = model.surfaces[s].mesh;
         for (auto f : m.faces()) {

@@ -14,7 +14,6 @@
 #include <map>
 #include <thread>
 #include <unordered_map>
-#include <unordered_set>
 
 #include "classes.h"
 #include "geomesh/core/error.h"

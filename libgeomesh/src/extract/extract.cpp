@@ -19,7 +19,6 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <thread>
-#include <unordered_map>
 
 #include "classes.h"
 #include "geomesh/core/error.h"

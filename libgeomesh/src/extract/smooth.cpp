@@ -46,7 +46,6 @@ void smooth_staircase(const Classes<C>& g,
                       const ExtractParams& params,
                       Model& model,
                       ExtractReport& rep) {
-    (void)g;
     // Index space of the (merged) cells: u = M^-1 (x - corner 0), corners at integers.
     const Vec3 corner0 = fr.origin - 0.5 * (fr.step[0] + fr.step[1] + fr.step[2]);
     const std::array<Vec3, 3> inv = {OpenMesh::cross(fr.step[1], fr.step[2]) / fr.det,

@@ -437,14 +437,11 @@ void build_staircase(const Classes<C>& g,
             Surface& surf = model.surfaces[q];
             TriMesh& m = surf.mesh;
             m.reserve(sb.points.size(), sb.tris.size() * 2 + 16, sb.tris.size());
+            auto new_vertex = [&](std::size_t v) {
+                return surf.add_vertex(sb.points[v], sb.nodes[v]);
+            };
             std::vector<VertexHandle> vh(sb.points.size());
-            for (std::size_t v = 0; v < sb.points.size(); ++v) {
-                vh[v] = m.add_vertex(sb.points[v]);
-                m.property(surf.prop.node, vh[v]) = sb.nodes[v];
-                m.property(surf.prop.vertex_flags, vh[v]) = 0;
-                m.property(surf.prop.spacing, vh[v]) = 0.0;
-                m.property(surf.prop.curvature, vh[v]) = 0.0;
-            }
+            for (std::size_t v = 0; v < sb.points.size(); ++v) vh[v] = new_vertex(v);
             auto set_props = [&](FaceHandle f) {
                 m.property(surf.prop.surface_id, f) = surf.id;
                 m.property(surf.prop.patch, f) = patch_of[q];
@@ -459,13 +456,7 @@ void build_staircase(const Classes<C>& g,
             // Not a manifold as it is: the faces one by one, on fresh vertices.
             m.clear();
             m.reserve(sb.points.size(), sb.tris.size() * 2 + 16, sb.tris.size());
-            for (std::size_t v = 0; v < sb.points.size(); ++v) {
-                vh[v] = m.add_vertex(sb.points[v]);
-                m.property(surf.prop.node, vh[v]) = sb.nodes[v];
-                m.property(surf.prop.vertex_flags, vh[v]) = 0;
-                m.property(surf.prop.spacing, vh[v]) = 0.0;
-                m.property(surf.prop.curvature, vh[v]) = 0.0;
-            }
+            for (std::size_t v = 0; v < sb.points.size(); ++v) vh[v] = new_vertex(v);
             std::vector<std::size_t> refused;
             for (std::size_t t = 0; t < sb.tris.size(); ++t) {
                 const auto& tr = sb.tris[t];
@@ -488,12 +479,7 @@ void build_staircase(const Classes<C>& g,
                 if (!f.is_valid()) {
                     std::array<VertexHandle, 3> own;
                     for (std::size_t k = 0; k < 3; ++k) {
-                        const auto v = static_cast<std::size_t>(tr[k]);
-                        own[k] = m.add_vertex(sb.points[v]);
-                        m.property(surf.prop.node, own[k]) = sb.nodes[v];
-                        m.property(surf.prop.vertex_flags, own[k]) = 0;
-                        m.property(surf.prop.spacing, own[k]) = 0.0;
-                        m.property(surf.prop.curvature, own[k]) = 0.0;
+                        own[k] = new_vertex(static_cast<std::size_t>(tr[k]));
                     }
                     f = m.add_face(own[0], own[1], own[2]);
                     if (!f.is_valid()) {

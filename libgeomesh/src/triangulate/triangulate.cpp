@@ -18,10 +18,10 @@
 #include <cmath>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <unordered_map>
 
 #include "geomesh/core/error.h"
 #include "geomesh/core/predicates.h"
+#include "geomesh/core/spatial_index.h"
 
 namespace geomesh {
 
@@ -32,31 +32,6 @@ using Vb = CGAL::Triangulation_vertex_base_with_info_2<int, K>;
 using Fb = CGAL::Triangulation_face_base_with_info_2<int, K>;
 using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
 using Delaunay = CGAL::Delaunay_triangulation_2<K, Tds>;
-
-// Fault faces in a hash grid of cells of size h, by their bounding boxes.
-struct FaultGrid {
-    double h = 1.0;
-    std::vector<std::array<Vec3, 3>> tris;
-    std::unordered_map<std::uint64_t, std::vector<int>> cells;
-    static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k) {
-        auto b = [](std::int64_t v) {
-            return static_cast<std::uint64_t>(v + (1 << 20)) & 0x1fffff;
-        };
-        return b(i) << 42 | b(j) << 21 | b(k);
-    }
-    std::int64_t cell(double v) const { return static_cast<std::int64_t>(std::floor(v / h)); }
-    template <class F>
-    void near(const Vec3& lo, const Vec3& hi, F&& f) const {
-        for (std::int64_t i = cell(lo[0]); i <= cell(hi[0]); ++i)
-            for (std::int64_t j = cell(lo[1]); j <= cell(hi[1]); ++j)
-                for (std::int64_t k = cell(lo[2]); k <= cell(hi[2]); ++k) {
-                    auto it = cells.find(key(i, j, k));
-                    if (it != cells.end()) {
-                        for (int t : it->second) f(t);
-                    }
-                }
-    }
-};
 
 }  // namespace
 
@@ -156,36 +131,35 @@ TriangulateReport triangulate_picks(const PickSet& picks,
 
     // 0 kept, 1 long, 2 cut by a fault, 3 peeled, 4 hole kept.
     std::vector<std::uint8_t> state(nf, 0);
-    FaultGrid grid;
-    grid.h = std::max(L, 1e-9);
+    std::vector<std::array<Vec3, 3>> fault_tris;
+    BoxIndex fault_index(std::max(L, 1e-9));
     for (const Surface& s : faults.surfaces) {
         for (auto f : s.mesh.faces()) {
             auto fv = s.mesh.cfv_iter(f);
             const std::array<Vec3, 3> t = {s.mesh.point(*fv), s.mesh.point(*++fv),
                                            s.mesh.point(*++fv)};
             if (collinear(t[0], t[1], t[2])) continue;
-            const int ti = static_cast<int>(grid.tris.size());
-            grid.tris.push_back(t);
-            Vec3 lo = t[0], hi = t[0];
-            for (const Vec3& p : t) lo.minimize(p), hi.maximize(p);
-            for (std::int64_t i = grid.cell(lo[0]); i <= grid.cell(hi[0]); ++i)
-                for (std::int64_t j = grid.cell(lo[1]); j <= grid.cell(hi[1]); ++j)
-                    for (std::int64_t k = grid.cell(lo[2]); k <= grid.cell(hi[2]); ++k)
-                        grid.cells[FaultGrid::key(i, j, k)].push_back(ti);
+            Box3 box;
+            for (const Vec3& p : t) box.extend(p);
+            fault_index.insert(fault_tris.size(), box);
+            fault_tris.push_back(t);
         }
     }
     for (std::size_t f = 0; f < nf; ++f) {
         const Vec3 a = corner(f, 0), b = corner(f, 1), d = corner(f, 2);
         if (std::max({(a - b).norm(), (b - d).norm(), (d - a).norm()}) > L) state[f] = 1;
-        if (grid.tris.empty() || collinear(a, b, d)) continue;
-        Vec3 lo = a, hi = a;
-        lo.minimize(b), lo.minimize(d), hi.maximize(b), hi.maximize(d);
-        bool cut = false;
-        grid.near(lo, hi, [&](int t) {
-            const auto& q = grid.tris[static_cast<std::size_t>(t)];
-            if (!cut && triangles_intersect(a, b, d, q[0], q[1], q[2])) cut = true;
-        });
-        if (cut) state[f] = 2;
+        if (fault_tris.empty() || collinear(a, b, d)) continue;
+        Box3 box;
+        box.extend(a);
+        box.extend(b);
+        box.extend(d);
+        for (std::uint64_t t : fault_index.query(box)) {
+            const auto& q = fault_tris[static_cast<std::size_t>(t)];
+            if (triangles_intersect(a, b, d, q[0], q[1], q[2])) {
+                state[f] = 2;
+                break;
+            }
+        }
     }
     rep.removed_fault = static_cast<std::size_t>(std::count(state.begin(), state.end(), 2));
     // Groups of long faces: peeled when they reach the outside, else holes.
