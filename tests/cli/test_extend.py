@@ -16,43 +16,16 @@ border strip's).
   written.
 
 Run by CTest with Debian's /usr/bin/python3 (numpy)."""
-import argparse
 import json
 import os
-import shutil
-import subprocess
-import sys
-import tempfile
 
 import numpy as np
 
-ap = argparse.ArgumentParser()
-ap.add_argument("--bin", required=True)
-ap.add_argument("--source", required=True)
-ap.add_argument("--keep", action="store_true")
-args = ap.parse_args()
-BIN = args.bin
-DATA = os.environ.get("GEOMESH_SHARED_DATA", os.path.join(args.source, "..", "shared", "data"))
-tmp = tempfile.mkdtemp(prefix="geomesh_extend_")
-passed = failed = 0
+from harness import Harness
 
-
-def run(tool, *argv, timeout=600):
-    p = subprocess.run([os.path.join(BIN, tool), *argv], capture_output=True, timeout=timeout)
-    return p.returncode, p.stdout, p.stderr.decode(errors="replace")
-
-
-def check(name, cond, detail=""):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {name}: {detail}")
-
-
-def path(name):
-    return os.path.join(tmp, name)
+H = Harness("extend")
+run, check, path = H.run, H.check, H.path
+DATA = H.data
 
 
 def tsurf(name, pts, tris, kind="top"):
@@ -278,10 +251,7 @@ trimming()
 if os.path.isdir(os.path.join(DATA, "equinor-drogon")):
     drogon()
 else:
-    print(f"SKIP drogon: {os.path.join(DATA, 'equinor-drogon')} is absent")
+    H.skip("drogon", os.path.join(DATA, "equinor-drogon"))
 box_face()
 bad_input()
-print(f"test_extend: {passed} passed, {failed} failed")
-if not args.keep:
-    shutil.rmtree(tmp, ignore_errors=True)
-sys.exit(1 if failed else 0)
+H.finish()

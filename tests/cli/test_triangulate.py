@@ -12,43 +12,16 @@
   written.
 
 Run by CTest with Debian's /usr/bin/python3 (numpy, scipy)."""
-import argparse
 import json
 import os
-import shutil
-import subprocess
-import sys
-import tempfile
 
 import numpy as np
 
-ap = argparse.ArgumentParser()
-ap.add_argument("--bin", required=True)
-ap.add_argument("--source", required=True)
-ap.add_argument("--keep", action="store_true")
-args = ap.parse_args()
-BIN = args.bin
-DATA = os.environ.get("GEOMESH_SHARED_DATA", os.path.join(args.source, "..", "shared", "data"))
-tmp = tempfile.mkdtemp(prefix="geomesh_triangulate_")
-passed = failed = skipped = 0
+from harness import Harness
 
-
-def run(tool, *argv, timeout=600):
-    p = subprocess.run([os.path.join(BIN, tool), *argv], capture_output=True, timeout=timeout)
-    return p.returncode, p.stdout, p.stderr.decode(errors="replace")
-
-
-def check(name, cond, detail=""):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {name}: {detail}")
-
-
-def path(name):
-    return os.path.join(tmp, name)
+H = Harness("triangulate")
+run, check, path = H.run, H.check, H.path
+DATA = H.data
 
 
 def quality(p):
@@ -220,11 +193,7 @@ def bad_input():
 if os.path.isdir(os.path.join(DATA, "implicit-benchmark")):
     claudius()
 else:
-    skipped += 1
-    print(f"SKIP claudius: {os.path.join(DATA, 'implicit-benchmark')} is absent")
+    H.skip("claudius", os.path.join(DATA, "implicit-benchmark"))
 generated()
 bad_input()
-print(f"test_triangulate: {passed} passed, {failed} failed, {skipped} skipped")
-if not args.keep:
-    shutil.rmtree(tmp, ignore_errors=True)
-sys.exit(1 if failed else 0)
+H.finish()
