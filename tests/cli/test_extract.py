@@ -426,6 +426,7 @@ def smoothing():
     normal = np.array([np.sin(np.radians(12.0)), 0.0, np.cos(np.radians(12.0))])
     ranges = "1000,2000,3000,4000,5000,6000,7000"
     results = {}
+    stair_pts = None
     for label, extra in (("stair", ["--smooth-iterations", "0"]),
                          ("estimated", ["--smooth-iterations", "40"]),
                          ("properties", ["--smooth-iterations", "40", "--dip", "dip", "--azimuth", "azimuth"])):
@@ -450,6 +451,17 @@ def smoothing():
             lo, hi = pts.min(axis=0), pts.max(axis=0)
             check(f"smoothing {label}: the cube's extent is kept",
                   np.allclose(lo, [-5, -5, -5]) and np.allclose(hi, [nx * 10 - 5, ny * 10 - 5, nz * 10 - 5]), (lo, hi))
+            # Node by node (the same nodes, in the same order, as the stair case's): every
+            # coordinate on a face of the cube stays exactly on it.
+            if stair_pts is not None and len(stair_pts) == len(pts):
+                on = (stair_pts == lo) | (stair_pts == hi)
+                check(f"smoothing {label}: every node on a face of the cube stays on it",
+                      on.any() and np.array_equal(pts[on], stair_pts[on]), int((pts[on] != stair_pts[on]).sum()))
+            else:
+                check(f"smoothing {label}: the same nodes as the stair case", False,
+                      (None if stair_pts is None else len(stair_pts), len(pts)))
+        else:
+            stair_pts = pts
     if "stair" in results:
         check("smoothing: the stair case is far from the layers (> 10 deg)", results["stair"] > 10.0, results)
     for label in ("estimated", "properties"):
