@@ -48,7 +48,9 @@ struct ExtendSurfaceReport {
     std::size_t nodes_extended = 0, strip_triangles = 0;
     std::size_t refused_crossing = 0;  ///< strip edges not made: they would cross a surface
     std::size_t already_crossing = 0;  ///< open edges whose faces already cross a fixed surface
-    std::size_t left_open = 0;         ///< open edges left (no fixed surface within tolerance)
+    std::size_t corner_points = 0;     ///< strips that reach out to where two fixed surfaces meet
+    std::size_t refused_corner_points = 0;  ///< such corners not made: they would cross a surface
+    std::size_t left_open = 0;              ///< open edges left (no fixed surface within tolerance)
     double longest_extension = 0.0;
 };
 

@@ -8,10 +8,12 @@
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <tuple>
 
 #include "geomesh/core/error.h"
+#include "geomesh/core/geometry.h"
 #include "geomesh/core/predicates.h"
 #include "geomesh/core/spatial_index.h"
 #include "geomesh/quality.h"
@@ -136,6 +138,36 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
         for (auto v : s.mesh.vertices())
             next_node = std::max(next_node, s.mesh.property(s.prop.node, v) + 1);
     const double corner_cos = std::cos(p.corner_angle_deg * kPi / 180.0);
+    // The closest point of fixed surface `surface` to x, within r of it.
+    auto project = [&](int surface, const Vec3& x, double r) -> std::optional<Vec3> {
+        std::optional<Vec3> best;
+        double best_d2 = r * r;
+        targets.near(x - Vec3(r), x + Vec3(r), [&](const Tri& t) {
+            if (t.surface != surface) return;
+            const Vec3 c = closest_on_triangle(x, t.p[0], t.p[1], t.p[2]).point;
+            const double d2 = (c - x).sqrnorm();
+            if (d2 < best_d2) best = c, best_d2 = d2;
+        });
+        return best;
+    };
+    // A point on both fixed surfaces a and b near x (within r): alternating projections, which
+    // converge where the two cross (one step for two perpendicular planes).
+    auto meeting_point = [&](int a, int b, const Vec3& x, double r) -> std::optional<Vec3> {
+        Vec3 y = x;
+        for (int step = 0; step < 200; ++step) {
+            const auto ya = project(a, y, r);
+            if (!ya) return std::nullopt;
+            const auto yb = project(b, *ya, r);
+            if (!yb) return std::nullopt;
+            if ((*ya - *yb).norm() <= 1e-9 * r) {
+                const Vec3 m = 0.5 * (*ya + *yb);
+                if ((m - x).norm() > r) return std::nullopt;
+                return m;
+            }
+            y = *yb;
+        }
+        return std::nullopt;
+    };
 
     for (std::size_t s = 0; s < ns; ++s) {
         if (fixed[s]) continue;
@@ -209,6 +241,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
             double length = 0.0;
             std::vector<int> targets;  // the fixed surfaces the ray meets within the tolerance
             bool domain = false;       // the nearest is a face of the domain
+            int nearest = 0;           // the nearest fixed surface
             Vec3 dir;
             std::vector<VertexHandle> chain;  // base vertex first
         };
@@ -274,6 +307,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     ray[i].targets.push_back(surface);
                 }
                 ray[i].domain = nearest < 0;
+                ray[i].nearest = nearest;
                 if (ray[i].domain) ray[i].length = T;
             }
             sr.corners += static_cast<std::size_t>(std::count(corner.begin(), corner.end(), true));
@@ -348,21 +382,44 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                         ++ia;
                     }
                 }
+                // Where the rays end on different fixed surfaces (two faces of the domain, a
+                // fault and a face, two faults), the strip between them cuts the corner where
+                // those meet: one more triangle reaches out to a point on both.
+                Vec3 corner_at;
+                bool with_corner = false;
+                if (ray[i].nearest != ray[j].nearest) {
+                    const Vec3 far = 0.5 * (pa.back() + pb.back());
+                    Vec3 out = far - 0.5 * (pa.front() + pb.front());
+                    const auto c = meeting_point(ray[i].nearest, ray[j].nearest, far, T);
+                    if (c && out.norm() > 0.0) {
+                        out /= out.norm();
+                        // Past two faces of the domain (clipped off by gm-intersect, so
+                        // that no vertex lies on the domain's edge); past faults by the
+                        // overshoot, as elsewhere.
+                        const bool faces = ray[i].nearest < 0 && ray[j].nearest < 0;
+                        const double beyond = (faces ? 1.0 : p.overshoot) * local_edge(i);
+                        corner_at = *c + beyond * out;
+                        if (OpenMesh::dot(corner_at - far, out) > 0.0) {
+                            tris.push_back({{{0, static_cast<int>(pa.size() - 1)},
+                                             {1, static_cast<int>(pb.size() - 1)},
+                                             {2, 0}}});
+                            with_corner = true;
+                        }
+                    }
+                }
                 auto at = [&](const std::pair<int, int>& c) {
-                    return c.first == 0 ? pa[static_cast<std::size_t>(c.second)]
-                                        : pb[static_cast<std::size_t>(c.second)];
+                    return c.first == 0   ? pa[static_cast<std::size_t>(c.second)]
+                           : c.first == 1 ? pb[static_cast<std::size_t>(c.second)]
+                                          : corner_at;
                 };
                 // Exact checks: no strip triangle meets another surface (but its targets at
                 // the far end) or this surface away from the edge, or an earlier strip.
-                bool ok = true;
-                for (const auto& t : tris) {
+                auto clear = [&](const std::array<std::pair<int, int>, 3>& t) {
                     const std::array<Vec3, 3> q = {at(t[0]), at(t[1]), at(t[2])};
-                    if (degenerate(q)) {
-                        ok = false;
-                        break;
-                    }
+                    if (degenerate(q)) return false;
                     Vec3 lo = q[0], hi = q[0];
                     for (const Vec3& x : q) lo.minimize(x), hi.maximize(x);
+                    bool ok = true;
                     all.near(lo, hi, [&](const Tri& o) {
                         if (!ok) return;
                         if (std::count(ray[i].targets.begin(), ray[i].targets.end(), o.surface) >
@@ -382,13 +439,20 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                         }
                         if (triangles_meet(q, qa, o.p, ob)) ok = false;
                     });
-                    if (!ok) break;
+                    return ok;
+                };
+                // The corner triangle goes alone when it would cross something; the strip stays.
+                if (with_corner && !clear(tris.back())) {
+                    tris.pop_back();
+                    ++sr.refused_corner_points;
+                    with_corner = false;
                 }
-                if (!ok) {
+                if (!std::all_of(tris.begin(), tris.end(), clear)) {
                     ++sr.refused_crossing;
                     edge_on[i] = false;
                     continue;
                 }
+                if (with_corner) ++sr.corner_points;
                 // Make the chains' vertices (shared with the neighbouring edges' strips).
                 auto vertex_at = [&](std::size_t q, const std::vector<Vec3>& pts, int r) {
                     Ray& ry = ray[q];
@@ -406,8 +470,9 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                 for (const auto& t : tris) {
                     std::array<VertexHandle, 3> v;
                     for (std::size_t c = 0; c < 3; ++c) {
-                        v[c] = t[c].first == 0 ? vertex_at(i, pa, t[c].second)
-                                               : vertex_at(j, pb, t[c].second);
+                        v[c] = t[c].first == 0   ? vertex_at(i, pa, t[c].second)
+                               : t[c].first == 1 ? vertex_at(j, pb, t[c].second)
+                                                 : surf.add_vertex(corner_at, next_node++);
                     }
                     new_faces.emplace_back(v[0], v[1], v[2]);
                     all.add(Tri{{at(t[0]), at(t[1]), at(t[2])}, static_cast<int>(s), -1});
@@ -453,6 +518,8 @@ nlohmann::json to_json(const ExtendReport& r) {
                             {"strip_triangles", s.strip_triangles},
                             {"refused_crossing", s.refused_crossing},
                             {"already_crossing", s.already_crossing},
+                            {"corner_points", s.corner_points},
+                            {"refused_corner_points", s.refused_corner_points},
                             {"left_open", s.left_open},
                             {"longest_extension", s.longest_extension}});
     }

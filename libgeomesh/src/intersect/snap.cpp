@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 
+#include "geomesh/core/geometry.h"
 #include "geomesh/core/predicates.h"
 #include "geomesh/core/spatial_index.h"
 #include "geomesh/core/topology_ops.h"
@@ -144,33 +145,6 @@ bool can_split_edge(const Surface& s, const FaceSearch& search, HalfedgeHandle h
         replaced.push_back(m.face_handle(g));
     }
     return fits(s, search, made, replaced, normals);
-}
-
-/// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5) and
-/// the feature it lies on: 0-2 the vertex a, b, c; 3 the edge ab, 4 bc, 5 ca; 6 the interior.
-std::pair<Vec3, int> closest_on_triangle(const Vec3& p,
-                                         const Vec3& a,
-                                         const Vec3& b,
-                                         const Vec3& c) {
-    const Vec3 ab = b - a, ac = c - a, ap = p - a;
-    const double d1 = ab | ap, d2 = ac | ap;
-    if (d1 <= 0.0 && d2 <= 0.0) return {a, 0};
-    const Vec3 bp = p - b;
-    const double d3 = ab | bp, d4 = ac | bp;
-    if (d3 >= 0.0 && d4 <= d3) return {b, 1};
-    const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return {a + ab * (d1 / (d1 - d3)), 3};
-    const Vec3 cp = p - c;
-    const double d5 = ab | cp, d6 = ac | cp;
-    if (d6 >= 0.0 && d5 <= d6) return {c, 2};
-    const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return {a + ac * (d2 / (d2 - d6)), 5};
-    const double va = d3 * d6 - d5 * d4;
-    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
-        return {b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))), 4};
-    }
-    const double denom = 1.0 / (va + vb + vc);
-    return {a + ab * (vb * denom) + ac * (vc * denom), 6};
 }
 
 /// Closest points of segments (p0, p1) and (q0, q1): parameters (s, t) in [0, 1]

@@ -27,6 +27,7 @@
 #include "geomesh/core/analysis.h"
 #include "geomesh/core/checks.h"
 #include "geomesh/core/error.h"
+#include "geomesh/core/geometry.h"
 #include "geomesh/core/predicates.h"
 #include "geomesh/core/spatial_index.h"
 #include "geomesh/core/topology_ops.h"
@@ -155,30 +156,6 @@ double min_angle_deg(const Vec3& a, const Vec3& b, const Vec3& c) {
     return std::atan2(OpenMesh::cross(u, v).norm(), OpenMesh::dot(u, v)) * 180.0 / std::numbers::pi;
 }
 
-// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).
-Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-    const Vec3 ab = b - a, ac = c - a, ap = p - a;
-    const double d1 = OpenMesh::dot(ab, ap), d2 = OpenMesh::dot(ac, ap);
-    if (d1 <= 0.0 && d2 <= 0.0) return a;
-    const Vec3 bp = p - b;
-    const double d3 = OpenMesh::dot(ab, bp), d4 = OpenMesh::dot(ac, bp);
-    if (d3 >= 0.0 && d4 <= d3) return b;
-    const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + (d1 / (d1 - d3)) * ab;
-    const Vec3 cp = p - c;
-    const double d5 = OpenMesh::dot(ab, cp), d6 = OpenMesh::dot(ac, cp);
-    if (d6 >= 0.0 && d5 <= d6) return c;
-    const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + (d2 / (d2 - d6)) * ac;
-    const double va = d3 * d6 - d5 * d4;
-    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
-        return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-    }
-    const double denom = va + vb + vc;
-    if (denom == 0.0) return a;
-    return a + (vb / denom) * ab + (vc / denom) * ac;
-}
-
 Vec3 unit_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
     Vec3 n = OpenMesh::cross(b - a, c - a);
     const double l = n.norm();
@@ -299,7 +276,7 @@ public:
         const double tol2 = tol * tol;
         bool near = false;
         for_triangles(s, p, tol, [&](const std::array<Vec3, 3>& t) {
-            near = (closest_on_triangle(p, t[0], t[1], t[2]) - p).sqrnorm() <= tol2;
+            near = (closest_on_triangle(p, t[0], t[1], t[2]).point - p).sqrnorm() <= tol2;
             return near;
         });
         return near;
@@ -1110,9 +1087,13 @@ private:
             if (S(s).mesh.status(f).deleted()) continue;
             std::array<int, 3> on;
             const std::array<Vec3, 3> o = corners(s, f, &on);
-            if (collinear(o[0], o[1], o[2])) continue;  // counted as degenerate, not decidable
             Box3 obox;
             for (const Vec3& q : o) obox.extend(q);
+            // The boxes first (most candidates of the neighbourhood's box touch no new face).
+            bool near = false;
+            for (std::size_t t = 0; t < tris.size() && !near; ++t) near = boxes[t].overlaps(obox);
+            if (!near) continue;
+            if (collinear(o[0], o[1], o[2])) continue;  // counted as degenerate, not decidable
             for (std::size_t t = 0; t < tris.size(); ++t) {
                 if (!boxes[t].overlaps(obox)) continue;
                 if (meet(tris[t], nodes[t], o, on) && !excused(surface[t], s)) {
@@ -1206,7 +1187,7 @@ private:
             new_boxes[t].inflate(tol);
         }
         auto d2 = [](const Vec3& q, const std::array<Vec3, 3>& t) {
-            return (closest_on_triangle(q, t[0], t[1], t[2]) - q).sqrnorm();
+            return (closest_on_triangle(q, t[0], t[1], t[2]).point - q).sqrnorm();
         };
         std::vector<int> surfaces(old_surface);
         std::sort(surfaces.begin(), surfaces.end());
