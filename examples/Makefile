@@ -7,7 +7,7 @@ INPUTS := layered/horizons.ts layered/fault.ts
 all: $(OUT)/.dir $(OUT)/layered.inp $(OUT)/layered.vtu $(OUT)/layered.msh $(OUT)/layered_quality.json \
      $(OUT)/layered_150m.vtu $(OUT)/layered_150m_quality.json \
      $(OUT)/box_tet.inp $(OUT)/box_tet.vtu $(OUT)/box_tet.msh \
-     $(OUT)/layered_tet.vtu extract
+     $(OUT)/layered_tet.vtu extract claudius
 
 # 1. Separate surfaces -> one model file (names, kinds, ids kept; repairs reported).
 $(OUT)/layered.inp: $(INPUTS) | $(OUT)/.dir
@@ -52,7 +52,15 @@ $(OUT)/layered_tet.vtu: $(OUT)/layered_box_150m.inp
 extract:
 	$(MAKE) -C extract BIN=$(BIN) OUT=$(OUT)/extract
 
-.PHONY: all extract
+# 8. The paper's sec. 6.3 workflow (gap closure) on Claudius's seismic picks, read in place from
+#    the shared data (examples/claudius); skipped with a message where the data is absent.
+CLAUDIUS ?= ../../shared/data/implicit-benchmark/Claudius
+claudius:
+	@if [ -d $(CLAUDIUS) ]; then \
+	  $(MAKE) -C claudius BIN=$(abspath $(BIN)) OUT=$(abspath $(OUT))/claudius DATA=$(abspath $(CLAUDIUS)) all; \
+	else echo "claudius: skipped, $(CLAUDIUS) is absent"; fi
+
+.PHONY: all extract claudius
 
 $(OUT)/.dir:
 	mkdir -p $(OUT) && touch $@

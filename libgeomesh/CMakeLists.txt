@@ -31,6 +31,7 @@ add_library(geomesh
   src/intersect/corefine.cpp
   src/intersect/intersect.cpp
   src/intersect/trim.cpp
+  src/intersect/stratigraphy.cpp
   src/intersect/regions.cpp
   src/intersect/snap.cpp
   src/extract/extract.cpp

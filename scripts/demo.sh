@@ -19,3 +19,7 @@ echo "box by gm-intersect, regions named; report $out/layered_box_intersect.json
 echo "150 m and filled: $out/layered_tet.vtu."
 echo "From a velocity cube (paper sec. 6.1): $out/extract/ (extracted.inp: stair case, smoothed;"
 echo "remeshed.inp; tet.vtu/tet.inp; with the three planes of Fig. 9: with_planes.inp, planes_tet.vtu)."
+if [ -d "$out/claudius" ]; then
+  echo "Gap closure (paper sec. 6.3) on Claudius's seismic picks: $out/claudius/ (horizons.obj from the"
+  echo "picks, extended.obj, model.obj: five regions; remeshed.inp at 100 m; tet.vtu/tet.inp)."
+fi

@@ -51,3 +51,11 @@ add_test(NAME extend_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_extend.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(extend_pipeline PROPERTIES LABELS cli TIMEOUT 900)
+add_test(NAME stratigraphy_pipeline
+  COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_stratigraphy.py
+          --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(stratigraphy_pipeline PROPERTIES LABELS cli TIMEOUT 900)
+add_test(NAME claudius_pipeline
+  COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_claudius.py
+          --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(claudius_pipeline PROPERTIES LABELS cli TIMEOUT 900)

@@ -92,10 +92,14 @@ void expect_conforming(const Model& m, const IntersectReport& r) {
     }
 }
 
+// The engine alone: these sheets cross on purpose, no stratigraphic rule applies to them.
 IntersectParams unit_box(double spacing = 0.125) {
     IntersectParams p;
     p.box = "0,0,0,1,1,1";
     p.spacing = spacing;
+    p.stratigraphy = "none";
+    p.min_region_volume_rel = 0.0;
+    p.min_piece_thickness_rel = 0.0;
     return p;
 }
 

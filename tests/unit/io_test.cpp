@@ -111,8 +111,8 @@ TEST(IoTest, off_stl_ply_round_trips_keep_geometry) {
 TEST(IoTest, regions_survive_inp_and_obj) {
     Model m = test::grid_model(2);
     const int p = m.patches.front().id;
-    m.regions.push_back(Region{0, "Universe", {RegionSide{p, false}}, true});
-    m.regions.push_back(Region{1, "Top layer", {RegionSide{p, true}}, false});
+    m.regions.push_back(Region{0, "Universe", {RegionSide{p, false}}, true, ""});
+    m.regions.push_back(Region{1, "Top layer", {RegionSide{p, true}}, false, ""});
     m.assign_face_regions();
     for (Format f : {Format::inp, Format::obj}) {
         Model back = read_text(write_text(m, f), f);

@@ -44,8 +44,8 @@ TEST(ModelTest, node_numbering_counts_linked_nodes_once) {
 TEST(ModelTest, face_regions_follow_region_sides) {
     Model m = test::grid_model(2);
     const int patch = m.patches.front().id;
-    m.regions.push_back(Region{0, "above", {RegionSide{patch, true}}, false});
-    m.regions.push_back(Region{1, "below", {RegionSide{patch, false}}, false});
+    m.regions.push_back(Region{0, "above", {RegionSide{patch, true}}, false, "above"});
+    m.regions.push_back(Region{1, "below", {RegionSide{patch, false}}, false, "below"});
     m.assign_face_regions();
     const Surface& s = m.surfaces[0];
     for (auto f : s.mesh.faces()) {

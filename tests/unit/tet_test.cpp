@@ -79,9 +79,9 @@ Model layered_box(bool with_regions = true, int n = 4, int drop = 0) {
     add_square(raw, middle, Vec3(0, 0, 0.5), x, y, n, [](const Vec3&) { return 2; });
     raw.surfaces = {outer, middle};
     if (with_regions) {
-        Region lower{0, "lower", {{0, false}, {2, false}}, false};
-        Region upper{1, "upper", {{1, false}, {2, true}}, false};
-        Region universe{2, "universe", {{0, true}, {1, true}}, true};
+        Region lower{0, "lower", {{0, false}, {2, false}}, false, "lower"};
+        Region upper{1, "upper", {{1, false}, {2, true}}, false, "upper"};
+        Region universe{2, "universe", {{0, true}, {1, true}}, true, ""};
         raw.regions = {lower, upper, universe};
     }
     return assemble(std::move(raw));

@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
     CommonOptions common;
     common.json_only_keys = {"tolerance_by"};
     std::vector<std::string> inputs;
-    std::string output, format, fixed;
+    std::string output, format, fixed, kind;
     bool strict = false;
     ExtendParams params;
     IntersectParams domain;
@@ -33,6 +33,9 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_option("--fixed", fixed,
                    "comma-separated names of surfaces kept as they are (faults always)");
+    app.add_option("--kind", kind,
+                   "surface kinds before the files' and the names': KIND:NAME,...;KIND:NAME "
+                   "(fault or horizon)");
     app.add_option("--extend-faults", params.extend_faults,
                    "extend faults too (to other faults, the domain)")
         ->capture_default_str();
@@ -86,6 +89,7 @@ int main(int argc, char** argv) {
         nlohmann::json repairs;
         Model model = read_input(inputs, inputs.size() == 1 && inputs[0] == "-" ? format : "",
                                  strict, common, &repairs);
+        assign_kinds(model, kind);
         double spacing = domain.spacing;
         Model bounds;
         if (dom.kind != Domain::Kind::none) {

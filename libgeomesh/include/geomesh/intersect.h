@@ -47,6 +47,27 @@ struct IntersectParams {
     /// edges that lies within this distance of the curve (an extension or overshoot beyond a
     /// fault) is removed; 0 = off
     double trim = 0.0;
+    /// Stratigraphic order and rules, youngest first: "NAME[:rule],..." with rule conformable
+    /// (default), erode or onlap (JSON: also a list of such strings or {"name", "rule"}
+    /// objects); empty = from the input (TSurf STRATIGRAPHIC_POSITION, else elevation); "files"
+    /// = the horizons in the order of the input files; "none" = no rules. Where two horizons
+    /// cross, the pieces the rules say end are removed.
+    std::string stratigraphy;
+    /// >= 0: a region whose mean thickness (2 volume / area of its sides) is below this is
+    /// merged into the neighbour it shares the most horizon area with; 0 = off
+    double min_region_thickness = 0.0;
+    /// >= 0: so is a region of less volume than this [model units^3]; 0 = from
+    /// min_region_volume_rel
+    double min_region_volume = 0.0;
+    /// >= 0: without min_region_volume, this fraction of the domain's volume (the lenses
+    /// where horizons touch, not a layer); 0 = off
+    double min_region_volume_rel = 1e-6;
+    /// >= 0: a piece of a layer (the horizons touch and pinch it into pieces) thinner than this
+    /// fraction of the layer's largest piece is merged likewise (a lens); 0 = off
+    double min_piece_thickness_rel = 0.1;
+    /// Surface kinds: "KIND:NAME,...;KIND:NAME" (kind fault or horizon; JSON: also an object
+    /// {"NAME": "fault"}), before what the files and the names say
+    std::string kind;
     /// Region names by automatic name or id ("between_h1_and_h2" or "3" -> "reservoir"); JSON
     /// key "region_names".
     std::map<std::string, std::string> region_names;
@@ -78,6 +99,77 @@ std::vector<std::array<double, 2>> read_polygon(const std::string& path);
 /// "domain_zmax" for a polygon), as a model of their own (not yet intersected).
 Model bounding_surfaces(const Domain& domain, double spacing);
 
+// --- stratigraphic rules and sliver regions ------------------------------------------------
+
+/// What a horizon does where a younger and an older one cross.
+enum class StratRule {
+    conformable,  ///< they should not cross; where they do, the younger ends on the older
+    erode,        ///< it truncates the older horizons it crosses (their pieces above it go)
+    onlap,        ///< it ends where it meets an older one (its pieces below that one go)
+};
+std::string_view to_string(StratRule r);
+
+struct StratUnit {
+    std::string name;
+    StratRule rule = StratRule::conformable;
+};
+/// "NAME[:rule],..." (youngest first; rule conformable, erode or onlap). 	hrows InvalidInput.
+std::vector<StratUnit> parse_stratigraphy(const std::string& text);
+
+struct StratigraphyReport {
+    std::string source;  ///< "given", "files", "STRATIGRAPHIC_POSITION", "elevation", "none"
+    std::vector<StratUnit> order;  ///< youngest first
+    struct Cut {
+        std::string surface, by;  ///< `surface` lost a piece on the wrong side of `by`
+        StratRule rule = StratRule::conformable;
+        std::size_t triangles = 0;
+        double area = 0.0;
+        Vec3 at{0, 0, 0};
+    };
+    std::vector<Cut> cuts;
+    std::vector<std::string> warnings;
+};
+/// On a model whose patches are current (after identify_regions): where a younger and an older
+/// horizon share a curve, the pieces the younger one's rule says end are removed (the patches
+/// of the cut horizon lying on the wrong side of the other, by vertical rays, exactly). `spec`:
+/// "NAME[:rule],..." youngest first; empty = every horizon's TSurf STRATIGRAPHIC_POSITION (its
+/// last number is its age) or else elevation (higher is younger), all conformable; "files" =
+/// the model's order, all conformable; "none" = off. Garbage-collects the model when it cuts;
+/// regions are then to be identified again. 	hrows InvalidInput for a name that is not a horizon
+/// of the model or a malformed spec.
+StratigraphyReport apply_stratigraphy(Model& model, const std::string& spec);
+
+/// Volume enclosed by a region's patch sides, the area of those sides, and the mean thickness
+/// 2 V / A (a layer's two faces against its volume), per region in `model.regions` order.
+struct RegionMeasure {
+    int id = 0;
+    std::string name;
+    bool universe = false;
+    double volume = 0.0, area = 0.0, mean_thickness = 0.0;
+};
+std::vector<RegionMeasure> measure_regions(const Model& model);
+
+struct MergeReport {
+    struct Merged {
+        std::string region, into;  ///< names before the merge
+        double volume = 0.0, mean_thickness = 0.0;
+        std::size_t triangles = 0;  ///< of the horizon pieces between them, removed
+    };
+    std::vector<Merged> merged;
+    std::vector<std::string> warnings;
+};
+/// Merges every region thinner (mean thickness) than `min_thickness`, smaller than
+/// `min_volume`, or, when a layer comes in pieces (regions of one unit), a piece thinner than
+/// `min_piece_thickness_rel` times its largest piece (a lens where the horizons touch; any of
+/// them 0 = off) into the neighbour it shares the most horizon area with, by removing the
+/// horizon pieces between them, the smallest first; regions identified again after each merge.
+MergeReport merge_sliver_regions(Model& model,
+                                 double min_thickness,
+                                 double min_volume,
+                                 double min_piece_thickness_rel,
+                                 const std::map<std::string, std::string>& names,
+                                 const std::vector<std::string>& order);
+
 /// What intersect() found and did.
 struct IntersectReport {
     std::size_t input_surfaces = 0, input_triangles = 0;
@@ -97,6 +189,9 @@ struct IntersectReport {
     double min_angle_deg = 0.0;            ///< smallest triangle angle of the result
     std::size_t trimmed_patches = 0, trimmed_triangles = 0;  ///< by `trim`
     std::vector<std::string> trimmed;                        ///< the first few, where
+    StratigraphyReport stratigraphy;                         ///< the order used and the pieces cut
+    MergeReport merged;                                      ///< sliver regions merged
+    std::vector<RegionMeasure> region_measures;              ///< of the result, by region
     std::vector<std::string> insertion_order;
     std::vector<std::string> dropped_surfaces;  ///< wholly outside the domain (allow_outside)
     std::vector<std::string> warnings;
@@ -130,7 +225,11 @@ TrimReport trim_overshoots(Model& model, double distance);
 /// Region identification alone, on a conforming model (every crossing already a shared curve):
 /// recomputes the patches (connected pieces of each surface between shared edges) and the
 /// regions (connected volumes between patch sides; id 0 is the universe). Names regions after
-/// the horizons above and below them (or `names`).
-void identify_regions(Model& model, const std::map<std::string, std::string>& names = {});
+/// the horizons above and below them, "between_<upper>_and_<lower>" (or `names`): with a
+/// stratigraphic `order` (youngest first) the oldest horizon above and the youngest below (of
+/// those facing the region over at least 1% of the largest area), else the largest.
+void identify_regions(Model& model,
+                      const std::map<std::string, std::string>& names = {},
+                      const std::vector<std::string>& order = {});
 
 }  // namespace geomesh

@@ -23,6 +23,19 @@ Vec3 face_area_normal(const TriMesh& m, FaceHandle f) {
     return OpenMesh::cross(b - a, c - a);  // twice the area, along the normal
 }
 
+// A face with an angle under 5 degrees: its normal says little about the surface.
+bool is_sliver(const TriMesh& m, FaceHandle f) {
+    auto it = m.cfv_iter(f);
+    const Vec3 a = m.point(*it), b = m.point(*++it), c = m.point(*++it);
+    const double ab = (b - a).norm(), bc = (c - b).norm(), ca = (a - c).norm();
+    const double twice_area = OpenMesh::cross(b - a, c - a).norm();
+    // sin(angle at a corner) = 2 area / (product of its two edges); the smallest angle is
+    // opposite the shortest edge, between the two longest.
+    const double longest2 = std::max({ab * bc, bc * ca, ca * ab});
+    return longest2 <= 0.0 ||
+           twice_area / longest2 < std::sin(5.0 * 3.14159265358979323846 / 180.0);
+}
+
 double angle_between(const Vec3& u, const Vec3& v) {
     const double nu = u.norm(), nv = v.norm();
     if (nu == 0.0 || nv == 0.0) {
@@ -368,9 +381,14 @@ FeatureReport detect_features(Model& model, const FeatureParams& params) {
                     ++report.boundary_edges;
                 }
             } else if (params.ridge_angle_deg > 0.0) {
-                const Vec3 n0 = face_area_normal(m, m.face_handle(h));
-                const Vec3 n1 = face_area_normal(m, m.face_handle(m.opposite_halfedge_handle(h)));
-                if (angle_between(n0, n1) > params.ridge_angle_deg) {
+                // On a horizon (picks, grids: smooth by nature, kinked only where a curve
+                // runs), an edge next to a sliver is no ridge: the sliver's normal is noise.
+                const FaceHandle f0 = m.face_handle(h),
+                                 f1 = m.face_handle(m.opposite_halfedge_handle(h));
+                const bool noise =
+                    surf.kind == SurfaceKind::horizon && (is_sliver(m, f0) || is_sliver(m, f1));
+                if (!noise && angle_between(face_area_normal(m, f0), face_area_normal(m, f1)) >
+                                  params.ridge_angle_deg) {
                     flags |= kEdgeRidge;
                 }
             }

@@ -42,6 +42,55 @@ SurfaceKind surface_kind_from_string(std::string_view text) {
     return SurfaceKind::unknown;
 }
 
+void assign_kinds(Model& model, const std::string& spec) {
+    std::string lower;
+    for (Surface& s : model.surfaces) {
+        if (s.kind != SurfaceKind::unknown) continue;
+        lower = s.name;
+        std::transform(lower.begin(), lower.end(), lower.begin(),
+                       [](unsigned char c) { return std::tolower(c); });
+        if (lower.find("fault") != std::string::npos) s.kind = SurfaceKind::fault;
+    }
+    std::size_t start = 0;
+    while (start <= spec.size()) {
+        std::size_t end = spec.find(';', start);
+        if (end == std::string::npos) end = spec.size();
+        const std::string group = spec.substr(start, end - start);
+        start = end + 1;
+        if (group.find_first_not_of(" \t") == std::string::npos) continue;
+        const auto colon = group.find(':');
+        if (colon == std::string::npos) {
+            throw InvalidInput("kind: '" + group + "' is not KIND:NAME,... (e.g. fault:F1,F2)");
+        }
+        std::string kind = group.substr(0, colon);
+        kind.erase(0, kind.find_first_not_of(" \t"));
+        kind.erase(kind.find_last_not_of(" \t") + 1);
+        const SurfaceKind k = surface_kind_from_string(kind);
+        if (k == SurfaceKind::unknown || k == SurfaceKind::boundary) {
+            throw InvalidInput("kind: unknown kind '" + kind + "' (fault or horizon)");
+        }
+        std::size_t p = colon + 1;
+        while (p <= group.size()) {
+            std::size_t q = group.find(',', p);
+            if (q == std::string::npos) q = group.size();
+            std::string name = group.substr(p, q - p);
+            p = q + 1;
+            name.erase(0, name.find_first_not_of(" \t"));
+            name.erase(name.find_last_not_of(" \t") + 1);
+            if (name.empty()) continue;
+            const int i = model.find_surface(name);
+            if (i < 0) {
+                std::string names;
+                for (const Surface& s : model.surfaces)
+                    names += (names.empty() ? "" : ", ") + s.name;
+                throw InvalidInput("kind: no surface called '" + name + "' (there are: " + names +
+                                   ")");
+            }
+            model.surfaces[static_cast<std::size_t>(i)].kind = k;
+        }
+    }
+}
+
 void SurfaceProperties::attach(TriMesh& mesh) {
     auto get = [&mesh](auto& handle, const char* name) {
         if (!mesh.get_property_handle(handle, name)) {

@@ -17,6 +17,11 @@ int orientation(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
     return static_cast<int>(CGAL::orientation(P(a), P(b), P(c), P(d)));
 }
 
+int orientation_xy(const Vec3& a, const Vec3& b, const Vec3& c) {
+    return static_cast<int>(
+        CGAL::orientation(K::Point_2(a[0], a[1]), K::Point_2(b[0], b[1]), K::Point_2(c[0], c[1])));
+}
+
 bool triangles_intersect(const Vec3& a0,
                          const Vec3& a1,
                          const Vec3& a2,

@@ -52,6 +52,26 @@ const std::vector<ParamField<IntersectParams>>& intersect_fields() {
         {"trim", &P::trim,
          "remove pieces of horizons beyond a curve, with open edges, within this distance of "
          "it (extensions, overshoots); 0 = off"},
+        {"stratigraphy", &P::stratigraphy,
+         "stratigraphic order, youngest first: NAME[:conformable|erode|onlap],...; where two "
+         "horizons cross, the younger one's rule says which piece ends; empty = from the input "
+         "(TSurf STRATIGRAPHIC_POSITION, else elevation, all conformable); files = the input "
+         "order; none = off"},
+        {"min_region_thickness", &P::min_region_thickness,
+         "merge a region thinner than this (2 volume / area of its sides) into the neighbour "
+         "it shares most horizon area with [model units]; 0 = off"},
+        {"min_region_volume", &P::min_region_volume,
+         "merge a region of less volume than this likewise [model units^3]; 0 = from "
+         "min_region_volume_rel"},
+        {"min_region_volume_rel", &P::min_region_volume_rel,
+         "without min_region_volume: this fraction of the domain's volume (lenses where "
+         "horizons touch); 0 = off"},
+        {"min_piece_thickness_rel", &P::min_piece_thickness_rel,
+         "where horizons touch and pinch a layer into pieces: merge a piece thinner (mean) "
+         "than this fraction of the layer's largest piece likewise (a lens); 0 = off"},
+        {"kind", &P::kind,
+         "surface kinds before the files' and the names': KIND:NAME,...;KIND:NAME (fault or "
+         "horizon)"},
     };
     return fields;
 }
@@ -80,6 +100,19 @@ void validate(const IntersectParams& p) {
     if (!(std::isfinite(p.trim) && p.trim >= 0.0)) {
         throw InvalidInput("trim must be >= 0 (0 = off)");
     }
+    if (!(std::isfinite(p.min_region_thickness) && p.min_region_thickness >= 0.0)) {
+        throw InvalidInput("min_region_thickness must be >= 0 (0 = off)");
+    }
+    if (!(std::isfinite(p.min_region_volume) && p.min_region_volume >= 0.0)) {
+        throw InvalidInput("min_region_volume must be >= 0 (0 = from min_region_volume_rel)");
+    }
+    if (!(p.min_piece_thickness_rel >= 0.0 && p.min_piece_thickness_rel < 1.0)) {
+        throw InvalidInput("min_piece_thickness_rel must be in [0, 1) (0 = off)");
+    }
+    if (!(p.min_region_volume_rel >= 0.0 && p.min_region_volume_rel < 1.0)) {
+        throw InvalidInput("min_region_volume_rel must be in [0, 1) (0 = off)");
+    }
+    if (p.stratigraphy != "none" && p.stratigraphy != "files") parse_stratigraphy(p.stratigraphy);
 }
 
 nlohmann::ordered_json to_json(const IntersectParams& p) {
@@ -88,7 +121,46 @@ nlohmann::ordered_json to_json(const IntersectParams& p) {
     return j;
 }
 
-void intersect_from_json(IntersectParams& p, const nlohmann::json& j) {
+void intersect_from_json(IntersectParams& p, const nlohmann::json& j_in) {
+    nlohmann::json j = j_in;
+    // Structured spellings of two string keys.
+    if (j.is_object() && j.contains("stratigraphy") && j["stratigraphy"].is_array()) {
+        std::string text;
+        for (const auto& e : j["stratigraphy"]) {
+            std::string item;
+            if (e.is_string()) {
+                item = e.get<std::string>();
+            } else if (e.is_object() && e.contains("name") && e["name"].is_string()) {
+                item = e["name"].get<std::string>();
+                if (e.contains("rule")) {
+                    if (!e["rule"].is_string()) {
+                        throw InvalidInput("'stratigraphy': the rule of '" + item +
+                                           "' must be a string");
+                    }
+                    item += ":" + e["rule"].get<std::string>();
+                }
+            } else {
+                throw InvalidInput(
+                    "'stratigraphy' entries must be \"NAME[:rule]\" or {\"name\", \"rule\"}");
+            }
+            text += (text.empty() ? "" : ",") + item;
+        }
+        j["stratigraphy"] = text;
+    }
+    if (j.is_object() && j.contains("kind") && j["kind"].is_object()) {
+        std::map<std::string, std::string> groups;
+        for (auto it = j["kind"].begin(); it != j["kind"].end(); ++it) {
+            if (!it->is_string()) {
+                throw InvalidInput("'kind." + it.key() + "' must be a string (fault or horizon)");
+            }
+            std::string& g = groups[it->get<std::string>()];
+            g += (g.empty() ? "" : ",") + it.key();
+        }
+        std::string text;
+        for (const auto& [kind, names] : groups)
+            text += (text.empty() ? "" : ";") + kind + ":" + names;
+        j["kind"] = text;
+    }
     params_from_json(p, intersect_fields(), j, {"region_names"});
     if (j.contains("region_names")) {
         const nlohmann::json& names = j["region_names"];
@@ -719,6 +791,7 @@ IntersectReport intersect(Model& input,
     IntersectReport report;
     if (input.surfaces.empty()) throw InvalidInput("no surface to intersect");
     Model model = input;  // the caller's model changes only when everything succeeded
+    assign_kinds(model, params.kind);
     report.input_surfaces = model.surfaces.size();
     report.input_triangles = model.face_count();
     for (const Surface& s : model.surfaces) {
@@ -902,14 +975,33 @@ IntersectReport intersect(Model& input,
         }
     }
     if (params.cleanup) cleanup(out, params, report);
-    identify_regions(out, params.region_names);
+    identify_regions(out);
     if (params.trim > 0.0) {
         const TrimReport tr = trim_overshoots(out, params.trim);
         report.trimmed_patches = tr.patches;
         report.trimmed_triangles = tr.triangles;
         report.trimmed = tr.examples;
-        if (tr.patches > 0) identify_regions(out, params.region_names);
+        if (tr.patches > 0) identify_regions(out);
     }
+    // Crossing horizons by stratigraphic rule, then sliver regions.
+    report.stratigraphy = apply_stratigraphy(out, params.stratigraphy);
+    for (const std::string& w : report.stratigraphy.warnings) report.warnings.push_back(w);
+    std::vector<std::string> strat_order;
+    for (const StratUnit& u : report.stratigraphy.order) strat_order.push_back(u.name);
+    identify_regions(out, {}, strat_order);
+    double min_volume = params.min_region_volume;
+    if (min_volume == 0.0 && params.min_region_volume_rel > 0.0) {
+        double total = 0.0;
+        for (const RegionMeasure& m : measure_regions(out)) {
+            if (!m.universe) total += m.volume;
+        }
+        min_volume = params.min_region_volume_rel * total;
+    }
+    report.merged = merge_sliver_regions(out, params.min_region_thickness, min_volume,
+                                         params.min_piece_thickness_rel, {}, strat_order);
+    for (const std::string& w : report.merged.warnings) report.warnings.push_back(w);
+    identify_regions(out, params.region_names, strat_order);
+    report.region_measures = measure_regions(out);
     report.seconds_regions =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_regions).count();
 
@@ -921,6 +1013,7 @@ IntersectReport intersect(Model& input,
     report.non_manifold_edges = out.links.non_manifold_edges(out).size();
     std::size_t open = 0;
     std::vector<std::string> open_examples;
+    std::map<std::string, std::size_t> open_by_surface;
     double min_angle = 180.0;
     for (std::size_t si = 0; si < out.surfaces.size(); ++si) {
         const Surface& s = out.surfaces[si];
@@ -932,7 +1025,7 @@ IntersectReport intersect(Model& input,
                 s.mesh.property(s.prop.node, s.mesh.to_vertex_handle(s.mesh.halfedge_handle(e, 0)));
             if (out.links.fan_size(out, NodePair::make(a, b)) != 1) continue;
             ++open;
-            if (open_examples.size() < 5) {
+            if (open_by_surface[s.name]++ == 0) {  // the first of each surface
                 open_examples.push_back(s.name + " at " + where(s.mesh.calc_edge_midpoint(e)));
             }
         }
@@ -946,11 +1039,14 @@ IntersectReport intersect(Model& input,
     report.open_edges = open;
     report.min_angle_deg = min_angle;
     if (open > 0 && bounded) {
-        std::string ex;
-        for (const std::string& e : open_examples) ex += (ex.empty() ? "" : "; ") + e;
+        std::string by, ex;
+        for (const auto& [name, n] : open_by_surface)
+            by += (by.empty() ? "" : ", ") + name + " " + std::to_string(n);
+        for (std::size_t k = 0; k < open_examples.size() && k < 10; ++k)
+            ex += (ex.empty() ? "" : "; ") + open_examples[k];
         report.warnings.push_back(std::to_string(open) +
-                                  " open edges inside the domain (surface tips or gaps), e.g. " +
-                                  ex);
+                                  " open edges inside the domain (surface tips or gaps): " + by +
+                                  "; e.g. " + ex);
     }
     std::vector<std::array<std::size_t, 4>> examples;
     report.self_intersecting_pairs = count_self_intersections(out, &examples, 3);
@@ -989,6 +1085,30 @@ nlohmann::ordered_json to_json(const IntersectReport& r, const Model& model) {
     j["trimmed"] = {{"patches", r.trimmed_patches},
                     {"triangles", r.trimmed_triangles},
                     {"examples", r.trimmed}};
+    {
+        nlohmann::ordered_json order = nlohmann::ordered_json::array(),
+                               cuts = nlohmann::ordered_json::array();
+        for (const StratUnit& u : r.stratigraphy.order)
+            order.push_back({{"name", u.name}, {"rule", std::string(to_string(u.rule))}});
+        for (const auto& c : r.stratigraphy.cuts) {
+            cuts.push_back({{"surface", c.surface},
+                            {"by", c.by},
+                            {"rule", std::string(to_string(c.rule))},
+                            {"triangles", c.triangles},
+                            {"area", c.area},
+                            {"at", {c.at[0], c.at[1], c.at[2]}}});
+        }
+        j["stratigraphy"] = {{"source", r.stratigraphy.source}, {"order", order}, {"cuts", cuts}};
+        nlohmann::ordered_json merged = nlohmann::ordered_json::array();
+        for (const auto& m : r.merged.merged) {
+            merged.push_back({{"region", m.region},
+                              {"into", m.into},
+                              {"volume", m.volume},
+                              {"mean_thickness", m.mean_thickness},
+                              {"triangles_removed", m.triangles}});
+        }
+        j["merged_regions"] = merged;
+    }
     j["self_intersecting_pairs"] = r.self_intersecting_pairs;
     j["min_angle_deg"] = r.min_angle_deg;
     j["cleanup"] = {{"micro_edge_collapses", r.micro_collapses},
@@ -1047,6 +1167,12 @@ nlohmann::ordered_json to_json(const IntersectReport& r, const Model& model) {
         }
         jr["sides"] = sides;
         jr["bounding_surfaces"] = bounding;
+        for (const RegionMeasure& m : r.region_measures) {
+            if (m.id != reg.id || reg.is_universe) continue;
+            jr["volume"] = m.volume;
+            jr["side_area"] = m.area;
+            jr["mean_thickness"] = m.mean_thickness;
+        }
         regions.push_back(jr);
     }
     j["regions"] = regions;

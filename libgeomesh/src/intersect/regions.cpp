@@ -132,8 +132,17 @@ std::string sanitize(std::string s) {
 
 }  // namespace
 
-void identify_regions(Model& model, const std::map<std::string, std::string>& names) {
+void identify_regions(Model& model,
+                      const std::map<std::string, std::string>& names,
+                      const std::vector<std::string>& order) {
     model.rebuild_links();
+    // Curves of an earlier call that are no longer shared (a piece removed since) are not.
+    for (Surface& s : model.surfaces) {
+        for (auto e : s.mesh.edges()) {
+            std::uint8_t& f = s.mesh.property(s.prop.edge_flags, e);
+            if (f & kEdgeCurve) f &= static_cast<std::uint8_t>(~(kEdgeCurve | kEdgeRidge));
+        }
+    }
     // Shared edge occurrences split the surfaces into patches.
     std::set<std::pair<int, int>> shared;
     for (const auto& [key, refs] : model.links.shared_edges()) {
@@ -345,16 +354,40 @@ void identify_regions(Model& model, const std::map<std::string, std::string>& na
             }
             return best;
         };
+        // With a stratigraphic order: the oldest horizon above and the youngest below, of those
+        // facing the region over at least 1% of the largest (the unit under the oldest horizon
+        // above, whatever erodes it or pinches out against it); otherwise the largest.
+        auto rank = [&](const std::string& n) {
+            const auto it = std::find(order.begin(), order.end(), n);
+            return it == order.end() ? -1 : static_cast<int>(it - order.begin());
+        };
+        auto pick = [&](const std::map<std::string, double>& m, bool oldest) {
+            double most = 0.0;
+            for (const auto& [n, a] : m) most = std::max(most, a);
+            std::string best;
+            int best_rank = -1;
+            for (const auto& [n, a] : m) {
+                const int k = rank(n);
+                if (k < 0 || a < 0.01 * most) continue;
+                if (best_rank < 0 || (oldest ? k > best_rank : k < best_rank)) {
+                    best = n;
+                    best_rank = k;
+                }
+            }
+            return best.empty() ? largest(m) : best;
+        };
         std::string name;
         if (!above.empty() && !below.empty()) {
-            name = "between_" + sanitize(largest(above)) + "_and_" + sanitize(largest(below));
+            name =
+                "between_" + sanitize(pick(above, true)) + "_and_" + sanitize(pick(below, false));
         } else if (!above.empty()) {
-            name = "below_" + sanitize(largest(above));
+            name = "below_" + sanitize(pick(above, true));
         } else if (!below.empty()) {
-            name = "above_" + sanitize(largest(below));
+            name = "above_" + sanitize(pick(below, false));
         } else {
             name = "region";
         }
+        r.unit = name;
         const int n = ++used[name];
         if (n > 1 || name == "region") name += "_" + std::to_string(n);
         r.name = name;

@@ -14,7 +14,9 @@ namespace geomesh {
 /// Parameters of the feature analysis.
 struct FeatureParams {
     double ridge_angle_deg = 45.0;   ///< [0,180): an edge whose adjacent face normals turn by more
-                                     ///< than this is a ridge; 0 disables dihedral ridges
+                                     ///< than this is a ridge; 0 disables dihedral ridges. On
+                                     ///< a horizon, not next to a sliver (an angle under 5 deg:
+                                     ///< its normal is noise, as in triangulated picks)
     double corner_angle_deg = 60.0;  ///< [0,180): a boundary or ridge node whose two curve edges
                                      ///< turn by more than this is a corner
 };

@@ -22,6 +22,13 @@ enum class SurfaceKind { unknown, horizon, fault, boundary, extracted };
 std::string_view to_string(SurfaceKind kind);
 /// Parses a kind name; GOCAD's geological types (top, normal_fault, boundary, ...) are accepted.
 SurfaceKind surface_kind_from_string(std::string_view text);
+class Model;
+/// Where a surface's kind comes from, first match: `spec` ("KIND:NAME,NAME;KIND:NAME", e.g.
+/// "fault:F1,F2;horizon:Top"), else what its file says (TSurf GEOLOGICAL_TYPE, geomesh .obj/.inp
+/// metadata; Irap grids are horizons), else its name (containing "fault", any case: a fault);
+/// otherwise it stays unknown (treated as a horizon). \throws InvalidInput for a malformed spec,
+/// an unknown kind or a name that is no surface of the model.
+void assign_kinds(Model& model, const std::string& spec);
 
 /// One named surface: a manifold (possibly open, possibly disconnected) triangle mesh.
 /// Where it meets another surface the shared curve is an edge sequence of both (link layer).
@@ -80,6 +87,7 @@ struct Region {
     std::string name;
     std::vector<RegionSide> sides;
     bool is_universe = false;
+    std::string unit;  ///< the automatic name without its counter: pieces of one layer share it
 };
 
 /// Model-wide metadata kept through every stage.

@@ -11,8 +11,13 @@ namespace geomesh {
 bool collinear(const Vec3& a, const Vec3& b, const Vec3& c);
 
 /// Sign of the orientation of d with respect to the plane (a, b, c): +1, 0 or -1
-/// (CGAL::orientation: positive when d lies on the side from which a, b, c appear clockwise).
+/// (CGAL::orientation: positive when d lies on the side the normal (b - a) x (c - a) points
+/// to, from where a, b, c appear counter-clockwise).
 int orientation(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d);
+
+/// Sign of the orientation of the projections of a, b, c onto the horizontal plane: +1 when they
+/// run counter-clockwise seen from +z, 0 when collinear there, -1 otherwise.
+int orientation_xy(const Vec3& a, const Vec3& b, const Vec3& c);
 
 /// Whether two triangles intersect (exactly; closed triangles). \pre neither is degenerate.
 bool triangles_intersect(
