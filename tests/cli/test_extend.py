@@ -9,6 +9,9 @@ border strip's).
 - a gap longer than the tolerance is left open and reported;
 - dipping horizons: each strip follows the dip of its border (normals within 2 deg);
 - a horizon stopping short of a face of the --box is extended to it;
+- two faults meeting in a T with a horizon per fault block, each 30 m short of both: the gaps,
+  the one at the faults' junction included (a point on both), are closed: 6 regions, no open
+  edge, no exact self-intersection, where gm-intersect alone leaks;
 - gm-intersect --trim: a 40 m overshoot past the fault is removed (not with --trim 20); gm-extend
   --overshoot then --trim closes the gaps through crossings;
 - Drogon: no open horizon edge within 50 m of F5 after gm-extend;
@@ -233,6 +236,64 @@ def trimming():
           (rc, err[-200:], len(reg), r.get("open_edges"), r.get("trimmed")))
 
 
+def masked_grid(name, u0, u1, v0, v1, f, keep, step=25.0, kind="top", vertical=False):
+    """A grid surface keeping only the triangles whose centroid passes keep(u, v)."""
+    us, vs = np.arange(u0, u1 + 1e-9, step), np.arange(v0, v1 + 1e-9, step)
+    pts, tris = [], []
+    for v in vs:
+        for u in us:
+            pts.append((f(u, v), u, v) if vertical else (u, v, f(u, v)))
+    nu = len(us)
+    for j in range(len(vs) - 1):
+        for i in range(nu - 1):
+            a, b, c, d = j * nu + i, j * nu + i + 1, (j + 1) * nu + i + 1, (j + 1) * nu + i
+            for t in ((a, b, c), (a, c, d)):
+                cu = np.mean([us[k % nu] for k in t])
+                cv = np.mean([vs[k // nu] for k in t])
+                if keep(cu, cv):
+                    tris.append(t)
+    used = sorted({k for t in tris for k in t})
+    index = {k: n for n, k in enumerate(used)}
+    return tsurf(name, [pts[k] for k in used], [[index[k] for k in t] for t in tris], kind)
+
+
+def extend_and_intersect(name, inputs, *extend_args, trim="60"):
+    """gm-intersect alone, then gm-extend and gm-intersect --trim: (regions, report) of each."""
+    rc, err, r0, reg0 = intersect(inputs, name + "_raw")
+    check(f"{name}: gm-intersect alone runs", rc == 0, err[-300:])
+    out, rep = path(name + "_ext.obj"), path(name + "_ext.json")
+    rc, _, err = run("gm-extend", *inputs, *extend_args, "-o", out, "--report", rep)
+    check(f"{name}: gm-extend exit 0", rc == 0, err[-300:])
+    if rc != 0:
+        return reg0, r0, [], {}, {}
+    rc, err, r1, reg1 = intersect([out], name + "_closed", "--trim", trim)
+    check(f"{name}: gm-intersect after gm-extend runs", rc == 0, err[-300:])
+    return reg0, r0, reg1, r1, json.load(open(rep))
+
+
+def two_faults():
+    """Two vertical faults meeting in a T (F1: x = 500 across the box; F2: y = 500 from F1 east),
+    one horizon per fault block, each 30 m short of both faults: the gap at the corner where the
+    faults meet is closed too (a point on both faults)."""
+    f1 = grid("F1", -100, 1100, -1500, -500, lambda u, v: 500.0, kind="fault", vertical=True)
+    f2 = tsurf("F2", [(500.0, 500.0, -1500.0), (1100.0, 500.0, -1500.0), (1100.0, 500.0, -500.0), (500.0, 500.0, -500.0)],
+               [(0, 1, 2), (0, 2, 3)], kind="fault")
+    ha = masked_grid("ta", -100, 600, -100, 1100, lambda x, y: -1000 - 0.02 * y, lambda x, y: x < 470)
+    hb = masked_grid("tb", 400, 1100, -100, 600, lambda x, y: -1050 - 0.02 * y, lambda x, y: x > 530 and y < 470)
+    hc = masked_grid("tc", 400, 1100, 400, 1100, lambda x, y: -1100 - 0.02 * y, lambda x, y: x > 530 and y > 530)
+    reg0, r0, reg1, r1, e = extend_and_intersect("two faults", [ha, hb, hc, f1, f2], "--tolerance", "60")
+    check("two faults: without gm-extend the gaps leak", len(reg0) < 6 and r0.get("open_edges", 0) > 0,
+          (len(reg0), r0.get("open_edges")))
+    check("two faults: after gm-extend, 6 regions (3 blocks, 2 layers each), no open edge, no crossing",
+          len(reg1) == 6 and r1.get("open_edges", -1) == 0 and r1.get("self_intersecting_pairs", -1) == 0,
+          (len(reg1), r1.get("open_edges"), r1.get("self_intersecting_pairs")))
+    corners = {s["name"]: s["corner_points"] for s in e.get("surfaces", [])}
+    check("two faults: the blocks east of F1 reach where the faults meet (corner points)",
+          corners.get("tb", 0) > 0 and corners.get("tc", 0) > 0, corners)
+    print(f"two faults: regions {len(reg0)} -> {len(reg1)}, open edges {r0.get('open_edges')} -> "
+          f"{r1.get('open_edges')}, corner points {corners}")
+
+
 def bad_input():
     h1, fault = path("h1.ts"), path("F.ts")
     for name, argv, code in (("tolerance 0", ["--tolerance", "0"], 2),
@@ -253,5 +314,6 @@ if os.path.isdir(os.path.join(DATA, "equinor-drogon")):
 else:
     H.skip("drogon", os.path.join(DATA, "equinor-drogon"))
 box_face()
+two_faults()
 bad_input()
 H.finish()

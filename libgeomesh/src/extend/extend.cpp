@@ -240,6 +240,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
             bool hit = false;
             double length = 0.0;
             std::vector<int> targets;  // the fixed surfaces the ray meets within the tolerance
+            std::vector<int> touched;  // and those it runs along (in their plane)
             bool domain = false;       // the nearest is a face of the domain
             int nearest = 0;           // the nearest fixed surface
             Vec3 dir;
@@ -279,14 +280,19 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                 lo.minimize(y), hi.maximize(y);
                 // Per fixed surface met, its nearest point along the ray.
                 std::map<int, double> met;
+                std::set<int> touched;
                 targets.near(lo, hi, [&](const Tri& t) {
                     if (t.surface == static_cast<int>(s)) return;
                     if (!segment_intersects_triangle(x, y, t.p[0], t.p[1], t.p[2])) return;
                     const Vec3 nt = OpenMesh::cross(t.p[1] - t.p[0], t.p[2] - t.p[0]);
                     const double den = OpenMesh::dot(nt, d);
                     // Along the surface's plane (the ray in it, as on a face of the box it
-                    // runs along): not ahead of the node.
-                    if (den == 0.0) return;
+                    // runs along, or along a fault that ends on the one it goes to): not
+                    // ahead of the node, but touched: the strip may meet it.
+                    if (den == 0.0) {
+                        touched.insert(t.surface);
+                        return;
+                    }
                     const double dist = std::max(0.0, OpenMesh::dot(nt, t.p[0] - x) / den);
                     auto [it, fresh] = met.emplace(t.surface, dist);
                     if (!fresh) it->second = std::min(it->second, dist);
@@ -306,6 +312,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     }
                     ray[i].targets.push_back(surface);
                 }
+                ray[i].touched.assign(touched.begin(), touched.end());
                 ray[i].domain = nearest < 0;
                 ray[i].nearest = nearest;
                 if (ray[i].domain) ray[i].length = T;
@@ -422,10 +429,11 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     bool ok = true;
                     all.near(lo, hi, [&](const Tri& o) {
                         if (!ok) return;
-                        if (std::count(ray[i].targets.begin(), ray[i].targets.end(), o.surface) >
-                                0 ||
-                            std::count(ray[j].targets.begin(), ray[j].targets.end(), o.surface) >
-                                0) {
+                        auto in = [&](const std::vector<int>& v) {
+                            return std::count(v.begin(), v.end(), o.surface) > 0;
+                        };
+                        if (in(ray[i].targets) || in(ray[j].targets) || in(ray[i].touched) ||
+                            in(ray[j].touched)) {
                             return;
                         }
                         // Corners at the same point are one node: triangles may share
