@@ -9,6 +9,8 @@ border strip's).
 - a gap longer than the tolerance is left open and reported;
 - dipping horizons: each strip follows the dip of its border (normals within 2 deg);
 - a horizon stopping short of a face of the --box is extended to it;
+- a fault curved in plan, horizons cut from grids along it (zigzag borders, spikes) 30 and 40 m
+  short: with --overshoot and --trim, 4 regions, no open edge, no self-intersection;
 - two faults meeting in a T with a horizon per fault block, each 30 m short of both: the gaps,
   the one at the faults' junction included (a point on both), are closed: 6 regions, no open
   edge, no exact self-intersection, where gm-intersect alone leaks;
@@ -271,6 +273,21 @@ def extend_and_intersect(name, inputs, *extend_args, trim="60"):
     return reg0, r0, reg1, r1, json.load(open(rep))
 
 
+def curved():
+    """A fault curved in plan (x = 500 + 80 sin(pi y / 1000)), horizons 30 and 40 m short of it."""
+    fx = lambda y: 500.0 + 80.0 * np.sin(np.pi * y / 1000.0)  # noqa: E731
+    fault = grid("Fc", -100, 1100, -1500, -500, lambda u, v: fx(u), kind="fault", vertical=True)
+    h1 = masked_grid("c1", -100, 700, -100, 1100, lambda x, y: -1000 - 0.05 * x, lambda x, y: x < fx(y) - 30)
+    h2 = masked_grid("c2", 300, 1100, -100, 1100, lambda x, y: -1100 - 0.05 * x, lambda x, y: x > fx(y) + 40)
+    reg0, r0, reg1, r1, e = extend_and_intersect("curved", [h1, h2, fault], "--tolerance", "70", "--overshoot", "0.5")
+    check("curved: without gm-extend the gaps leak", len(reg0) < 4 and r0.get("open_edges", 0) > 0,
+          (len(reg0), r0.get("open_edges")))
+    check("curved: after gm-extend, 4 regions, no open edge, no crossing",
+          len(reg1) == 4 and r1.get("open_edges", -1) == 0 and r1.get("self_intersecting_pairs", -1) == 0,
+          (len(reg1), r1.get("open_edges"), r1.get("self_intersecting_pairs")))
+    print(f"curved: regions {len(reg0)} -> {len(reg1)}, open edges {r0.get('open_edges')} -> {r1.get('open_edges')}")
+
+
 def two_faults():
     """Two vertical faults meeting in a T (F1: x = 500 across the box; F2: y = 500 from F1 east),
     one horizon per fault block, each 30 m short of both faults: the gap at the corner where the
@@ -314,6 +331,7 @@ if os.path.isdir(os.path.join(DATA, "equinor-drogon")):
 else:
     H.skip("drogon", os.path.join(DATA, "equinor-drogon"))
 box_face()
+curved()
 two_faults()
 bad_input()
 H.finish()

@@ -44,6 +44,7 @@ struct ExtendOpen {
 struct ExtendSurfaceReport {
     std::string name;
     double tolerance = 0.0;
+    std::size_t spikes_removed = 0;  ///< border faces sticking out at a tip under 60 deg, removed
     std::size_t open_edges = 0, segments = 0, corners = 0;
     std::size_t nodes_extended = 0, strip_triangles = 0;
     std::size_t refused_crossing = 0;  ///< strip edges not made: they would cross a surface

@@ -113,6 +113,42 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
         if (it == p.tolerances.end()) it = p.tolerances.find(std::string(to_string(s.kind)));
         return it != p.tolerances.end() ? it->second : p.tolerance;
     };
+    // Spikes first: a border face with two open edges meeting at a sharp tip (a grid cut along a
+    // line, a lone pick on the hull) sticks out of the border, and the strips of its two edges
+    // would fold onto each other. It goes (the strips then cover where it was).
+    std::vector<std::size_t> spikes(ns, 0);
+    const double spike_cos = std::cos(60.0 * kPi / 180.0);
+    for (std::size_t s = 0; s < ns; ++s) {
+        if (fixed[s]) continue;
+        TriMesh& m = model.surfaces[s].mesh;
+        for (int pass = 0; pass < 3; ++pass) {
+            std::size_t removed = 0;
+            for (auto f : m.faces()) {
+                if (m.status(f).deleted()) continue;
+                for (auto hh : m.fh_range(f)) {
+                    const HalfedgeHandle next = m.next_halfedge_handle(hh);
+                    if (!m.is_boundary(m.opposite_halfedge_handle(hh)) ||
+                        !m.is_boundary(m.opposite_halfedge_handle(next))) {
+                        continue;
+                    }
+                    // Tip: the node between the two open edges.
+                    const Vec3 tip = m.point(m.to_vertex_handle(hh));
+                    const Vec3 u = m.point(m.from_vertex_handle(hh)) - tip,
+                               w = m.point(m.to_vertex_handle(next)) - tip;
+                    if (u.norm() > 0.0 && w.norm() > 0.0 &&
+                        OpenMesh::dot(u, w) / (u.norm() * w.norm()) > spike_cos &&
+                        m.n_faces() - removed > 1) {
+                        m.delete_face(f, true);
+                        ++removed;
+                        break;
+                    }
+                }
+            }
+            spikes[s] += removed;
+            if (removed == 0) break;
+            m.garbage_collection();
+        }
+    }
     double h = 0.0;
     for (const Surface& s : model.surfaces) h = std::max(h, tolerance_of(s));
     // Targets, and every face (for the crossing checks), in grids.
@@ -175,6 +211,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
         TriMesh& m = surf.mesh;
         ExtendSurfaceReport sr;
         sr.name = surf.name;
+        sr.spikes_removed = spikes[s];
         sr.tolerance = tolerance_of(surf);
         const double T = sr.tolerance;
         // Area-weighted normals of the nodes: a thin triangle at the border (a hull sliver)
@@ -255,26 +292,29 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
             std::vector<bool> corner(n, false);
             for (std::size_t i = 0; i < n; ++i) {
                 const HalfedgeHandle in = loop[(i + n - 1) % n], out = loop[i];
-                const VertexHandle v = m.from_vertex_handle(out);
-                const Vec3 x = m.point(v);
+                const Vec3 x = m.point(m.from_vertex_handle(out));
                 const Vec3 e0 = x - m.point(m.from_vertex_handle(in)),
                            e1 = m.point(m.to_vertex_handle(out)) - x;
                 if (e0.norm() > 0.0 && e1.norm() > 0.0 &&
                     OpenMesh::dot(e0, e1) / (e0.norm() * e1.norm()) < corner_cos) {
                     corner[i] = true;
                 }
-                // Outward, in the tangent plane of the node.
+            }
+            // The ray of node i along d (in the node's tangent plane): the fixed surfaces it
+            // meets within the tolerance, the nearest.
+            auto cast = [&](std::size_t i, Vec3 d) {
+                const VertexHandle v = m.from_vertex_handle(loop[i]);
+                const Vec3 x = m.point(v);
+                ray[i] = Ray();
                 Vec3 vn = vnormal[static_cast<std::size_t>(v.idx())];
-                Vec3 d = outward(in) + outward(out);
                 if (vn.norm() > 0.0) {
                     vn /= vn.norm();
                     d -= OpenMesh::dot(d, vn) * vn;
                 }
-                if (d.norm() == 0.0) continue;
+                if (d.norm() == 0.0) return;
                 d /= d.norm();
                 ray[i].dir = d;
                 ray[i].chain.assign(1, v);
-                // The nearest fixed surface along it, within the tolerance.
                 const Vec3 y = x + T * d;
                 Vec3 lo = x, hi = x;
                 lo.minimize(y), hi.maximize(y);
@@ -297,11 +337,11 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     auto [it, fresh] = met.emplace(t.surface, dist);
                     if (!fresh) it->second = std::min(it->second, dist);
                 });
-                if (met.empty()) continue;
+                if (met.empty()) return;
                 // The nearest. Where it is a face of the domain, the extension goes on to the
                 // tolerance: beyond the face is outside, removed by gm-intersect, and near a
-                // corner of the box the strips on either side then cover the corner. A fault is
-                // never passed (but by the overshoot).
+                // corner of the box the strips on either side then cover the corner. A fault
+                // is never passed (but by the overshoot).
                 ray[i].hit = true;
                 ray[i].length = std::numeric_limits<double>::infinity();
                 int nearest = 0;
@@ -316,6 +356,62 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                 ray[i].domain = nearest < 0;
                 ray[i].nearest = nearest;
                 if (ray[i].domain) ray[i].length = T;
+            };
+            // Outward, across the node's two open edges.
+            for (std::size_t i = 0; i < n; ++i) {
+                cast(i, outward(loop[(i + n - 1) % n]) + outward(loop[i]));
+            }
+            // A corner whose neighbours do not go to a face of the domain goes instead toward
+            // the nearest point of the faults within the tolerance (the paper projects corners
+            // onto the fixed surface): where a border zigzags, every step between corners then
+            // reaches the fault beside its neighbours instead of along the step, into theirs.
+            // (Near the domain's faces, the rays along the border and the corner triangles
+            // cover its edges.)
+            for (std::size_t i = 0; i < n; ++i) {
+                if (!corner[i]) continue;
+                const Ray& before = ray[(i + n - 1) % n];
+                const Ray& after = ray[(i + 1) % n];
+                if ((before.hit && before.domain) || (after.hit && after.domain) ||
+                    (ray[i].hit && ray[i].domain)) {
+                    continue;
+                }
+                const Vec3 x = m.point(m.from_vertex_handle(loop[i]));
+                std::optional<Vec3> near;
+                double best = T * T;
+                bool on_border = false;  // the nearest point is on the fault's free edge
+                targets.near(x - Vec3(T), x + Vec3(T), [&](const Tri& t) {
+                    if (t.surface == static_cast<int>(s) || t.surface < 0) return;
+                    const ClosestPoint c = closest_on_triangle(x, t.p[0], t.p[1], t.p[2]);
+                    const double d2 = (c.point - x).sqrnorm();
+                    if (d2 >= best) return;
+                    near = c.point;
+                    best = d2;
+                    const TriMesh& tm = model.surfaces[static_cast<std::size_t>(t.surface)].mesh;
+                    const FaceHandle tf(t.face);
+                    on_border = false;
+                    if (c.feature < 3) {
+                        auto fv = tm.cfv_iter(tf);
+                        for (int k = 0; k < c.feature; ++k) ++fv;
+                        on_border = tm.is_boundary(*fv);
+                    } else if (c.feature < 6) {
+                        // Edge ab, bc, ca: the halfedge from corner feature - 3.
+                        auto fh = tm.cfh_iter(tf);
+                        // cfh starts at the halfedge into the first corner's successor: find
+                        // the one leaving corner (feature - 3).
+                        auto fv = tm.cfv_iter(tf);
+                        for (int k = 0; k < c.feature - 3; ++k) ++fv;
+                        const VertexHandle from = *fv;
+                        for (int k = 0; k < 3; ++k, ++fh) {
+                            if (tm.from_vertex_handle(*fh) == from) {
+                                on_border = tm.is_boundary(tm.edge_handle(*fh));
+                            }
+                        }
+                    }
+                });
+                if (on_border) continue;
+                const Vec3 d = outward(loop[(i + n - 1) % n]) + outward(loop[i]);
+                // Only ahead of the border (not back across the surface).
+                if (near && OpenMesh::dot(*near - x, d) > 0.0) cast(i, *near - x);
             }
             sr.corners += static_cast<std::size_t>(std::count(corner.begin(), corner.end(), true));
             sr.segments += std::max<std::size_t>(
@@ -336,7 +432,16 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     const bool its =
                         std::count(ray[i].targets.begin(), ray[i].targets.end(), t.surface) > 0 ||
                         std::count(ray[j].targets.begin(), ray[j].targets.end(), t.surface) > 0;
-                    if (!crosses && its &&
+                    if (crosses || !its) return;
+                    // Crossing, not touching: corners on both sides of the face's plane (a
+                    // node lying on the fault leaves the gap beside it to close).
+                    bool above = false, below = false;
+                    for (const Vec3& q : ft) {
+                        const int o = orientation(t.p[0], t.p[1], t.p[2], q);
+                        above = above || o > 0;
+                        below = below || o < 0;
+                    }
+                    if (above && below &&
                         triangles_intersect(ft[0], ft[1], ft[2], t.p[0], t.p[1], t.p[2])) {
                         crosses = true;
                     }
@@ -363,9 +468,10 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                         ray[q].length + (end || ray[q].domain ? 0.0 : p.overshoot * local_edge(q));
                     const double le = std::max(local_edge(q), 1e-12);
                     const int k = std::max(1, static_cast<int>(std::ceil(len / le - 1e-9)));
-                    std::vector<Vec3> pts;
                     const Vec3 x = m.point(ray[q].chain[0]);
-                    for (int r = 0; r <= k; ++r) pts.push_back(x + (len * r / k) * ray[q].dir);
+                    std::vector<Vec3> pts{x};
+                    if (len == 0.0) return pts;  // on the surface already: the strip fans out
+                    for (int r = 1; r <= k; ++r) pts.push_back(x + (len * r / k) * ray[q].dir);
                     return pts;
                 };
                 const std::vector<Vec3> pa = points_of(i), pb = points_of(j);
@@ -526,6 +632,7 @@ nlohmann::json to_json(const ExtendReport& r) {
                             {"strip_triangles", s.strip_triangles},
                             {"refused_crossing", s.refused_crossing},
                             {"already_crossing", s.already_crossing},
+                            {"spikes_removed", s.spikes_removed},
                             {"corner_points", s.corner_points},
                             {"refused_corner_points", s.refused_corner_points},
                             {"left_open", s.left_open},
