@@ -335,6 +335,7 @@ StratigraphyReport apply_stratigraphy(Model& model, const std::string& spec) {
                                            "' and was removed: is the order right?");
                 }
                 for (FaceHandle f : faces) cs.mesh.delete_face(f, true);
+                footprints.erase(cut);  // made again without the pieces, should it be asked
                 cut_any = true;
             }
         }
