@@ -272,6 +272,8 @@ def cfm_kind():
         r = json.load(open(rep))
         kinds = {s["name"]: s["kind"] for s in r["surfaces"]}
         check("cfm --kind: read as a fault", kinds.get(name) == "fault", kinds)
+        check("cfm without a domain: a warning says nothing is closed and what to add",
+              any("no domain" in w and "--box" in w for w in r["warnings"]), r["warnings"])
     rc, _, err = run("gm-intersect", f, "-o", path("cfm2.obj"), "--report", path("cfm2.json"), "-q")
     if rc == 0:
         kinds = {s["name"]: s["kind"] for s in json.load(open(path("cfm2.json")))["surfaces"]}

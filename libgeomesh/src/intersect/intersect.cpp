@@ -1038,6 +1038,13 @@ IntersectReport intersect(Model& input,
     }
     report.open_edges = open;
     report.min_angle_deg = min_angle;
+    if (!bounded) {
+        report.warnings.push_back(
+            "no domain: nothing closes the model, so every volume is the universe and the " +
+            std::to_string(open) +
+            " open edges stay open; add --box XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX or --polygon FILE "
+            "--top Z --bottom Z (or surfaces of kind boundary)");
+    }
     if (open > 0 && bounded) {
         std::string by, ex;
         for (const auto& [name, n] : open_by_surface)
