@@ -246,7 +246,7 @@ StratigraphyReport apply_stratigraphy(Model& model, const std::string& spec) {
         rep.order.push_back({model.surfaces[static_cast<std::size_t>(layer[k])].name, rules[k]});
     }
 
-    // Node sets and footprints, made once (the cuts only delete faces).
+    // Node sets, made once (the cuts only delete faces); footprints when first asked for.
     std::vector<std::unordered_set<int>> nodes(model.surfaces.size());
     for (int s : layer) {
         const Surface& surf = model.surfaces[static_cast<std::size_t>(s)];
