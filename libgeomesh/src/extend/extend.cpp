@@ -50,11 +50,6 @@ struct Grid {
     }
 };
 
-std::array<Vec3, 3> face_points(const TriMesh& m, FaceHandle f) {
-    auto fv = m.cfv_iter(f);
-    return {m.point(*fv), m.point(*++fv), m.point(*++fv)};
-}
-
 bool degenerate(const std::array<Vec3, 3>& t) { return collinear(t[0], t[1], t[2]); }
 
 }  // namespace
@@ -156,7 +151,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
     for (std::size_t s = 0; s < ns; ++s) {
         const TriMesh& m = model.surfaces[s].mesh;
         for (auto f : m.faces()) {
-            const Tri t{face_points(m, f), static_cast<int>(s), f.idx()};
+            const Tri t{face_corners(m, f), static_cast<int>(s), f.idx()};
             if (degenerate(t.p)) continue;
             all.add(t);
             if (target[s]) targets.add(t);
@@ -165,7 +160,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
     for (std::size_t b = 0; b < bounds.surfaces.size(); ++b) {
         const TriMesh& m = bounds.surfaces[b].mesh;
         for (auto f : m.faces()) {
-            const Tri t{face_points(m, f), -1 - static_cast<int>(b), f.idx()};
+            const Tri t{face_corners(m, f), -1 - static_cast<int>(b), f.idx()};
             if (!degenerate(t.p)) targets.add(t);
         }
     }
@@ -223,7 +218,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
         std::vector<Vec3> vnormal(m.n_vertices(), Vec3(0.0, 0.0, 0.0));
         const double sliver = std::sin(10.0 * kPi / 180.0);
         for (auto f : m.faces()) {
-            const auto t = face_points(m, f);
+            const auto t = face_corners(m, f);
             const Vec3 nf = OpenMesh::cross(t[1] - t[0], t[2] - t[0]);
             // sin(angle at each corner) = |n| / (|e1| |e2|)
             const double l0 = (t[1] - t[0]).norm(), l1 = (t[2] - t[1]).norm(),
@@ -423,7 +418,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                 const std::size_t j = (i + 1) % n;
                 if (!ray[i].hit || !ray[j].hit) continue;
                 const FaceHandle f = m.face_handle(m.opposite_halfedge_handle(loop[i]));
-                const auto ft = face_points(m, f);
+                const auto ft = face_corners(m, f);
                 bool crosses = false;
                 Vec3 lo = ft[0], hi = ft[0];
                 for (const Vec3& q : ft) lo.minimize(q), hi.maximize(q);

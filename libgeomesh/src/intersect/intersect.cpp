@@ -15,6 +15,7 @@
 
 #include "geomesh/core/assemble.h"
 #include "geomesh/core/error.h"
+#include "geomesh/core/geometry.h"
 #include "geomesh/core/predicates.h"
 #include "geomesh/core/spatial_index.h"
 #include "geomesh/core/topology_ops.h"
@@ -480,12 +481,6 @@ Model bounding_surfaces(const Domain& domain, double spacing) {
 
 namespace {
 
-std::string where(const Vec3& p) {
-    char buf[128];
-    std::snprintf(buf, sizeof buf, "(%.3f, %.3f, %.3f)", p[0], p[1], p[2]);
-    return buf;
-}
-
 double median_edge_length(const Model& model) {
     std::vector<double> len;
     for (const Surface& s : model.surfaces) {
@@ -510,7 +505,7 @@ std::vector<char> check_inputs(const Model& model,
             const Vec3 a = s.mesh.point(*it), b = s.mesh.point(*++it), c = s.mesh.point(*++it);
             if (collinear(a, b, c)) {
                 throw InvalidInput("surface '" + s.name + "': triangle " + std::to_string(f.idx()) +
-                                   " at " + where((a + b + c) / 3.0) +
+                                   " at " + format_point((a + b + c) / 3.0) +
                                    " is degenerate (zero area); remove it first (gm-remesh "
                                    "repairs such triangles)");
             }
@@ -528,7 +523,7 @@ std::vector<char> check_inputs(const Model& model,
         const std::string msg =
             "surface '" + s.name + "' intersects itself: " + std::to_string(pairs) +
             " pairs of its triangles cross (e.g. " + std::to_string(examples[0][1]) + " and " +
-            std::to_string(examples[0][3]) + " near " + where((a + b + c) / 3.0) + ")";
+            std::to_string(examples[0][3]) + " near " + format_point((a + b + c) / 3.0) + ")";
         if (!repair) {
             throw InvalidInput(msg + "; --repair-self-intersections resolves them");
         }
@@ -955,7 +950,7 @@ IntersectReport intersect(Model& input,
                                                         }))) {
             if (domain.kind != Domain::Kind::none) {
                 throw InvalidInput("no input surface reaches into the domain (box/polygon " +
-                                   where(domain.lo) + " - " + where(domain.hi) + ")");
+                                   format_point(domain.lo) + " - " + format_point(domain.hi) + ")");
             }
         }
         if (!emptied.empty()) {
@@ -1026,7 +1021,8 @@ IntersectReport intersect(Model& input,
             if (out.links.fan_size(out, NodePair::make(a, b)) != 1) continue;
             ++open;
             if (open_by_surface[s.name]++ == 0) {  // the first of each surface
-                open_examples.push_back(s.name + " at " + where(s.mesh.calc_edge_midpoint(e)));
+                open_examples.push_back(s.name + " at " +
+                                        format_point(s.mesh.calc_edge_midpoint(e)));
             }
         }
         for (auto f : s.mesh.faces()) {

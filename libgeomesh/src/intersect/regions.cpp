@@ -12,6 +12,7 @@
 #include <set>
 
 #include "geomesh/core/error.h"
+#include "geomesh/core/geometry.h"
 #include "geomesh/core/predicates.h"
 #include "geomesh/core/topology_ops.h"
 #include "geomesh/intersect.h"
@@ -70,14 +71,7 @@ void sort_fan(std::vector<FanFace>& fan, const Vec3& a, const Vec3& b) {
     fan.swap(sorted);
 }
 
-std::array<Vec3, 3> corners(const Surface& s, FaceHandle f) {
-    auto it = s.mesh.cfv_iter(f);
-    std::array<Vec3, 3> p;
-    p[0] = s.mesh.point(*it);
-    p[1] = s.mesh.point(*++it);
-    p[2] = s.mesh.point(*++it);
-    return p;
-}
+std::array<Vec3, 3> corners(const Surface& s, FaceHandle f) { return face_corners(s.mesh, f); }
 
 /// Nearest face hit by the vertical ray from (x, y, z) going up (dir > 0) or down (dir < 0)
 /// among the faces accepted by `use`; returns {surface, face, z of the hit} or surface -1.

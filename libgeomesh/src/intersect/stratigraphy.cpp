@@ -18,6 +18,7 @@
 #include <unordered_set>
 
 #include "geomesh/core/error.h"
+#include "geomesh/core/geometry.h"
 #include "geomesh/core/predicates.h"
 #include "geomesh/core/spatial_index.h"
 #include "geomesh/intersect.h"
@@ -26,17 +27,7 @@ namespace geomesh {
 
 namespace {
 
-std::array<Vec3, 3> corners(const Surface& s, FaceHandle f) {
-    auto it = s.mesh.cfv_iter(f);
-    const Vec3 a = s.mesh.point(*it), b = s.mesh.point(*++it), c = s.mesh.point(*++it);
-    return {a, b, c};
-}
-
-std::string at(const Vec3& p) {
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "(%.3f, %.3f, %.3f)", p[0], p[1], p[2]);
-    return buf;
-}
+std::array<Vec3, 3> corners(const Surface& s, FaceHandle f) { return face_corners(s.mesh, f); }
 
 /// Horizons (and extracted interfaces) take part in the rules by default; a surface of unknown
 /// kind only when the order names it.
@@ -324,10 +315,10 @@ StratigraphyReport apply_stratigraphy(Model& model, const std::string& spec) {
                 c.at = cs.mesh.calc_face_centroid(faces.front());
                 rep.cuts.push_back(c);
                 if (rules[iy] == StratRule::conformable) {
-                    rep.warnings.push_back("stratigraphy: conformable horizons '" + c.surface +
-                                           "' and '" + c.by + "' cross; " +
-                                           std::to_string(c.triangles) + " triangles of '" +
-                                           c.surface + "' below it removed, at " + at(c.at));
+                    rep.warnings.push_back(
+                        "stratigraphy: conformable horizons '" + c.surface + "' and '" + c.by +
+                        "' cross; " + std::to_string(c.triangles) + " triangles of '" + c.surface +
+                        "' below it removed, at " + format_point(c.at));
                 }
                 if (area > 0.5 * surface_area) {
                     rep.warnings.push_back("stratigraphy: more than half of '" + c.surface +

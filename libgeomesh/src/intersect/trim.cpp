@@ -9,6 +9,7 @@
 #include <cmath>
 #include <map>
 
+#include "geomesh/core/geometry.h"
 #include "geomesh/intersect.h"
 
 namespace geomesh {
@@ -20,12 +21,6 @@ double point_segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
     const double len2 = ab.sqrnorm();
     const double t = len2 > 0.0 ? std::clamp(OpenMesh::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
     return (p - (a + t * ab)).norm();
-}
-
-std::string at(const Vec3& p) {
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "(%.3f, %.3f, %.3f)", p[0], p[1], p[2]);
-    return buf;
 }
 
 }  // namespace
@@ -83,7 +78,7 @@ TrimReport trim_overshoots(Model& model, double distance) {
                 rep.examples.push_back(surf.name + ": " + std::to_string(faces.size()) +
                                        " triangles within " + std::to_string(farthest) +
                                        " of the curve, at " +
-                                       at(m.calc_face_centroid(faces.front())));
+                                       format_point(m.calc_face_centroid(faces.front())));
             }
             for (FaceHandle f : faces) m.delete_face(f, true);
         }

@@ -1,7 +1,12 @@
 #pragma once
 /// \file geometry.h
-/// Floating-point closest-point queries (distances, projections). Decisions about where things
-/// are (orientation, intersection) belong to the exact predicates in predicates.h.
+/// Floating-point closest-point queries (distances, projections) and small face helpers.
+/// Decisions about where things are (orientation, intersection) belong to the exact predicates
+/// in predicates.h.
+
+#include <array>
+#include <cstdio>
+#include <string>
 
 #include "geomesh/core/mesh.h"
 
@@ -38,6 +43,20 @@ inline ClosestPoint closest_on_triangle(const Vec3& p,
     const double denom = va + vb + vc;
     if (denom == 0.0) return {a, 0};
     return {a + (vb / denom) * ab + (vc / denom) * ac, 6};
+}
+
+/// The three corners of face f, in the face's order.
+inline std::array<Vec3, 3> face_corners(const TriMesh& m, FaceHandle f) {
+    auto it = m.cfv_iter(f);
+    const Vec3 a = m.point(*it), b = m.point(*++it), c = m.point(*++it);
+    return {a, b, c};
+}
+
+/// "(x, y, z)" to the millimetre, for messages and reports.
+inline std::string format_point(const Vec3& p) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "(%.3f, %.3f, %.3f)", p[0], p[1], p[2]);
+    return buf;
 }
 
 }  // namespace geomesh
