@@ -121,6 +121,20 @@ def erosion():
     check("erosion: region volumes equal the analytic ones (1e-6)", err_rel < 1e-6,
           {k: (vol.get(k), v) for k, v in expect.items()})
     print(f"erosion: {len(layers(r0))} regions without rules, 5 with E:erode; volumes to {err_rel:.1e}")
+    # The same order as a config list of objects; the E-H1 wedge (2.5e6 m3, about 12 m thick on
+    # average) merged by --min-region-thickness 20 and by --min-region-volume 5e6, not by 5.
+    cfg = path("strat.json")
+    json.dump({"stratigraphy": [{"name": "E", "rule": "erode"}, "H1", {"name": "H2"}, "H3"]}, open(cfg, "w"))
+    rc, rc_, err, _ = intersect(files, "erosion_cfg", "--config", cfg)
+    check("erosion, config list: the same 5 layers", rc == 0 and sorted(x["name"] for x in layers(rc_)) == sorted(want),
+          (rc, err[-200:]))
+    for what, extra, n in (("--min-region-thickness 20", ["--min-region-thickness", "20"], 4),
+                           ("--min-region-volume 5e6", ["--min-region-volume", "5e6"], 4),
+                           ("--min-region-volume 5", ["--min-region-volume", "5"], 5)):
+        rc, rm, err, _ = intersect(files, "erosion_merge", "--stratigraphy", "E:erode,H1,H2,H3", *extra)
+        merged = [m["region"] for m in rm.get("merged_regions", [])]
+        check(f"erosion, {what}: {n} regions", rc == 0 and len(layers(rm)) == n, (rc, len(layers(rm)), err[-200:]))
+        check(f"erosion, {what}: the merge reported by name", merged == (["between_E_and_H1"] if n == 4 else []), merged)
 
 
 def onlap():

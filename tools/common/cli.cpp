@@ -49,6 +49,13 @@ std::vector<std::string> config_args(CLI::App& app,
     if (!j.is_object()) {
         throw UsageError("config '" + path + "' must be a JSON object");
     }
+    if (common.normalize_config) {
+        try {
+            common.normalize_config(j);
+        } catch (const std::exception& e) {
+            throw UsageError("config '" + path + "': " + e.what());
+        }
+    }
     std::vector<std::string> args;
     for (auto it = j.begin(); it != j.end(); ++it) {
         std::string flag = it.key();

@@ -24,6 +24,9 @@ struct CommonOptions {
     /// When set, --print-config prints this (the tool's typed parameters) instead of the raw
     /// option strings.
     std::function<nlohmann::json()> effective_config;
+    /// When set, applied to the config file's object first: structured spellings of keys (a
+    /// list, an object) made into the strings their flags take.
+    std::function<void(nlohmann::json&)> normalize_config;
     std::string config;
     std::string report;
     bool print_config = false;

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
         "gm-intersect"};
     CommonOptions common;
     common.json_only_keys = {"region_names"};
+    common.normalize_config = normalize_intersect_json;
     std::vector<std::string> inputs;
     std::string output, format;
     bool strict = false, reorient = false;

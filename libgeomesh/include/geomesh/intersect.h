@@ -78,6 +78,10 @@ const std::vector<ParamField<IntersectParams>>& intersect_fields();
 nlohmann::ordered_json to_json(const IntersectParams& p);
 /// \throws InvalidInput for an unknown key or a wrong type.
 void intersect_from_json(IntersectParams& p, const nlohmann::json& j);
+/// The structured spellings of `stratigraphy` (a list of "NAME[:rule]" or {"name", "rule"}) and
+/// `kind` (an object {"NAME": "fault"}) in a config object, made into their strings.
+/// \throws InvalidInput for a malformed entry.
+void normalize_intersect_json(nlohmann::json& j);
 
 /// The domain of interest.
 struct Domain {

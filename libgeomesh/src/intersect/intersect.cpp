@@ -122,8 +122,7 @@ nlohmann::ordered_json to_json(const IntersectParams& p) {
     return j;
 }
 
-void intersect_from_json(IntersectParams& p, const nlohmann::json& j_in) {
-    nlohmann::json j = j_in;
+void normalize_intersect_json(nlohmann::json& j) {
     // Structured spellings of two string keys.
     if (j.is_object() && j.contains("stratigraphy") && j["stratigraphy"].is_array()) {
         std::string text;
@@ -162,6 +161,11 @@ void intersect_from_json(IntersectParams& p, const nlohmann::json& j_in) {
             text += (text.empty() ? "" : ";") + kind + ":" + names;
         j["kind"] = text;
     }
+}
+
+void intersect_from_json(IntersectParams& p, const nlohmann::json& j_in) {
+    nlohmann::json j = j_in;
+    normalize_intersect_json(j);
     params_from_json(p, intersect_fields(), j, {"region_names"});
     if (j.contains("region_names")) {
         const nlohmann::json& names = j["region_names"];
