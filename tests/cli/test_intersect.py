@@ -3,7 +3,8 @@
 re-triangulated surfaces (tests/cli/make_apart.py) and put back together with their bounding box;
 the result is checked from the written .inp independently of gm-intersect's report (no open
 edge inside the domain except A4's fault tip, no node outside the box, region count of the
-model's REGION list, every region closed), and by gm-quality (no self-intersection). Then bad
+model's REGION list, every region closed), and by gm-quality (no self-intersection); a horizon whose
+trace on a face of the box runs through the face's nodes (no crossing after snapping). Then bad
 input: a self-intersecting surface, inconsistent orientation, an empty intersection with the
 domain, a polygon that is not simple, a malformed box: a clear message naming the surface or file,
 a non-zero exit code, no output file.
@@ -359,7 +360,40 @@ def drogon_remesh(model):
           r.get("remesh", {}).get("new_crossing_pairs", 0) > 0 and "error" in r, r.get("remesh", {}).get("warnings"))
 
 
+def trace_on_face_nodes():
+    """A dipping grid horizon (z = -800 - 0.05 x) whose trace on the box's face x = 0 runs at
+    z = -800, through the face's own nodes (a row of its 50 m grid). Snapping those nodes onto
+    the horizon moved them off the face's plane by a rounding error, and the curves on the
+    face, rounded back to doubles, crossed it (10 pairs). The face's nodes stay; the horizon
+    takes them."""
+    step, xs, ys = 25.0, [-21.3 + 25.0 * i for i in range(3)], [899.3 + 25.0 * j for j in range(9)]
+    lines = ["GOCAD TSurf 1", "HEADER {", "name: flat", "}", "TFACE"]
+    for j, y in enumerate(ys):
+        for i, x in enumerate(xs):
+            lines.append("VRTX %d %.6f %.6f %.6f" % (j * len(xs) + i + 1, x, y, -800 - 0.05 * x))
+    for j in range(len(ys) - 1):
+        for i in range(len(xs) - 1):
+            a, b = j * len(xs) + i + 1, j * len(xs) + i + 2
+            c, d = b + len(xs), a + len(xs)
+            lines += ["TRGL %d %d %d" % (a, b, c), "TRGL %d %d %d" % (a, c, d)]
+    src = write("flat.ts", "\n".join(lines + ["END"]) + "\n")
+    out, rep = path("flat.inp"), path("flat.json")
+    rc, _, err = run("gm-intersect", src, "--box", "0,0,-1600,1000,1000,-600", "--spacing", "50",
+                     "-o", out, "--report", rep, "-q")
+    check("trace on the face's nodes: exit 0", rc == 0, err[-300:])
+    if rc != 0:
+        return
+    r = json.load(open(rep))
+    rc, q, err = run("gm-quality", out)
+    pairs = json.loads(q).get("self_intersecting_pairs", -1) if rc == 0 else -1
+    check("trace on the face's nodes: no crossing (gm-intersect's check and gm-quality's)",
+          r.get("self_intersecting_pairs", -1) == 0 and pairs == 0,
+          (r.get("self_intersecting_pairs"), pairs, r.get("warnings")))
+    print(f"trace on the face's nodes: {r.get('snapped_vertices')} snapped, {pairs} crossing pairs")
+
+
 bad_input()
+trace_on_face_nodes()
 if os.path.isdir(RING):
     reassemble(os.path.join(RING, "modelA2.ml"), [])
     reassemble(os.path.join(RING, "modelA4.ml"), ["F1fault"])

@@ -174,6 +174,9 @@ std::pair<double, double> closest_on_segments(const Vec3& p0,
 /// face of `dst` where `dst` already is (and moved there, unless it lies on it exactly).
 std::size_t snap_vertices(Model& model, int src, int dst, double tol) {
     Surface& t = model.surfaces[dst];
+    // Two faces of the domain meet exactly (the domain made them so).
+    if (t.kind == SurfaceKind::boundary && model.surfaces[src].kind == SurfaceKind::boundary)
+        return 0;
     FaceSearch dst_faces(t, tol);
     FaceSearch src_faces(model.surfaces[src], tol);
     std::size_t snapped = 0;
@@ -226,7 +229,10 @@ std::size_t snap_vertices(Model& model, int src, int dst, double tol) {
         const int node = s.mesh.property(s.prop.node, v);
         // A node held by several surfaces would move in all of them, and the checks below look
         // at this one only: such a node may become a vertex of `dst` where it is, not move.
-        const bool movable = !model.links.is_linked(node);
+        // A face of the domain is an exact plane: its nodes stay where they are (moved by a
+        // rounding error, they would bend it, and the curves on it, rounded back to doubles,
+        // would cross it); the other surface takes the node where it is instead.
+        const bool movable = !model.links.is_linked(node) && s.kind != SurfaceKind::boundary;
         bool done = false;
         if (near_v.is_valid() && movable) {
             const Vec3 x = t.mesh.point(near_v);
@@ -235,11 +241,19 @@ std::size_t snap_vertices(Model& model, int src, int dst, double tol) {
                 src_faces.refresh(v);
                 done = true;
             }
+        } else if (near_v.is_valid()) {
+            const int other = t.mesh.property(t.prop.node, near_v);
+            if (!model.links.is_linked(other) && t.kind != SurfaceKind::boundary &&
+                can_move(t, dst_faces, near_v, p)) {
+                move_node(model, other, p);
+                dst_faces.refresh(near_v);
+                done = true;
+            }
         }
         if (!done && near_e.is_valid()) {
             const Vec3 a = t.mesh.point(t.mesh.from_vertex_handle(near_e));
             const Vec3 b = t.mesh.point(t.mesh.to_vertex_handle(near_e));
-            const Vec3 x = collinear(a, b, p) ? p : on_edge;
+            const Vec3 x = collinear(a, b, p) || !movable ? p : on_edge;
             if ((x == p || movable) && can_split_edge(t, dst_faces, near_e, x) &&
                 (x == p || can_move(s, src_faces, v, x))) {
                 split_edge(model, dst, t.mesh.edge_handle(near_e), x);
@@ -254,7 +268,7 @@ std::size_t snap_vertices(Model& model, int src, int dst, double tol) {
         if (!done && near_f.is_valid()) {
             auto it = t.mesh.cfv_iter(near_f);
             const Vec3 a = t.mesh.point(*it), b = t.mesh.point(*++it), c = t.mesh.point(*++it);
-            const Vec3 x = orientation(a, b, c, p) == 0 ? p : on_face;
+            const Vec3 x = orientation(a, b, c, p) == 0 || !movable ? p : on_face;
             if ((x == p || movable) && can_split_face(t, dst_faces, near_f, x) &&
                 (x == p || can_move(s, src_faces, v, x))) {
                 split_face(model, dst, near_f, x);
