@@ -11,6 +11,13 @@ border strip's).
 - a horizon stopping short of a face of the --box is extended to it;
 - a fault curved in plan, horizons cut from grids along it (zigzag borders, spikes) 30 and 40 m
   short: with --overshoot and --trim, 4 regions, no open edge, no self-intersection;
+- jagged borders cut from 25 m grids, 40 m past and 40 m short of the fault in turn: notches
+  filled, the edges across the fault fanned, the flaps trimmed: 4 regions, no open edge;
+- the issue's faulted layer cake (three horizons per block, coarse grids, borders between 40 m
+  past and 115 m short of the fault) and a sweep around it (grids 25-75 m, 30-140 m short,
+  wiggles every 250-700 m): 8 regions where gm-intersect alone finds 2, no open edge, no exact
+  crossing; with the tolerance below the widest gaps, those stay open, each reaching farther
+  than the tolerance from the fault;
 - two faults meeting in a T with a horizon per fault block, each 30 m short of both: the gaps,
   the one at the faults' junction included (a point on both), are closed: 6 regions, no open
   edge, no exact self-intersection, where gm-intersect alone leaks;
@@ -58,9 +65,12 @@ def grid(name, u0, u1, v0, v1, f, step=50.0, kind="top", vertical=False):
     return tsurf(name, pts, tris, kind)
 
 
-def intersect(inputs, name, *extra):
-    out, rep = path(name + ".inp"), path(name + ".json")
-    rc, _, err = run("gm-intersect", *inputs, "--box", "0,0,-1400,1000,1000,-600", "--spacing", "50", "-o", out,
+BOX = "0,0,-1400,1000,1000,-600"
+
+
+def intersect(inputs, name, *extra, box=BOX, ext=".inp"):
+    out, rep = path(name + ext), path(name + ".json")
+    rc, _, err = run("gm-intersect", *inputs, "--box", box, "--spacing", "50", "-o", out,
                      "--report", rep, "-q", *extra)
     r = json.load(open(rep)) if rc == 0 else {}
     regions = [g for g in r.get("regions", []) if not g.get("universe")]
@@ -259,18 +269,115 @@ def masked_grid(name, u0, u1, v0, v1, f, keep, step=25.0, kind="top", vertical=F
     return tsurf(name, [pts[k] for k in used], [[index[k] for k in t] for t in tris], kind)
 
 
-def extend_and_intersect(name, inputs, *extend_args, trim="60"):
+def extend_and_intersect(name, inputs, *extend_args, trim="60", box=BOX, ext=".inp"):
     """gm-intersect alone, then gm-extend and gm-intersect --trim: (regions, report) of each."""
-    rc, err, r0, reg0 = intersect(inputs, name + "_raw")
+    rc, err, r0, reg0 = intersect(inputs, name + "_raw", box=box)
     check(f"{name}: gm-intersect alone runs", rc == 0, err[-300:])
     out, rep = path(name + "_ext.obj"), path(name + "_ext.json")
     rc, _, err = run("gm-extend", *inputs, *extend_args, "-o", out, "--report", rep)
     check(f"{name}: gm-extend exit 0", rc == 0, err[-300:])
     if rc != 0:
         return reg0, r0, [], {}, {}
-    rc, err, r1, reg1 = intersect([out], name + "_closed", "--trim", trim)
+    rc, err, r1, reg1 = intersect([out], name + "_closed", "--trim", trim, box=box, ext=ext)
     check(f"{name}: gm-intersect after gm-extend runs", rc == 0, err[-300:])
     return reg0, r0, reg1, r1, json.load(open(rep))
+
+
+def jagged():
+    """Borders cut from 25 m grids that wiggle across the fault: in places 40 m past it, in
+    others up to 40 m short (staircases, sharp teeth)."""
+    fault = grid("Fj", -100, 1100, -1500, -500, lambda u, v: 500.0, kind="fault", vertical=True)
+    edge = lambda y: 40.0 * np.sin(2 * np.pi * y / 300.0)  # noqa: E731
+    # (Grids offset so that no node lies exactly on the fault.)
+    h1 = masked_grid("j1", -96.3, 600, -100, 1100, lambda x, y: -1000 - 0.05 * x, lambda x, y: x < 500 + edge(y))
+    h2 = masked_grid("j2", 403.7, 1100, -100, 1100, lambda x, y: -1100 - 0.05 * x, lambda x, y: x > 500 + edge(y + 75))
+    reg0, r0, reg1, r1, e = extend_and_intersect("jagged", [h1, h2, fault], "--tolerance", "60", "--overshoot", "0.5")
+    check("jagged: without gm-extend the gaps leak (fewer than 4 regions, open edges)",
+          len(reg0) < 4 and r0.get("open_edges", 0) > 0, (len(reg0), r0.get("open_edges")))
+    check("jagged: after gm-extend and --trim, 4 regions, no open edge, no crossing",
+          len(reg1) == 4 and r1.get("open_edges", -1) == 0 and r1.get("self_intersecting_pairs", -1) == 0,
+          (len(reg1), r1.get("open_edges"), r1.get("self_intersecting_pairs")))
+    check("jagged: the flaps past the fault trimmed", r1.get("trimmed", {}).get("patches", 0) > 0, r1.get("trimmed"))
+    made = {k: sum(s.get(k, 0) for s in e.get("surfaces", [])) for k in ("notches_filled", "crossings_closed")}
+    check("jagged: the steps' notches filled and the edges across the fault fanned (report)",
+          made["notches_filled"] > 0 and made["crossings_closed"] > 0, made)
+    print(f"jagged: regions {len(reg0)} -> {len(reg1)}, open edges {r0.get('open_edges')} -> {r1.get('open_edges')}, "
+          f"trimmed {r1.get('trimmed', {}).get('patches')} flaps, {made}")
+
+
+CAKE_BOX = "0,0,-1600,1000,1000,-600"
+
+
+def cake(step, short, period, tol, over=40.0):
+    """The faulted layer cake of the issue: three horizons in each block of a vertical fault
+    (x = 500, 80 m throw), cut from coarse grids along borders that wiggle between `over` m past
+    the fault and `short` m short of it (period `period` m along it, a different phase per
+    horizon); gm-extend (with the box) and gm-intersect --trim. Returns the reports and the
+    closed model as OBJ."""
+    fault = grid("Fk", -100, 1100, -1700, -500, lambda u, v: 500.0, kind="fault", vertical=True)
+    mid, amp = 0.5 * (over - short), 0.5 * (over + short)
+    edge = lambda y, ph: mid + amp * np.sin(2 * np.pi * y / period + ph)  # noqa: E731
+    tag = f"{int(step)}_{int(short)}_{int(period)}_{int(tol)}"
+    hs = []
+    # (Grids and elevations offset so that no node lies on the fault or a face of the box.)
+    for k, z in enumerate((-803.3, -1003.3, -1203.3)):
+        hs.append(masked_grid(f"L{k}_{tag}", -96.3, 700, -100.7, 1100, lambda x, y, z=z: z - 0.05 * x,
+                              lambda x, y, k=k: x < 500 + edge(y, k), step=step))
+        hs.append(masked_grid(f"R{k}_{tag}", 303.7, 1100, -100.7, 1100, lambda x, y, z=z: z - 80 - 0.05 * x,
+                              lambda x, y, k=k: x > 500 - edge(y + 0.25 * period, k + 1), step=step))
+    return extend_and_intersect(f"cake {tag}", hs + [fault], "--tolerance", str(tol), "--overshoot", "0.5",
+                                "--box", CAKE_BOX, trim=str(tol), box=CAKE_BOX, ext=".obj")
+
+
+def jagged_cake():
+    """The issue's case and a sweep around it (grid 25-75 m, borders up to 30-140 m short and 40 m
+    past, wiggling every 250-700 m, tolerance 130-160 m): 8 regions where gm-intersect alone finds
+    fewer, no open edge, no exact crossing. With the tolerance (120 m) below the widest gaps,
+    those stay open, and every open horizon edge left has an end out of reach (farther than
+    the tolerance from the fault)."""
+    for step, short, period, tol in ((50, 115, 400, 150), (25, 115, 400, 150), (75, 115, 400, 150),
+                                     (25, 30, 400, 150), (50, 115, 250, 150), (50, 115, 700, 150),
+                                     (50, 140, 400, 160), (37, 90, 330, 130)):
+        reg0, r0, reg1, r1, e = cake(float(step), float(short), float(period), float(tol))
+        tag = f"cake {step} m grid, {short} m short, period {period} m, tolerance {tol} m"
+        check(f"{tag}: gm-intersect alone leaks", len(reg0) < 8 and r0.get("open_edges", 0) > 0,
+              (len(reg0), r0.get("open_edges")))
+        check(f"{tag}: after gm-extend, 8 regions, no open edge, no crossing",
+              len(reg1) == 8 and r1.get("open_edges", -1) == 0 and r1.get("self_intersecting_pairs", -1) == 0,
+              (len(reg1), r1.get("open_edges"), r1.get("self_intersecting_pairs"), r1.get("warnings")))
+        print(f"{tag}: regions {len(reg0)} -> {len(reg1)}, open edges {r0.get('open_edges')} -> {r1.get('open_edges')}")
+    tol = 120.0
+    reg0, r0, reg1, r1, e = cake(50.0, 115.0, 400.0, tol)
+    check("cake, tolerance 120 m: gaps wider than it left open and reported (gm-extend, gm-intersect)",
+          r1.get("open_edges", 0) > 0 and any("within 120" in o.get("why", "") for o in e.get("left_open", [])),
+          (r1.get("open_edges"), e.get("left_open", [])[:2]))
+    pts, faces = read_obj(path("cake 50_115_400_120_closed.obj"))
+    import collections
+    c = collections.Counter()
+    horizon = set()
+    for name, _, t in faces:
+        for a, b in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0])):
+            c[tuple(sorted((a, b)))] += 1
+            if name[0] in "LR":
+                horizon.add(tuple(sorted((a, b))))
+    x0, y0, z0, x1, y1, z1 = (float(v) for v in CAKE_BOX.split(","))
+    inside = lambda p: x0 < p[0] < x1 and y0 < p[1] < y1  # noqa: E731
+    left = [(a, b) for (a, b), n in c.items()
+            if n == 1 and (a, b) in horizon and (inside(pts[a]) or inside(pts[b]))]
+    # The open edges in connected runs (each a gap left open): every run reaches a node farther
+    # than the tolerance from the fault (x = 500), the part of the gap out of reach.
+    up = {}
+    find = lambda v: v if up.setdefault(v, v) == v else find(up[v])  # noqa: E731
+    for a, b in left:
+        up[find(a)] = find(b)
+    far = collections.defaultdict(float)
+    for a, b in left:
+        for v in (a, b):
+            far[find(v)] = max(far[find(v)], abs(pts[v][0] - 500.0))
+    check("cake, tolerance 120 m: every gap left open reaches farther than 120 m from the fault",
+          far and min(far.values()) > tol, (len(left), sorted(far.values())))
+    print(f"cake, tolerance 120 m: {len(left)} open horizon edges in {len(far)} gaps, each reaching "
+          f"{min(far.values()) if far else 0:.1f} m or more from the fault")
 
 
 def curved():
@@ -331,6 +438,8 @@ if os.path.isdir(os.path.join(DATA, "equinor-drogon")):
 else:
     H.skip("drogon", os.path.join(DATA, "equinor-drogon"))
 box_face()
+jagged()
+jagged_cake()
 curved()
 two_faults()
 bad_input()

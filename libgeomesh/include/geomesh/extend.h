@@ -8,7 +8,10 @@
 /// and azimuth) meets a fixed surface within the tolerance is extended to the point where it
 /// meets it (plus an optional overshoot), the new strip triangulated at the local edge length,
 /// as a patch of its own. A strip that would cross another surface or the surface itself
-/// (exact test) is not made. Surfaces stay separate: gm-intersect then makes the curves.
+/// (exact test) is not made. Jagged borders (grids cut along a wiggling line) are made
+/// extendable first: spikes removed, notches near faults filled; rays that reach a fault go
+/// square to it; open edges across a fault are fanned to the ray of their node short of it.
+/// Surfaces stay separate: gm-intersect then makes the curves.
 
 #include <map>
 #include <nlohmann/json_fwd.hpp>
@@ -45,6 +48,9 @@ struct ExtendSurfaceReport {
     std::string name;
     double tolerance = 0.0;
     std::size_t spikes_removed = 0;  ///< border faces sticking out at a tip under 60 deg, removed
+    std::size_t crossings_closed =
+        0;                           ///< open edges across a fault, fanned to the short node's ray
+    std::size_t notches_filled = 0;  ///< triangles added across steps of the border (over 200 deg)
     std::size_t open_edges = 0, segments = 0, corners = 0;
     std::size_t nodes_extended = 0, strip_triangles = 0;
     std::size_t refused_crossing = 0;  ///< strip edges not made: they would cross a surface

@@ -52,6 +52,53 @@ struct Grid {
 
 bool degenerate(const std::array<Vec3, 3>& t) { return collinear(t[0], t[1], t[2]); }
 
+/// The axis a surface with normal n is best seen along (its largest component): dropping that
+/// coordinate projects exactly.
+int view_axis(const Vec3& n) {
+    const double ax = std::abs(n[0]), ay = std::abs(n[1]), az = std::abs(n[2]);
+    return az >= ax && az >= ay ? 2 : (ax >= ay ? 0 : 1);
+}
+
+/// Whether the interiors of triangles a and b overlap seen along `axis` (exact orientations of
+/// the projections: two triangles sharing an edge or a node do not). A strip of a surface laid
+/// over the surface itself a rounding error above it meets nothing in space, but folds the
+/// surface: seen along its normal, it overlaps. Degenerate projections overlap nothing.
+bool overlap_seen_along(int axis, const std::array<Vec3, 3>& a, const std::array<Vec3, 3>& b) {
+    auto flat = [axis](const Vec3& p) {
+        return axis == 2 ? p : axis == 0 ? Vec3(p[1], p[2], p[0]) : Vec3(p[2], p[0], p[1]);
+    };
+    auto orient = [&](const Vec3& p, const Vec3& q, const Vec3& r) {
+        return orientation_xy(flat(p), flat(q), flat(r));
+    };
+    const int sa = orient(a[0], a[1], a[2]), sb = orient(b[0], b[1], b[2]);
+    if (sa == 0 || sb == 0) return false;
+    // Separated when all of one's corners lie on or outside a side line of the other.
+    auto separates = [&](const std::array<Vec3, 3>& t, int st, const std::array<Vec3, 3>& o) {
+        for (std::size_t k = 0; k < 3; ++k) {
+            bool outside = true;
+            for (const Vec3& c : o) outside = outside && st * orient(t[k], t[(k + 1) % 3], c) <= 0;
+            if (outside) return true;
+        }
+        return false;
+    };
+    return !separates(a, sa, b) && !separates(b, sb, a);
+}
+
+/// Whether triangle q, added to a surface, would fold onto face o of the same surface: o lies
+/// in q's plane but for rounding errors (1e-9 of q's size; crossing at an angle, they meet in
+/// space, which triangles_meet decides), and the two overlap seen along the surface (axis).
+bool folds_onto(int axis, const std::array<Vec3, 3>& q, const std::array<Vec3, 3>& o) {
+    double size = 0.0;
+    for (std::size_t k = 0; k < 3; ++k) size = std::max(size, (q[k] - q[(k + 1) % 3]).norm());
+    Vec3 n = OpenMesh::cross(q[1] - q[0], q[2] - q[0]);
+    if (n.norm() == 0.0) return false;
+    n /= n.norm();
+    for (const Vec3& c : o) {
+        if (std::abs(OpenMesh::dot(c - q[0], n)) > 1e-9 * size) return false;
+    }
+    return overlap_seen_along(axis, q, o);
+}
+
 }  // namespace
 
 void validate(const ExtendParams& p) {
@@ -164,6 +211,116 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
             if (!degenerate(t.p)) targets.add(t);
         }
     }
+    // Notches next: where a border cut from a grid steps (a staircase), the node at the inner
+    // corner of each step is turned away from the fault, and rays along the border there run
+    // along the fault instead of to it. Within the tolerance of a fault, the triangle across
+    // each such node (interior angle over 200 deg, the step's two open edges, its third side
+    // under twice the tolerance) is added, as long as it meets nothing (exactly) but a fault
+    // those edges already cross; the staircase becomes the diagonal it stands for.
+    std::vector<std::size_t> notches(ns, 0);
+    std::vector<int> patches(ns, -1);  // each surface's "extension" patch, made when first used
+    auto extension_patch = [&](std::size_t s) {
+        if (patches[s] < 0) patches[s] = model.add_patch(model.surfaces[s].id, "extension");
+        return patches[s];
+    };
+    auto near_target = [&](int s, const Vec3& x, double r) {
+        bool found = false;
+        targets.near(x - Vec3(r), x + Vec3(r), [&](const Tri& t) {
+            if (found || t.surface == s || t.surface < 0) return;
+            found = (closest_on_triangle(x, t.p[0], t.p[1], t.p[2]).point - x).sqrnorm() <= r * r;
+        });
+        return found;
+    };
+    for (std::size_t s = 0; s < ns; ++s) {
+        if (fixed[s]) continue;
+        Surface& surf = model.surfaces[s];
+        TriMesh& m = surf.mesh;
+        const double T = tolerance_of(surf);
+        const int si = static_cast<int>(s);
+        for (int pass = 0; pass < 8; ++pass) {
+            std::vector<HalfedgeHandle> candidates;
+            for (auto hh : m.halfedges()) {
+                if (!m.is_boundary(hh)) continue;
+                const HalfedgeHandle hp = m.prev_halfedge_handle(hh);
+                const VertexHandle v = m.from_vertex_handle(hh);
+                // The interior angle at v: the angles of its faces there.
+                double angle = 0.0;
+                for (auto oh : m.voh_range(v)) {
+                    if (m.is_boundary(oh)) continue;
+                    const Vec3 a = m.point(m.to_vertex_handle(oh)) - m.point(v),
+                               b = m.point(m.to_vertex_handle(m.next_halfedge_handle(oh))) -
+                                   m.point(v);
+                    angle += std::atan2(OpenMesh::cross(a, b).norm(), OpenMesh::dot(a, b));
+                }
+                if (angle * 180.0 / kPi <= 200.0) continue;
+                const Vec3 a = m.point(m.from_vertex_handle(hp)),
+                           b = m.point(m.to_vertex_handle(hh));
+                const Vec3 x = m.point(v);
+                // Not a slit closing up (the step's edges are sides of a real triangle).
+                const double lp = (a - x).norm(), ln = (b - x).norm();
+                if (lp == 0.0 || ln == 0.0 || (a - b).norm() > 2.0 * T) continue;
+                if (OpenMesh::dot(a - x, b - x) / (lp * ln) > std::cos(10.0 * kPi / 180.0))
+                    continue;
+                if (!near_target(si, x, T) || !near_target(si, a, T) || !near_target(si, b, T))
+                    continue;
+                candidates.push_back(hh);
+            }
+            std::size_t added = 0;
+            std::set<int> touched;  // nodes of the triangles added in this pass
+            for (const HalfedgeHandle hh : candidates) {
+                if (!m.is_boundary(hh)) continue;
+                const HalfedgeHandle hp = m.prev_halfedge_handle(hh);
+                const VertexHandle vp = m.from_vertex_handle(hp), v = m.from_vertex_handle(hh),
+                                   vn = m.to_vertex_handle(hh);
+                if (touched.count(vp.idx()) || touched.count(v.idx()) || touched.count(vn.idx()))
+                    continue;
+                if (m.find_halfedge(vn, vp).is_valid() || m.find_halfedge(vp, vn).is_valid())
+                    continue;
+                const std::array<Vec3, 3> q = {m.point(vp), m.point(v), m.point(vn)};
+                if (degenerate(q)) continue;
+                Vec3 lo = q[0], hi = q[0];
+                for (const Vec3& y : q) lo.minimize(y), hi.maximize(y);
+                // A fault the step's edges already cross, the triangle may cross too; any
+                // other it may not meet (the two sides of a slit along a fault are two blocks).
+                std::set<int> crossed;
+                for (std::size_t e = 0; e < 2; ++e) {
+                    const Vec3 &ea = q[e], &eb = q[e + 1];
+                    Vec3 elo = ea, ehi = ea;
+                    elo.minimize(eb), ehi.maximize(eb);
+                    targets.near(elo, ehi, [&](const Tri& t) {
+                        if (t.surface < 0 || t.surface == si) return;
+                        if (orientation(t.p[0], t.p[1], t.p[2], ea) *
+                                    orientation(t.p[0], t.p[1], t.p[2], eb) <
+                                0 &&
+                            segment_intersects_triangle(ea, eb, t.p[0], t.p[1], t.p[2])) {
+                            crossed.insert(t.surface);
+                        }
+                    });
+                }
+                bool ok = true;
+                const int axis = view_axis(OpenMesh::cross(q[1] - q[0], q[2] - q[0]));
+                const Vec3 pad(1e-6 * (hi - lo).norm());
+                all.near(lo - pad, hi + pad, [&](const Tri& o) {
+                    if (!ok || crossed.count(o.surface)) return;
+                    std::array<int, 3> qa = {0, 1, 2}, ob = {3, 4, 5};
+                    for (std::size_t u = 0; u < 3; ++u)
+                        for (std::size_t w = 0; w < 3; ++w)
+                            if (o.p[w] == q[u]) ob[w] = qa[u];
+                    if (triangles_meet(q, qa, o.p, ob) ||
+                        (o.surface == si && folds_onto(axis, q, o.p)))
+                        ok = false;
+                });
+                if (!ok) continue;
+                const FaceHandle f = surf.add_face(vp, v, vn, extension_patch(s));
+                if (!f.is_valid()) continue;
+                all.add(Tri{q, si, f.idx()});
+                touched.insert({vp.idx(), v.idx(), vn.idx()});
+                ++added;
+            }
+            notches[s] += added;
+            if (added == 0) break;
+        }
+    }
     int next_node = 0;
     for (const Surface& s : model.surfaces)
         for (auto v : s.mesh.vertices())
@@ -207,6 +364,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
         ExtendSurfaceReport sr;
         sr.name = surf.name;
         sr.spikes_removed = spikes[s];
+        sr.notches_filled = notches[s];
         sr.tolerance = tolerance_of(surf);
         const double T = sr.tolerance;
         // Area-weighted normals of the nodes: a thin triangle at the border (a hull sliver)
@@ -267,7 +425,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
             } while (cur != hh && loop.size() <= m.n_halfedges());
             loops.push_back(loop);
         }
-        const int patch = loops.empty() ? -1 : model.add_patch(surf.id, "extension");
+        const int patch = loops.empty() ? patches[s] : extension_patch(s);
         struct Ray {
             bool hit = false;
             double length = 0.0;
@@ -295,6 +453,27 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     corner[i] = true;
                 }
             }
+            // Whether direction d leaves node i into the open side of the border, at least
+            // 10 deg from both of its open edges (seen along the node's normal, the open side
+            // runs counter-clockwise from the next edge to the previous one): a ray along or
+            // behind an edge of its own would lay its strip on the surface.
+            auto leaves = [&](std::size_t i, const Vec3& d) {
+                Vec3 nv = vnormal[static_cast<std::size_t>(m.from_vertex_handle(loop[i]).idx())];
+                if (nv.norm() == 0.0) return true;
+                nv /= nv.norm();
+                const Vec3 x = m.point(m.from_vertex_handle(loop[i]));
+                auto flat = [&](Vec3 a) { return Vec3(a - OpenMesh::dot(a, nv) * nv); };
+                const Vec3 en = flat(m.point(m.to_vertex_handle(loop[i])) - x),
+                           ep = flat(m.point(m.from_vertex_handle(loop[(i + n - 1) % n])) - x),
+                           dd = flat(d);
+                auto angle = [&](const Vec3& a, const Vec3& b) {
+                    const double t =
+                        std::atan2(OpenMesh::dot(nv, OpenMesh::cross(a, b)), OpenMesh::dot(a, b));
+                    return t < 0.0 ? t + 2.0 * kPi : t;
+                };
+                const double margin = 10.0 * kPi / 180.0, phi = angle(en, dd);
+                return phi > margin && phi < angle(en, ep) - margin;
+            };
             // The ray of node i along d (in the node's tangent plane): the fixed surfaces it
             // meets within the tolerance, the nearest.
             auto cast = [&](std::size_t i, Vec3 d) {
@@ -324,7 +503,10 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     // Along the surface's plane (the ray in it, as on a face of the box it
                     // runs along, or along a fault that ends on the one it goes to): not
                     // ahead of the node, but touched: the strip may meet it.
-                    if (den == 0.0) {
+                    // A node on a face of the domain already (a grid's row on the box's side)
+                    // has it beside it, not ahead: rays from it go into the box.
+                    if (den == 0.0 ||
+                        (t.surface < 0 && orientation(t.p[0], t.p[1], t.p[2], x) == 0)) {
                         touched.insert(t.surface);
                         return;
                     }
@@ -339,14 +521,19 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                 // is never passed (but by the overshoot).
                 ray[i].hit = true;
                 ray[i].length = std::numeric_limits<double>::infinity();
+                // A fault within the tolerance comes before a face of the domain: a node just
+                // outside the box beside a fault goes to the fault, across the face.
                 int nearest = 0;
-                for (const auto& [surface, dist] : met) {
-                    if (dist < ray[i].length) {
-                        ray[i].length = dist;
-                        nearest = surface;
+                for (const bool faults : {true, false}) {
+                    for (const auto& [surface, dist] : met) {
+                        if ((surface >= 0) == faults && dist < ray[i].length) {
+                            ray[i].length = dist;
+                            nearest = surface;
+                        }
                     }
-                    ray[i].targets.push_back(surface);
+                    if (ray[i].length < std::numeric_limits<double>::infinity()) break;
                 }
+                for (const auto& [surface, dist] : met) ray[i].targets.push_back(surface);
                 ray[i].touched.assign(touched.begin(), touched.end());
                 ray[i].domain = nearest < 0;
                 ray[i].nearest = nearest;
@@ -356,26 +543,18 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
             for (std::size_t i = 0; i < n; ++i) {
                 cast(i, outward(loop[(i + n - 1) % n]) + outward(loop[i]));
             }
-            // A corner whose neighbours do not go to a face of the domain goes instead toward
-            // the nearest point of the faults within the tolerance (the paper projects corners
-            // onto the fixed surface): where a border zigzags, every step between corners then
-            // reaches the fault beside its neighbours instead of along the step, into theirs.
-            // (Near the domain's faces, the rays along the border and the corner triangles
-            // cover its edges.)
-            for (std::size_t i = 0; i < n; ++i) {
-                if (!corner[i]) continue;
-                const Ray& before = ray[(i + n - 1) % n];
-                const Ray& after = ray[(i + 1) % n];
-                if ((before.hit && before.domain) || (after.hit && after.domain) ||
-                    (ray[i].hit && ray[i].domain)) {
-                    continue;
-                }
+            // Node i's ray toward its nearest point of the faults (of fault `only` if >= 0)
+            // within the tolerance, where that is ahead of the border and not on the fault's
+            // free edge.
+            auto toward_nearest = [&](std::size_t i, int only) {
                 const Vec3 x = m.point(m.from_vertex_handle(loop[i]));
                 std::optional<Vec3> near;
                 double best = T * T;
                 bool on_border = false;  // the nearest point is on the fault's free edge
                 targets.near(x - Vec3(T), x + Vec3(T), [&](const Tri& t) {
-                    if (t.surface == static_cast<int>(s) || t.surface < 0) return;
+                    if (t.surface == static_cast<int>(s) || t.surface < 0 ||
+                        (only >= 0 && t.surface != only))
+                        return;
                     const ClosestPoint c = closest_on_triangle(x, t.p[0], t.p[1], t.p[2]);
                     const double d2 = (c.point - x).sqrnorm();
                     if (d2 >= best) return;
@@ -403,10 +582,33 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                         }
                     }
                 });
-                if (on_border) continue;
+                if (on_border) return;
                 const Vec3 d = outward(loop[(i + n - 1) % n]) + outward(loop[i]);
                 // Only ahead of the border (not back across the surface).
-                if (near && OpenMesh::dot(*near - x, d) > 0.0) cast(i, *near - x);
+                if (near && OpenMesh::dot(*near - x, d) > 0.0 && leaves(i, *near - x))
+                    cast(i, *near - x);
+            };
+            // Rays that reach a fault go to its nearest point instead: square to it, they are
+            // parallel where the border is not (a jagged or oblique border's normals cross each
+            // other before the fault), and the strips between them do not fold.
+            for (std::size_t i = 0; i < n; ++i) {
+                if (ray[i].hit && !ray[i].domain) toward_nearest(i, ray[i].nearest);
+            }
+            // A corner whose neighbours do not go to a face of the domain goes instead toward
+            // the nearest point of the faults within the tolerance (the paper projects corners
+            // onto the fixed surface): where a border zigzags, every step between corners then
+            // reaches the fault beside its neighbours instead of along the step, into theirs.
+            // (Near the domain's faces, the rays along the border and the corner triangles
+            // cover its edges.)
+            for (std::size_t i = 0; i < n; ++i) {
+                if (!corner[i]) continue;
+                const Ray& before = ray[(i + n - 1) % n];
+                const Ray& after = ray[(i + 1) % n];
+                if ((before.hit && before.domain) || (after.hit && after.domain) ||
+                    (ray[i].hit && ray[i].domain)) {
+                    continue;
+                }
+                toward_nearest(i, -1);
             }
             sr.corners += static_cast<std::size_t>(std::count(corner.begin(), corner.end(), true));
             sr.segments += std::max<std::size_t>(
@@ -423,10 +625,9 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                 Vec3 lo = ft[0], hi = ft[0];
                 for (const Vec3& q : ft) lo.minimize(q), hi.maximize(q);
                 targets.near(lo, hi, [&](const Tri& t) {
-                    // Only the surface it would be extended to counts.
-                    const bool its =
-                        std::count(ray[i].targets.begin(), ray[i].targets.end(), t.surface) > 0 ||
-                        std::count(ray[j].targets.begin(), ray[j].targets.end(), t.surface) > 0;
+                    // Only the surface it would be extended to counts (a face of the domain
+                    // the border runs across, beside the fault, leaves the gap to the fault).
+                    const bool its = t.surface == ray[i].nearest || t.surface == ray[j].nearest;
                     if (crosses || !its) return;
                     // Crossing, not touching: corners on both sides of the face's plane (a
                     // node lying on the fault leaves the gap beside it to close).
@@ -470,6 +671,10 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     return pts;
                 };
                 const std::vector<Vec3> pa = points_of(i), pb = points_of(j);
+                // Seen along the surface there (for the checks that the strip does not fold).
+                const int axis = view_axis(
+                    vnormal[static_cast<std::size_t>(m.from_vertex_handle(loop[i]).idx())] +
+                    vnormal[static_cast<std::size_t>(m.to_vertex_handle(loop[i]).idx())]);
                 // The ladder between the chains: advance the side whose next point is lower.
                 std::vector<std::array<std::pair<int, int>, 3>> tris;  // (side, index)
                 std::size_t ia = 0, ib = 0;
@@ -527,6 +732,9 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     if (degenerate(q)) return false;
                     Vec3 lo = q[0], hi = q[0];
                     for (const Vec3& x : q) lo.minimize(x), hi.maximize(x);
+                    // (A flat strip's box is flat: the surface a rounding error off it too.)
+                    const Vec3 pad(1e-6 * (hi - lo).norm());
+                    lo -= pad, hi += pad;
                     bool ok = true;
                     all.near(lo, hi, [&](const Tri& o) {
                         if (!ok) return;
@@ -546,7 +754,9 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                                 if (o.p[w] == q[u]) ob[w] = qa[u];
                             }
                         }
-                        if (triangles_meet(q, qa, o.p, ob)) ok = false;
+                        if (triangles_meet(q, qa, o.p, ob) ||
+                            (o.surface == static_cast<int>(s) && folds_onto(axis, q, o.p)))
+                            ok = false;
                     });
                     return ok;
                 };
@@ -556,7 +766,26 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     ++sr.refused_corner_points;
                     with_corner = false;
                 }
-                if (!std::all_of(tris.begin(), tris.end(), clear)) {
+                // Nor do they meet each other (rays that cross fold the ladder).
+                auto folded = [&] {
+                    for (std::size_t u = 0; u < tris.size(); ++u) {
+                        for (std::size_t w = u + 1; w < tris.size(); ++w) {
+                            const std::array<Vec3, 3> qu = {at(tris[u][0]), at(tris[u][1]),
+                                                            at(tris[u][2])},
+                                                      qw = {at(tris[w][0]), at(tris[w][1]),
+                                                            at(tris[w][2])};
+                            if (degenerate(qu) || degenerate(qw)) return true;
+                            std::array<int, 3> na = {0, 1, 2}, nb = {3, 4, 5};
+                            for (std::size_t x = 0; x < 3; ++x)
+                                for (std::size_t y = 0; y < 3; ++y)
+                                    if (qw[y] == qu[x]) nb[y] = na[x];
+                            if (triangles_meet(qu, na, qw, nb) || folds_onto(axis, qu, qw))
+                                return true;
+                        }
+                    }
+                    return false;
+                };
+                if (!std::all_of(tris.begin(), tris.end(), clear) || folded()) {
                     ++sr.refused_crossing;
                     edge_on[i] = false;
                     continue;
@@ -587,8 +816,130 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                     all.add(Tri{{at(t[0]), at(t[1]), at(t[2])}, static_cast<int>(s), -1});
                 }
             }
+            // Open edges that cross a fault (a border wiggling across it): the curve there ends
+            // on the edge, and between it and the ray of the edge's node short of the fault is
+            // a wedge of nothing. A fan from the node past the fault to that ray closes it, so
+            // that the curve runs on from the edge to the ray's end.
+            std::vector<bool> closed(n, false);
             for (std::size_t i = 0; i < n; ++i) {
-                if (!edge_on[i] && !(ray[i].hit && ray[(i + 1) % n].hit)) {
+                const std::size_t j = (i + 1) % n;
+                if (edge_on[i]) continue;
+                const Vec3 a = m.point(m.from_vertex_handle(loop[i])),
+                           b = m.point(m.to_vertex_handle(loop[i]));
+                // The fault it crosses; failing that, a face of the domain (where a border
+                // leaves the box beside a fault, the sliver between the last strip, the fault
+                // and the face is closed the same way; beyond the face is cut off).
+                int crossed = 0;
+                bool found = false;
+                Vec3 lo = a, hi = a;
+                lo.minimize(b), hi.maximize(b);
+                targets.near(lo, hi, [&](const Tri& t) {
+                    if ((found && crossed >= 0) || t.surface == static_cast<int>(s)) return;
+                    if (found && t.surface < 0) return;
+                    const int oa = orientation(t.p[0], t.p[1], t.p[2], a),
+                              ob = orientation(t.p[0], t.p[1], t.p[2], b);
+                    if (oa * ob < 0 && segment_intersects_triangle(a, b, t.p[0], t.p[1], t.p[2])) {
+                        crossed = t.surface;
+                        found = true;
+                    }
+                });
+                if (!found) continue;
+                // The node short of the fault: its ray meets it (ahead of the border).
+                auto reaches = [&](std::size_t q) {
+                    return ray[q].hit && !ray[q].domain && ray[q].length > 0.0 &&
+                           (crossed < 0 || ray[q].nearest == crossed);
+                };
+                // A node whose ray goes elsewhere (along the border, to a face of the domain)
+                // but has made no strip: aimed at its nearest point of the fault instead, if
+                // that is ahead of the border (the node past the fault has it behind).
+                for (const std::size_t q : {i, j}) {
+                    if (crossed < 0 || reaches(q) || ray[q].chain.size() > 1) continue;
+                    const Vec3 xq = m.point(m.from_vertex_handle(loop[q]));
+                    const auto c = project(crossed, xq, T);
+                    const Vec3 d = outward(loop[(q + n - 1) % n]) + outward(loop[q]);
+                    if (c && OpenMesh::dot(*c - xq, d) > 0.0 && leaves(q, *c - xq))
+                        cast(q, *c - xq);
+                }
+                const bool at_i = reaches(i) && !reaches(j);
+                if (!at_i && !(reaches(j) && !reaches(i))) continue;
+                const std::size_t k = at_i ? i : j;
+                std::vector<Vec3> chain;
+                const Vec3 x = m.point(ray[k].chain[0]);
+                // The fan's side along the ray goes past the fault by the overshoot (a run's
+                // end stops on it: one more point then), or the curve would end on a node.
+                bool extra = false;
+                if (ray[k].chain.size() > 1) {
+                    for (const VertexHandle v : ray[k].chain) chain.push_back(m.point(v));
+                    const double le = std::max(local_edge(k), 1e-12);
+                    const double len = ray[k].length + p.overshoot * le;
+                    if (p.overshoot > 0.0 &&
+                        (chain.back() - x).norm() < len - 0.25 * p.overshoot * le) {
+                        chain.push_back(x + len * ray[k].dir);
+                        extra = true;
+                    }
+                } else {
+                    const double le = std::max(local_edge(k), 1e-12);
+                    const double len = ray[k].length + p.overshoot * le;
+                    const int steps = std::max(1, static_cast<int>(std::ceil(len / le - 1e-9)));
+                    chain.push_back(x);
+                    for (int r = 1; r <= steps; ++r)
+                        chain.push_back(x + (len * r / steps) * ray[k].dir);
+                }
+                // The fan around the far node, oriented as the edge's face.
+                const Vec3 far = at_i ? b : a;
+                std::vector<std::array<Vec3, 3>> fan;
+                for (std::size_t r = 0; r + 1 < chain.size(); ++r) {
+                    fan.push_back(at_i ? std::array<Vec3, 3>{chain[r], far, chain[r + 1]}
+                                       : std::array<Vec3, 3>{far, chain[r], chain[r + 1]});
+                }
+                // (Checked in space only: the fan reaches past the fault or out of the box, and
+                // where it overlaps the surface seen along it, that part is cut off.)
+                const bool ok = std::all_of(fan.begin(), fan.end(), [&](const auto& q) {
+                    if (degenerate(q)) return false;
+                    Vec3 qlo = q[0], qhi = q[0];
+                    for (const Vec3& y : q) qlo.minimize(y), qhi.maximize(y);
+                    const Vec3 pad(1e-6 * (qhi - qlo).norm());
+                    bool free = true;
+                    all.near(qlo - pad, qhi + pad, [&](const Tri& o) {
+                        if (!free || o.surface == crossed ||
+                            std::count(ray[k].targets.begin(), ray[k].targets.end(), o.surface) ||
+                            std::count(ray[k].touched.begin(), ray[k].touched.end(), o.surface))
+                            return;
+                        std::array<int, 3> qa = {0, 1, 2}, ob = {3, 4, 5};
+                        for (std::size_t u = 0; u < 3; ++u)
+                            for (std::size_t w = 0; w < 3; ++w)
+                                if (o.p[w] == q[u]) ob[w] = qa[u];
+                        if (triangles_meet(q, qa, o.p, ob)) free = false;
+                    });
+                    return free;
+                });
+                if (!ok) {
+                    ++sr.refused_crossing;
+                    continue;
+                }
+                if (ray[k].chain.size() == 1 || extra) {
+                    for (std::size_t c = ray[k].chain.size(); c < chain.size(); ++c)
+                        ray[k].chain.push_back(surf.add_vertex(chain[c], next_node++));
+                    ++sr.nodes_extended;
+                    sr.longest_extension =
+                        std::max(sr.longest_extension, (chain.back() - chain[0]).norm());
+                }
+                const VertexHandle vfar =
+                    at_i ? m.to_vertex_handle(loop[i]) : m.from_vertex_handle(loop[i]);
+                for (std::size_t r = 0; r + 1 < ray[k].chain.size(); ++r) {
+                    const VertexHandle c0 = ray[k].chain[r], c1 = ray[k].chain[r + 1];
+                    if (at_i) {
+                        new_faces.emplace_back(c0, vfar, c1);
+                    } else {
+                        new_faces.emplace_back(vfar, c0, c1);
+                    }
+                    all.add(Tri{fan[r], static_cast<int>(s), -1});
+                }
+                closed[i] = true;
+                ++sr.crossings_closed;
+            }
+            for (std::size_t i = 0; i < n; ++i) {
+                if (!edge_on[i] && !closed[i] && !(ray[i].hit && ray[(i + 1) % n].hit)) {
                     ++sr.left_open;
                     if (rep.open_examples.size() < 10) {
                         const Vec3 a = m.point(m.from_vertex_handle(loop[i])),
@@ -628,6 +979,8 @@ nlohmann::json to_json(const ExtendReport& r) {
                             {"refused_crossing", s.refused_crossing},
                             {"already_crossing", s.already_crossing},
                             {"spikes_removed", s.spikes_removed},
+                            {"notches_filled", s.notches_filled},
+                            {"crossings_closed", s.crossings_closed},
                             {"corner_points", s.corner_points},
                             {"refused_corner_points", s.refused_corner_points},
                             {"left_open", s.left_open},
