@@ -174,9 +174,6 @@ std::pair<double, double> closest_on_segments(const Vec3& p0,
 /// face of `dst` where `dst` already is (and moved there, unless it lies on it exactly).
 std::size_t snap_vertices(Model& model, int src, int dst, double tol) {
     Surface& t = model.surfaces[dst];
-    // Two faces of the domain meet exactly (the domain made them so).
-    if (t.kind == SurfaceKind::boundary && model.surfaces[src].kind == SurfaceKind::boundary)
-        return 0;
     FaceSearch dst_faces(t, tol);
     FaceSearch src_faces(model.surfaces[src], tol);
     std::size_t snapped = 0;
