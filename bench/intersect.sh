@@ -224,7 +224,7 @@ header
 gm_extra=()
 if [[ -n $cfm_box ]]; then
   # Two CFM faults intersect themselves in the data, and the box leaves some faults outside.
-  gm_extra=(--repair-self-intersections true --allow-outside true)
+  gm_extra=(--repair-self-intersections --allow-outside)
   bench_case cfm "CFM ${#cfm[@]} faults (native .ts)" "$cfm_box" "$cfm_spacing" "${cfm[@]}"
 fi
 gm_extra=()

@@ -2,7 +2,7 @@
 # Volume meshing speed: gm-tet (TetGen 1.5 library in a child process, plus region labelling,
 # checks and the .inp writer) against the `tetgen` 1.5 binary on the same surface and the same
 # switches, in the same run. Inputs: RING model A1 remeshed by gm-remesh at two spacings (about
-# 100k and 2M tets). gm-tet runs with --sizing false --optimise false so that both run the
+# 100k and 2M tets). gm-tet runs with --no-sizing --no-optimise so that both run the
 # identical -pYq<r>/<d>O<l>/7 refinement; the binary gets the surface as .off (-F: no .face
 # file). Then gm-tet as it runs by default (sizing, own sliver removal) with each engine.
 # The volume quality of both is measured by the same numpy code (dihedral angles).
@@ -25,7 +25,7 @@ if ! command -v tetgen > /dev/null; then
   echo "tet.sh: the tetgen binary is missing (Debian package tetgen)" >&2
   exit 2
 fi
-switches=$("$bin/gm-tet" in.inp -o out.inp --sizing false --print-config 2> /dev/null | /usr/bin/python3 -c '
+switches=$("$bin/gm-tet" in.inp -o out.inp --no-sizing --print-config 2> /dev/null | /usr/bin/python3 -c '
 import json, sys
 p = json.load(sys.stdin)
 print("pYq%g/%gO%d/7" % (p["radius_edge"], p["min_dihedral_deg"], p["optimise_level"]))')
@@ -62,7 +62,7 @@ for h in $spacings; do
   "$bin/gm-remesh" "$model" --spacing "$h" -o "$surf" -q
   "$bin/gm-convert" "$surf" -o "$tmp/a1_$h.off" -q
   tris=$(head -2 "$tmp/a1_$h.off" | tail -1 | awk '{print $2}')
-  /usr/bin/time -f "%e %M" -o "$tmp/t_gm" "$bin/gm-tet" "$surf" --sizing false --optimise false \
+  /usr/bin/time -f "%e %M" -o "$tmp/t_gm" "$bin/gm-tet" "$surf" --no-sizing --no-optimise \
     -o "$tmp/gm_$h.inp" -q
   (cd "$tmp" && /usr/bin/time -f "%e %M" -o "$tmp/t_tg" tetgen "-${switches}QF" "a1_$h.off" > /dev/null)
   read -r gm_s gm_kb < "$tmp/t_gm"
@@ -72,7 +72,7 @@ for h in $spacings; do
   line() {  # line NAME SECONDS KB TETS MIN BELOW30
     echo "| A1 @ $h m ($tris tri) | $1 | $4 | $2 | $(awk -v n="$4" -v s="$2" 'BEGIN{printf "%.0f", n/s}') | $(awk -v k="$3" 'BEGIN{printf "%.0f", k/1024}') | $5 | $6 |"
   }
-  line "gm-tet --sizing false --optimise false" "$gm_s" "$gm_kb" "$gm_n" "$gm_min" "$gm_30"
+  line "gm-tet --no-sizing --no-optimise" "$gm_s" "$gm_kb" "$gm_n" "$gm_min" "$gm_30"
   line "tetgen binary" "$tg_s" "$tg_kb" "$tg_n" "$tg_min" "$tg_30"
   echo "| | **ratio gm-tet / tetgen** | | **$(awk -v a="$gm_s" -v b="$tg_s" 'BEGIN{printf "%.2f", a/b}')** | | **$(awk -v a="$gm_kb" -v b="$tg_kb" 'BEGIN{printf "%.2f", a/b}')** | | |"
   # The engines as gm-tet runs them by default (sizing on, own sliver removal on).

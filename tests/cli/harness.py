@@ -32,6 +32,7 @@ class Harness:
         else:
             self.failed += 1
             print(f"FAIL {name}: {detail}")
+        return bool(cond)
 
     def path(self, name):
         return os.path.join(self.tmp, name)

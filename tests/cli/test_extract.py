@@ -29,7 +29,7 @@ DATA = os.environ.get("GEOMESH_SHARED_DATA", os.path.join(args.source, "..", "sh
 tmp = tempfile.mkdtemp(prefix="geomesh_extract_")
 passed = failed = skipped = 0
 # Every cleanup rule off (the cells as classified).
-RAW = ["--min-cells", "0", "--remove-warts", "false", "--separate", "none"]
+RAW = ["--min-cells", "0", "--no-remove-warts", "--separate", "none"]
 
 
 def run(tool, *argv, stdin=None, timeout=900):
@@ -112,8 +112,8 @@ def gfm():
     trep = path("gfm_tet.json")
     # The constrained Delaunay tets alone (no quality refinement): what is checked here is that
     # the stair case bounds every region exactly.
-    rc, _, err = run("gm-tet", out, "-o", path("gfm_tet.inp"), "--report", trep, "--sizing", "false",
-                     "--optimise", "false", "--radius-edge", "0")
+    rc, _, err = run("gm-tet", out, "-o", path("gfm_tet.inp"), "--report", trep, "--no-sizing",
+                     "--no-optimise", "--radius-edge", "0")
     check("gfm: gm-tet exit 0", rc == 0, err[-800:])
     if rc == 0:
         vols = tet_volumes(trep)
@@ -149,7 +149,7 @@ def gfm_min_cells(vo, ids):
     """--min-cells 36 removes the GFM's slivers (2-35 cells): the pieces numpy finds."""
     rep = path("gfm36.json")
     rc, _, err = run("gm-extract", vo, "--labels", "--property", "regionID", "--min-cells", "36",
-                     "--remove-warts", "false", "--separate", "none", "-o", path("gfm36.inp"), "--report", rep)
+                     "--no-remove-warts", "--separate", "none", "-o", path("gfm36.inp"), "--report", rep)
     check("gfm --min-cells 36: exit 0", rc == 0, err[-500:])
     if rc != 0:
         return
@@ -292,11 +292,11 @@ def planted():
     assert (layer[18:24, :, :] == 3).sum() > 0
     side = sidecar("planted", [nx, ny, nz], values=v, extra={"spacing": [100, 100, 25]})
     ranges = "1500,2500,3500,4500"
-    none = ["--min-cells", "0", "--remove-warts", "false", "--separate", "none"]
-    runs = {"min_cells": ["--min-cells", "2", "--remove-warts", "false", "--separate", "none"],
-            "warts": ["--min-cells", "0", "--remove-warts", "true", "--separate", "none"],
+    none = ["--min-cells", "0", "--no-remove-warts", "--separate", "none"]
+    runs = {"min_cells": ["--min-cells", "2", "--no-remove-warts", "--separate", "none"],
+            "warts": ["--min-cells", "0", "--remove-warts", "--separate", "none"],
             # With the single cell given away first (it is one cell thick too).
-            "min_thickness": ["--min-cells", "2", "--min-thickness", "1,1,2", "--remove-warts", "false",
+            "min_thickness": ["--min-cells", "2", "--min-thickness", "1,1,2", "--no-remove-warts",
                               "--separate", "none"]}
     rc, _, err = run("gm-extract", side, "--ranges", ranges, *none, "-o", path("planted0.obj"),
                      "--classes-out", path("planted0_cls.json"))
@@ -328,7 +328,7 @@ def planted():
     for mode in ("discard", "duplicate"):
         rep = path(f"planted_sep_{mode}.json")
         out_model = path(f"planted_sep_{mode}.obj")
-        rc, _, err = run("gm-extract", side, "--ranges", ranges, "--min-cells", "0", "--remove-warts", "false",
+        rc, _, err = run("gm-extract", side, "--ranges", ranges, "--min-cells", "0", "--no-remove-warts",
                          "--separate", mode, "-o", out_model, "--report", rep,
                          "--classes-out", path(f"planted_sep_{mode}_cls.json"))
         check(f"planted separate {mode}: exit 0", rc == 0, err[-400:])
@@ -374,7 +374,7 @@ def planted():
               "the 4 blobs)", [g["pieces"] for g in r["regions"]] == scipy_pieces == [5, 1, 1],
               ([g["pieces"] for g in r["regions"]], scipy_pieces))
         rc, _, err = run("gm-tet", path("planted_all.inp"), "-o", path("planted_tet.inp"), "--report",
-                         path("planted_tet.json"), "--sizing", "false", "--optimise", "false", "--radius-edge", "0")
+                         path("planted_tet.json"), "--no-sizing", "--no-optimise", "--radius-edge", "0")
         check("planted all rules: gm-tet fills it", rc == 0, err[-400:])
         if rc == 0:
             vols = tet_volumes(path("planted_tet.json"))

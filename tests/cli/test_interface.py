@@ -10,7 +10,9 @@
   config's true/false), seen through --print-config;
 - -q silences progress, not warnings or errors: a run refused under -q says why on stderr, a run
   with warnings under --strict -q exits 5 and prints them; -v adds detail;
+- a failed run writes its --report with the error;
 - gm-quality takes -o; gm-convert counts the tets of a volume mesh;
+- a region has one number (and name) in the .inp, .vtu, .msh and gm-quality's report;
 - configs/*.json are the tools' defaults (`--print-config`).
 
 Run by CTest with Debian's /usr/bin/python3 (numpy)."""
@@ -140,9 +142,12 @@ def horizon(name, z):
 def verbosity():
     h = horizon("h", 0.43)
     # An error under -q: said on stderr, exit 3, nothing written.
-    out = path("none.inp")
-    rc, _, err = run("gm-remesh", path("missing.ts"), "--spacing", "1", "-o", out, "-q")
+    out, rep = path("none.inp"), path("none.json")
+    rc, _, err = run("gm-remesh", path("missing.ts"), "--spacing", "1", "-o", out, "-q", "--report", rep)
     check("-q on an error: exit 3, the error on stderr", rc == 3 and "missing.ts" in err, (rc, err))
+    r = json.load(open(rep)) if os.path.exists(rep) else {}
+    check("a failed run still writes its --report, with the error and the exit code, not the output",
+          "missing.ts" in r.get("error", "") and r.get("exit_code") == 3 and not os.path.exists(out), r)
     # Warnings under --strict -q: exit 5 and the warning on stderr.
     rc, _, err = run("gm-intersect", h, "-o", path("open.inp"), "--strict", "-q")
     check("--strict -q with warnings: exit 5, the warning on stderr", rc == 5 and "warning" in err, (rc, err))
@@ -173,6 +178,35 @@ def verbosity():
         rc, _, err = run("gm-convert", tet, "-o", path("t.vtu"))
         m = re.search(r"(\d+) tets", err)
         check("gm-convert counts the tets it writes", rc == 0 and m and int(m.group(1)) > 0, err)
+        region_numbering(tet)
+
+
+def region_numbering(tet):
+    """One number per region in the .inp, the .vtu (cell array `region`), the .msh (physical
+    groups of dimension 3) and gm-quality's report, with the same names."""
+    import meshio
+    inp_ids = {}
+    for line in open(tet):
+        m = re.match(r"\*\* geomesh region id=(-?\d+) set=\S+ name=(\S+)", line)
+        if m:
+            inp_ids[int(m.group(1))] = m.group(2)
+    rc, _, err = run("gm-convert", tet, "-o", path("r.vtu"))
+    rc2, _, err2 = run("gm-convert", tet, "-o", path("r.msh"))
+    rc3, q, err3 = run("gm-quality", tet, "--no-self-intersections")
+    if not check("region numbering: the tet mesh converts and measures", rc == rc2 == rc3 == 0,
+                 (err, err2, err3)):
+        return
+    v = meshio.read(path("r.vtu"))
+    vtu = set()
+    for block, data in zip(v.cells, v.cell_data.get("region", [])):
+        if block.type == "tetra":
+            vtu |= set(int(x) for x in data)
+    msh = meshio.read(path("r.msh"))
+    msh_ids = {int(tag): name for name, (tag, dim) in msh.field_data.items() if int(dim) == 3}
+    report = {r["id"]: r["name"] for r in json.loads(q)["volume"]["regions"]}
+    check("region numbering: the same ids and names in .inp, .vtu, .msh and gm-quality",
+          inp_ids and set(inp_ids) == vtu == set(msh_ids) == set(report) and inp_ids == msh_ids == report and
+          min(inp_ids) >= 1, (inp_ids, vtu, msh_ids, report))
 
 
 print_config_checks()

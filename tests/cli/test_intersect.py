@@ -209,7 +209,7 @@ def cfm():
     files = sorted(os.path.join(native, f) for f in os.listdir(native) if f.endswith(".ts"))
     rep = path("cfm.json")
     rc, _, err = run("gm-intersect", *files, "--box", "166000,3744000,-20000,456500,3850000,0",
-                     "--spacing", "2000", "--repair-self-intersections", "true", "-o", path("cfm.inp"),
+                     "--spacing", "2000", "--repair-self-intersections", "-o", path("cfm.inp"),
                      "--report", rep)
     check("cfm: exit 0", rc == 0, err[-500:])
     if rc != 0:
@@ -306,7 +306,7 @@ def drogon_remesh(model):
     for h in ("200", "100", "50"):
         out, rep = path(f"drogon_{h}.inp"), path(f"drogon_{h}.json")
         # The diagnosis at 200 m: every operation's faces checked against all faces near them.
-        diag = ["--check-every-operation", "true"] if h == "200" else []
+        diag = ["--check-every-operation"] if h == "200" else []
         rc, _, err = run("gm-remesh", model, "--spacing", h, "-o", out, "--report", rep, "--strict", *diag)
         check(f"drogon {h} m: gm-remesh exit 0 (--strict: no warning)", rc == 0, err[-500:])
         if rc != 0:
@@ -351,7 +351,7 @@ def drogon_remesh(model):
     # The last line of defence: with the operators' checks off, the crossings they make are
     # counted on the result and the result is refused, the report saying where.
     out, rep = path("drogon_unchecked.inp"), path("drogon_unchecked.json")
-    rc, _, err = run("gm-remesh", model, "--spacing", "200", "--check-intersections", "false",
+    rc, _, err = run("gm-remesh", model, "--spacing", "200", "--no-check-intersections",
                      "-o", out, "--report", rep)
     r = json.load(open(rep)) if os.path.exists(rep) else {}
     check("drogon unchecked: exit 4, nothing written, the crossing named",

@@ -133,10 +133,10 @@ for name, argv, tool in [
 check("unknown config key named", "no_such_key" in run("gm-convert", good, "-o", "x.inp", "--config", cfg_bad)[2])
 
 # --print-config shows the effective options, with config < flags.
-cfg = write("cfg.json", '{"spacing": 2.5, "no_self_intersections": true}')
+cfg = write("cfg.json", '{"spacing": 2.5, "self_intersections": false}')
 rc, out, err = run("gm-quality", good, "--config", cfg, "--spacing", "3", "--print-config")
 pc = json.loads(out)
-check("--print-config", rc == 0 and pc["spacing"] == "3" and pc["no_self_intersections"] is True, out.decode())
+check("--print-config", rc == 0 and pc["spacing"] == 3.0 and pc["self_intersections"] is False, out.decode())
 
 # --- Pipes, determinism, round trips. ---------------------------------------------------------
 a2 = os.path.join(DATA, "ringmesh-models", "modelA2.ml")

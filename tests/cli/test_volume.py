@@ -202,6 +202,9 @@ if CCX and "A1" in figures:
     text = open(os.path.join(d, "mesh.inp")).read()
     check("A1 .inp has materials and sections",
           text.count("*MATERIAL") == 4 and text.count("*SOLID SECTION") == 4 and "*DENSITY" in text)
+    check("A1 .inp: the materials under the table's names",
+          all(f"*MATERIAL, NAME={n}\n*ELASTIC" in text for n in ("sandstone", "shale", "limestone", "default")),
+          [l for l in text.splitlines() if l.startswith("*MATERIAL")])
     check("A1 .inp has node sets and element-face surfaces per surface",
           "*NSET, NSET=N_Top" in text and "*SURFACE, NAME=S_h1_model1_FRONT, TYPE=ELEMENT" in text
           and "*SURFACE, NAME=S_h1_model1_BACK, TYPE=ELEMENT" in text)
@@ -344,6 +347,11 @@ with open(path("bad_materials.json"), "w") as f:
     json.dump({"nowhere": {"density": 1}}, f)
 rc, _, err = run("gm-tet", cube, "-o", path("x.inp"), "--materials", path("bad_materials.json"))
 check("unknown region in the material table: exit 2", rc == 2 and "no region is called 'nowhere'" in err, err)
+with open(path("density_only.json"), "w") as f:
+    json.dump({"default": {"density": 2400}}, f)
+rc, _, err = run("gm-tet", cube, "-o", path("x.inp"), "--materials", path("density_only.json"))
+check("a material with a density only: exit 2, the elastic constants asked for, nothing written",
+      rc == 2 and "youngs_modulus" in err and not os.path.exists(path("x.inp")), (rc, err))
 # Determinism.
 rc1, _, _ = run("gm-tet", path("A1_surface.inp"), "-o", path("det1.inp"), "-q")
 rc2, _, _ = run("gm-tet", path("A1_surface.inp"), "-o", path("det2.inp"), "-q")

@@ -295,9 +295,20 @@ TEST(VolumeInp, writes_sets_surfaces_and_materials_and_reads_back) {
     EXPECT_NE(text.find("*SURFACE, NAME=S_middle_BACK, TYPE=ELEMENT"), std::string::npos);
     EXPECT_NE(text.find("*SURFACE, NAME=S_outer_BACK, TYPE=ELEMENT"), std::string::npos);
     EXPECT_EQ(text.find("S_outer_FRONT"), std::string::npos);  // nothing outside the box
-    EXPECT_NE(text.find("*MATERIAL, NAME=M_lower\n*ELASTIC\n1e+10, 0.25\n*DENSITY\n2300\n"),
+    // Each material under its name, once; a section per region.
+    EXPECT_NE(text.find("*MATERIAL, NAME=sand\n*ELASTIC\n1e+10, 0.25\n*DENSITY\n2300\n"),
               std::string::npos);
-    EXPECT_NE(text.find("*SOLID SECTION, ELSET=upper, MATERIAL=M_upper"), std::string::npos);
+    EXPECT_NE(text.find("*SOLID SECTION, ELSET=upper, MATERIAL=shale"), std::string::npos);
+    {
+        // One name for two different materials: each region's own (M_<set>) instead.
+        Model two = model;
+        two.volume.materials[1].name = "sand";
+        std::ostringstream o2;
+        write_model(two, o2, Format::inp);
+        EXPECT_NE(o2.str().find("*MATERIAL, NAME=M_lower"), std::string::npos);
+        EXPECT_NE(o2.str().find("*SOLID SECTION, ELSET=upper, MATERIAL=M_upper"),
+                  std::string::npos);
+    }
     EXPECT_EQ(text.find("TYPE=S3"), std::string::npos);  // no shell elements in the FE model
     // The middle plane's tet faces: as many on each side as it has triangles.
     const std::size_t at = text.find("*SURFACE, NAME=S_middle_FRONT");

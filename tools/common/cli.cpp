@@ -22,6 +22,15 @@ void add_common_options(CLI::App& app, CommonOptions& common) {
     app.set_version_flag("--version", version());
 }
 
+CLI::Option* add_switch(CLI::App& app,
+                        const std::string& name,
+                        bool& value,
+                        const std::string& help) {
+    const std::string text = help + " (default: " + (value ? "on" : "off") + ")";
+    return app.add_flag("--" + name + ",!--no-" + name, value, text)
+        ->default_str(value ? "true" : "false");
+}
+
 namespace {
 
 std::string option_key(const CLI::Option* opt) {
@@ -72,11 +81,11 @@ std::vector<std::string> config_args(CLI::App& app,
             throw UsageError("config '" + path + "': unknown key '" + it.key() + "'");
         }
         const auto& v = it.value();
-        if (opt->get_expected_max() == 0) {  // a flag
+        if (opt->get_expected_max() == 0) {  // a switch
             if (!v.is_boolean()) {
                 throw UsageError("config '" + path + "': '" + it.key() + "' must be true or false");
             }
-            if (v.get<bool>()) args.push_back("--" + flag);
+            args.push_back("--" + flag + "=" + (v.get<bool>() ? "true" : "false"));
         } else if (v.is_array()) {
             for (const auto& e : v) {
                 args.push_back("--" + flag);
@@ -92,9 +101,47 @@ std::vector<std::string> config_args(CLI::App& app,
 
 }  // namespace
 
+void check_params(const CommonOptions& common) {
+    if (!common.validate) return;
+    try {
+        common.validate();
+    } catch (const InvalidInput& e) {
+        throw UsageError(e.what());
+    }
+}
+
+namespace {
+
+// The value of an option as JSON of its type (CLI11's type name: FLOAT, INT, UINT, BOOLEAN,
+// TEXT; "... " for a list).
+nlohmann::json typed(const CLI::Option* opt, const std::vector<std::string>& values) {
+    const std::string type = opt->get_type_name();
+    auto one = [&](const std::string& v) -> nlohmann::json {
+        try {
+            if (type.rfind("FLOAT", 0) == 0) return std::stod(v);
+            if (type.rfind("INT", 0) == 0) return std::stoll(v);
+            if (type.rfind("UINT", 0) == 0) return std::stoull(v);
+            if (type.rfind("BOOLEAN", 0) == 0) return v == "true" || v == "1" || v == "on";
+        } catch (const std::exception&) {
+        }
+        return v;
+    };
+    if (opt->get_items_expected_max() > 1) {
+        nlohmann::json a = nlohmann::json::array();
+        for (const std::string& v : values) a.push_back(one(v));
+        return a;
+    }
+    if (values.empty())
+        return type.rfind("TEXT", 0) == 0 ? nlohmann::json("") : nlohmann::json(nullptr);
+    return one(values.back());
+}
+
+}  // namespace
+
 int parse(CLI::App& app, CommonOptions& common, int argc, char** argv) {
     std::vector<std::string> args;
     std::string config;
+    bool printing = false;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--config" && i + 1 < argc) {
@@ -102,6 +149,11 @@ int parse(CLI::App& app, CommonOptions& common, int argc, char** argv) {
         } else if (a.rfind("--config=", 0) == 0) {
             config = a.substr(9);
         }
+        printing = printing || a == "--print-config";
+    }
+    // --print-config needs no input and no output.
+    if (printing) {
+        for (CLI::Option* opt : app.get_options()) opt->required(false);
     }
     // A flag given on the command line overrides the same key from the config file.
     for (CLI::Option* opt : app.get_options()) {
@@ -123,62 +175,88 @@ int parse(CLI::App& app, CommonOptions& common, int argc, char** argv) {
         std::cerr << app.get_name() << ": " << e.what() << "\n";
         return kExitUsage;
     }
-    if (common.print_config && common.effective_config) {
-        try {
-            std::cout << common.effective_config().dump(2) << "\n";
-        } catch (const std::exception& e) {
-            std::cerr << app.get_name() << ": " << e.what() << "\n";
-            return kExitUsage;
-        }
-        return kExitOk;
-    }
-    if (common.print_config) {
-        nlohmann::json j = nlohmann::json::object();
+    if (!common.print_config) return -1;
+    // The parameters, checked, as JSON of their types; not the files, the format of '-', the
+    // report or the verbosity (a config printed for one run serves another).
+    try {
+        // Alone it prints the defaults; with parameters (flags, a config), it checks them
+        // first, as a run would.
+        bool given = !config.empty();
         for (const CLI::Option* opt : app.get_options()) {
             const std::string key = option_key(opt);
-            if (opt->get_positional() || key == "help" || key == "version" || key == "config" ||
-                key == "print_config" || key.empty()) {
-                continue;
-            }
-            const auto results = opt->results();
-            if (opt->get_expected_max() == 0) {
-                j[key] = opt->count() > 0;
-            } else if (!results.empty()) {
-                j[key] = results.back();
-            } else {
-                j[key] = opt->get_default_str();
-            }
+            if (opt->count() > 0 && key != "print_config" && key != "quiet" && key != "verbose")
+                given = true;
         }
-        for (auto it = common.json_only.begin(); it != common.json_only.end(); ++it) {
-            j[it.key()] = it.value();
+        if (given) check_params(common);
+        nlohmann::json j = nlohmann::json::object();
+        if (common.effective_config) {
+            j = common.effective_config();
+        } else {
+            for (const CLI::Option* opt : app.get_options()) {
+                const std::string key = option_key(opt);
+                static const char* skip[] = {"help",         "version", "config",
+                                             "print_config", "output",  "format",
+                                             "report",       "quiet",   "verbose"};
+                if (opt->get_positional() || key.empty() ||
+                    std::find_if(std::begin(skip), std::end(skip),
+                                 [&](const char* k) { return key == k; }) != std::end(skip)) {
+                    continue;
+                }
+                if (opt->get_expected_max() == 0) {
+                    j[key] = opt->as<bool>();
+                } else if (!opt->results().empty()) {
+                    j[key] = typed(opt, opt->results());
+                } else if (!opt->get_default_str().empty()) {
+                    j[key] = typed(opt, {opt->get_default_str()});
+                } else {
+                    j[key] = typed(opt, {});
+                }
+            }
+            for (auto it = common.json_only.begin(); it != common.json_only.end(); ++it) {
+                j[it.key()] = it.value();
+            }
         }
         std::cout << j.dump(2) << "\n";
-        return kExitOk;
+    } catch (const std::exception& e) {
+        std::cerr << app.get_name() << ": " << e.what() << "\n";
+        return kExitUsage;
     }
-    return -1;
+    return kExitOk;
 }
 
-int run_tool(const std::string& tool, const std::function<int()>& body) {
+int run_tool(const std::string& tool,
+             const std::function<int()>& body,
+             const CommonOptions* common) {
+    auto fail = [&](int code, const std::string& message) {
+        std::cerr << tool << ": " << message << "\n";
+        if (common && !common->report.empty() && !common->report_written) {
+            try {
+                write_json({{"tool", tool},
+                            {"version", version()},
+                            {"error", message},
+                            {"exit_code", code}},
+                           common->report);
+            } catch (const std::exception& e) {
+                std::cerr << tool << ": the report could not be written either: " << e.what()
+                          << "\n";
+            }
+        }
+        return code;
+    };
     try {
         return body();
     } catch (const UsageError& e) {
-        std::cerr << tool << ": " << e.what() << "\n";
-        return kExitUsage;
+        return fail(kExitUsage, e.what());
     } catch (const InvariantViolation& e) {
-        std::cerr << tool << ": " << e.what() << "\n";
-        return kExitInternal;
+        return fail(kExitInternal, e.what());
     } catch (const AlgorithmFailure& e) {
-        std::cerr << tool << ": " << e.what() << "\n";
-        return kExitAlgorithm;
+        return fail(kExitAlgorithm, e.what());
     } catch (const Error& e) {
-        std::cerr << tool << ": " << e.what() << "\n";
-        return kExitInput;
+        return fail(kExitInput, e.what());
     } catch (const std::bad_alloc&) {
-        std::cerr << tool << ": out of memory\n";
-        return kExitInternal;
+        return fail(kExitInternal, "out of memory");
     } catch (const std::exception& e) {
-        std::cerr << tool << ": internal error: " << e.what() << "\n";
-        return kExitInternal;
+        return fail(kExitInternal, std::string("internal error: ") + e.what());
     }
 }
 
@@ -187,6 +265,12 @@ void log(const CommonOptions& common, const std::string& message) {
         std::cerr << message << "\n";
     }
 }
+
+void log_detail(const CommonOptions& common, const std::string& message) {
+    if (common.verbose > 0 && !common.quiet) std::cerr << message << "\n";
+}
+
+void warn(const CommonOptions&, const std::string& message) { std::cerr << message << "\n"; }
 
 void write_text(const std::string& text, const std::string& path) {
     if (path == "-") {

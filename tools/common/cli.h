@@ -7,6 +7,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <type_traits>
 #include <variant>
 
 #include "exit_codes.h"
@@ -27,9 +28,13 @@ struct CommonOptions {
     /// When set, applied to the config file's object first: structured spellings of keys (a
     /// list, an object) made into the strings their flags take.
     std::function<void(nlohmann::json&)> normalize_config;
+    /// When set, checks the parameters (throws InvalidInput or UsageError): --print-config runs
+    /// it before printing, the tool before any work (check_params).
+    std::function<void()> validate;
     std::string config;
     std::string report;
     bool print_config = false;
+    bool report_written = false;  ///< the tool wrote its own report (a failure keeps it)
     bool quiet = false;
     int verbose = 0;
 };
@@ -41,6 +46,13 @@ void add_common_options(CLI::App& app, CommonOptions& common);
 /// \returns -1 to go on, or an exit code (after --help, a usage error, or --print-config).
 int parse(CLI::App& app, CommonOptions& common, int argc, char** argv);
 
+/// Adds the boolean switch --NAME and its --no-NAME form, bound to `value` (whose value now is
+/// the default, shown in the help).
+CLI::Option* add_switch(CLI::App& app,
+                        const std::string& name,
+                        bool& value,
+                        const std::string& help);
+
 /// Adds one flag per field of a Params table (`--kebab-case-key`), bound to `p`.
 template <class P, class Table>
 void add_param_flags(CLI::App& app, P& p, const Table& table) {
@@ -49,19 +61,39 @@ void add_param_flags(CLI::App& app, P& p, const Table& table) {
         for (char& c : flag) {
             if (c == '_') c = '-';
         }
-        // Booleans take a value too (--check-intersections false), so a default of true can
-        // be turned off.
+        // Booleans are switches with a --no- form (--cleanup, --no-cleanup; --cleanup=VALUE
+        // also works); the help shows the default.
         std::visit(
-            [&](auto m) { app.add_option("--" + flag, p.*m, f.help)->capture_default_str(); },
+            [&](auto m) {
+                if constexpr (std::is_same_v<std::decay_t<decltype(p.*m)>, bool>) {
+                    add_switch(app, flag, p.*m, f.help);
+                } else {
+                    app.add_option("--" + flag, p.*m, f.help)->capture_default_str();
+                }
+            },
             f.member);
     }
 }
 
-/// Runs `body`, mapping exceptions to exit codes and messages on stderr prefixed by the tool.
-int run_tool(const std::string& tool, const std::function<int()>& body);
+/// Runs common.validate (if set), an InvalidInput becoming a UsageError (exit 2).
+void check_params(const CommonOptions& common);
 
-/// Logs to stderr unless quiet.
+/// Runs `body`, mapping exceptions to exit codes and messages on stderr prefixed by the tool.
+/// With `common` and its --report, a failed run still writes the report: the tool, the error
+/// and the exit code (the output itself is never written).
+int run_tool(const std::string& tool,
+             const std::function<int()>& body,
+             const CommonOptions* common = nullptr);
+
+/// Logs progress to stderr unless quiet.
 void log(const CommonOptions& common, const std::string& message);
+
+/// Logs detail to stderr with -v only.
+void log_detail(const CommonOptions& common, const std::string& message);
+
+/// A warning, on stderr even when quiet (-q silences progress, never warnings or errors: a run
+/// that exits 5 under --strict says why).
+void warn(const CommonOptions& common, const std::string& message);
 
 /// Writes `j` (pretty, deterministic) to `path` atomically; "-" = stdout.
 void write_json(const nlohmann::json& j, const std::string& path);

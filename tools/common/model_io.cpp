@@ -20,7 +20,7 @@ Model read_input(const std::vector<std::string>& paths,
     ReadReport rep;
     Model model = read_models(paths, opt, &rep);
     for (const std::string& w : rep.repairs.warnings) {
-        log(common, "warning: " + w);
+        warn(common, "warning: " + w);
     }
     if (repairs) {
         const AssembleReport& a = rep.repairs;

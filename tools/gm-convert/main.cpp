@@ -24,45 +24,58 @@ int main(int argc, char** argv) {
     app.add_option("--format", format, "format of '-' (stdin and/or stdout)");
     app.add_option("--input-format", input_format, "input format (overrides the extension)");
     app.add_option("--output-format", output_format, "output format (overrides the extension)");
-    app.add_flag("--strict", strict, "refuse defective input instead of repairing it");
-    app.add_flag("--binary", binary, "binary STL/PLY output");
+    add_switch(app, "strict", strict, "refuse defective input instead of repairing it");
+    add_switch(app, "binary", binary, "binary STL/PLY output");
     add_common_options(app, common);
     if (int rc = parse(app, common, argc, argv); rc >= 0) {
         return rc;
     }
-    return run_tool("gm-convert", [&]() {
-        const std::string in_fmt = !input_format.empty()
-                                       ? input_format
-                                       : (inputs.size() == 1 && inputs[0] == "-" ? format : "");
-        const std::string out_fmt =
-            !output_format.empty() ? output_format : (output == "-" ? format : "");
-        // Fail on an unknown output format before reading anything.
-        try {
-            if (!out_fmt.empty()) {
-                parse_format(out_fmt);
-            } else if (output != "-") {
-                format_from_path(output);
+    return run_tool(
+        "gm-convert",
+        [&]() {
+            const std::string in_fmt = !input_format.empty()
+                                           ? input_format
+                                           : (inputs.size() == 1 && inputs[0] == "-" ? format : "");
+            const std::string out_fmt =
+                !output_format.empty() ? output_format : (output == "-" ? format : "");
+            // Fail on an unknown output format before reading anything.
+            try {
+                if (!out_fmt.empty()) {
+                    parse_format(out_fmt);
+                } else if (output != "-") {
+                    format_from_path(output);
+                }
+                if (!in_fmt.empty()) {
+                    parse_format(in_fmt);
+                }
+            } catch (const InvalidInput& e) {
+                throw UsageError(e.what());
             }
-            if (!in_fmt.empty()) {
-                parse_format(in_fmt);
+            nlohmann::json repairs;
+            Model model = read_input(inputs, in_fmt, strict, common, &repairs);
+            write_output(model, output, out_fmt, binary);
+            if (!common.report.empty()) {
+                write_json({{"tool", "gm-convert"},
+                            {"version", version()},
+                            {"inputs", inputs},
+                            {"output", output},
+                            {"model", model_summary(model)},
+                            {"repairs", repairs}},
+                           common.report);
             }
-        } catch (const InvalidInput& e) {
-            throw UsageError(e.what());
-        }
-        nlohmann::json repairs;
-        Model model = read_input(inputs, in_fmt, strict, common, &repairs);
-        write_output(model, output, out_fmt, binary);
-        if (!common.report.empty()) {
-            write_json({{"tool", "gm-convert"},
-                        {"version", version()},
-                        {"inputs", inputs},
-                        {"output", output},
-                        {"model", model_summary(model)},
-                        {"repairs", repairs}},
-                       common.report);
-        }
-        log(common, "gm-convert: " + std::to_string(model.surfaces.size()) + " surfaces, " +
-                        std::to_string(model.face_count()) + " triangles -> " + output);
-        return kExitOk;
-    });
+            std::string what = std::to_string(model.surfaces.size()) + " surfaces, " +
+                               std::to_string(model.face_count()) + " triangles";
+            if (!model.volume.empty()) {
+                what += ", " + std::to_string(model.volume.tets.size()) + " tets, " +
+                        std::to_string(model.regions.size()) + " regions";
+            }
+            log(common, "gm-convert: " + what + " -> " + output);
+            for (const Surface& s : model.surfaces) {
+                log_detail(common, "gm-convert: surface '" + s.name + "' (" +
+                                       std::string(to_string(s.kind)) +
+                                       "): " + std::to_string(s.mesh.n_faces()) + " triangles");
+            }
+            return kExitOk;
+        },
+        &common);
 }

@@ -36,9 +36,8 @@ int main(int argc, char** argv) {
     app.add_option("--kind", kind,
                    "surface kinds before the files' and the names': KIND:NAME,...;KIND:NAME "
                    "(fault or horizon)");
-    app.add_option("--extend-faults", params.extend_faults,
-                   "extend faults too (to other faults, the domain)")
-        ->capture_default_str();
+    add_switch(app, "extend-faults", params.extend_faults,
+               "extend faults too (to other faults, the domain)");
     app.add_option("--corner-angle", params.corner_angle_deg,
                    "adjacent open edges turning more than this [deg] meet at a corner node")
         ->capture_default_str();
@@ -50,77 +49,90 @@ int main(int argc, char** argv) {
                    "XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX: the domain's faces are fixed");
     app.add_option("--polygon", domain.polygon,
                    "polygon file: the extruded polygon's faces are fixed");
-    app.add_option("--top", domain.top, "with --polygon: top z");
-    app.add_option("--bottom", domain.bottom, "with --polygon: bottom z");
+    app.add_option("--top", domain.top, "with --polygon: top z")->capture_default_str();
+    app.add_option("--bottom", domain.bottom, "with --polygon: bottom z")->capture_default_str();
     app.add_option("--spacing", domain.spacing,
                    "edge length of the domain's faces; 0 = median edge")
         ->capture_default_str();
-    app.add_flag("--strict", strict, "refuse defective input");
+    add_switch(app, "strict", strict, "refuse defective input");
     add_common_options(app, common);
+    // The config's tolerance_by and --fixed into the parameters.
+    auto complete = [&](ExtendParams& p) {
+        if (common.json_only.contains("tolerance_by")) {
+            const auto& t = common.json_only["tolerance_by"];
+            if (!t.is_object())
+                throw InvalidInput("tolerance_by: an object {name or kind: tolerance}");
+            for (auto it = t.begin(); it != t.end(); ++it) {
+                if (!it.value().is_number())
+                    throw InvalidInput("tolerance_by: '" + it.key() + "' is not a number");
+                p.tolerances[it.key()] = it.value().get<double>();
+            }
+        }
+        std::string name;
+        for (char c : fixed + ",") {
+            if (c == ',') {
+                if (!name.empty()) p.fixed.push_back(name);
+                name.clear();
+            } else {
+                name += c;
+            }
+        }
+    };
+    common.validate = [&]() {
+        ExtendParams p = params;
+        complete(p);
+        validate(p);
+        if (!domain.box.empty() || !domain.polygon.empty()) make_domain(domain);
+    };
     if (int rc = parse(app, common, argc, argv); rc >= 0) return rc;
-    return run_tool("gm-extend", [&]() {
-        Domain dom;
-        try {
-            if (common.json_only.contains("tolerance_by")) {
-                const auto& t = common.json_only["tolerance_by"];
-                if (!t.is_object())
-                    throw InvalidInput("tolerance_by: an object {name or kind: tolerance}");
-                for (auto it = t.begin(); it != t.end(); ++it) {
-                    if (!it.value().is_number())
-                        throw InvalidInput("tolerance_by: '" + it.key() + "' is not a number");
-                    params.tolerances[it.key()] = it.value().get<double>();
+    return run_tool(
+        "gm-extend",
+        [&]() {
+            Domain dom;
+            try {
+                complete(params);
+                validate(params);
+                if (!domain.box.empty() || !domain.polygon.empty()) dom = make_domain(domain);
+                if (output != "-") format_from_path(output);
+            } catch (const InvalidInput& e) {
+                throw UsageError(e.what());
+            }
+            nlohmann::json repairs;
+            Model model = read_input(inputs, inputs.size() == 1 && inputs[0] == "-" ? format : "",
+                                     strict, common, &repairs);
+            assign_kinds(model, kind);
+            double spacing = domain.spacing;
+            Model bounds;
+            if (dom.kind != Domain::Kind::none) {
+                if (spacing <= 0.0) {
+                    std::vector<double> len;
+                    for (const Surface& s : model.surfaces)
+                        for (auto e : s.mesh.edges()) len.push_back(s.mesh.calc_edge_length(e));
+                    std::nth_element(len.begin(),
+                                     len.begin() + static_cast<std::ptrdiff_t>(len.size() / 2),
+                                     len.end());
+                    spacing = len.empty() ? 1.0 : len[len.size() / 2];
                 }
+                bounds = bounding_surfaces(dom, spacing);
             }
-            std::string name;
-            for (char c : fixed + ",") {
-                if (c == ',') {
-                    if (!name.empty()) params.fixed.push_back(name);
-                    name.clear();
-                } else {
-                    name += c;
-                }
+            const ExtendReport r = extend_surfaces(model, bounds, params);
+            for (const ExtendSurfaceReport& s : r.surfaces) {
+                log(common, "gm-extend: " + s.name + ": " + std::to_string(s.open_edges) +
+                                " open edges, " + std::to_string(s.nodes_extended) +
+                                " nodes extended (" + std::to_string(s.strip_triangles) +
+                                " triangles), " + std::to_string(s.left_open) + " left open");
             }
-            validate(params);
-            if (!domain.box.empty() || !domain.polygon.empty()) dom = make_domain(domain);
-            if (output != "-") format_from_path(output);
-        } catch (const InvalidInput& e) {
-            throw UsageError(e.what());
-        }
-        nlohmann::json repairs;
-        Model model = read_input(inputs, inputs.size() == 1 && inputs[0] == "-" ? format : "",
-                                 strict, common, &repairs);
-        assign_kinds(model, kind);
-        double spacing = domain.spacing;
-        Model bounds;
-        if (dom.kind != Domain::Kind::none) {
-            if (spacing <= 0.0) {
-                std::vector<double> len;
-                for (const Surface& s : model.surfaces)
-                    for (auto e : s.mesh.edges()) len.push_back(s.mesh.calc_edge_length(e));
-                std::nth_element(len.begin(),
-                                 len.begin() + static_cast<std::ptrdiff_t>(len.size() / 2),
-                                 len.end());
-                spacing = len.empty() ? 1.0 : len[len.size() / 2];
+            write_output(model, output, output == "-" ? format : "", false);
+            if (!common.report.empty()) {
+                nlohmann::json j = to_json(r);
+                j["tool"] = "gm-extend";
+                j["version"] = version();
+                j["inputs"] = inputs;
+                j["output"] = output;
+                j["model"] = model_summary(model);
+                write_json(j, common.report);
             }
-            bounds = bounding_surfaces(dom, spacing);
-        }
-        const ExtendReport r = extend_surfaces(model, bounds, params);
-        for (const ExtendSurfaceReport& s : r.surfaces) {
-            log(common, "gm-extend: " + s.name + ": " + std::to_string(s.open_edges) +
-                            " open edges, " + std::to_string(s.nodes_extended) +
-                            " nodes extended (" + std::to_string(s.strip_triangles) +
-                            " triangles), " + std::to_string(s.left_open) + " left open");
-        }
-        write_output(model, output, output == "-" ? format : "", false);
-        if (!common.report.empty()) {
-            nlohmann::json j = to_json(r);
-            j["tool"] = "gm-extend";
-            j["version"] = version();
-            j["inputs"] = inputs;
-            j["output"] = output;
-            j["model"] = model_summary(model);
-            write_json(j, common.report);
-        }
-        return kExitOk;
-    });
+            return kExitOk;
+        },
+        &common);
 }

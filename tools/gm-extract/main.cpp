@@ -83,6 +83,16 @@ void use_huge_pages(char** argv) {
 
 }  // namespace
 
+/// The config's ranges: the flag's string ("V0,V1,...", "" = none, as --print-config writes
+/// it) or the structured list.
+std::vector<Stratum> ranges_from_config(const nlohmann::json& j) {
+    if (j.is_string()) {
+        const std::string v = j.get<std::string>();
+        return v.empty() ? std::vector<Stratum>{} : strata_from_bounds(parse_bounds(v));
+    }
+    return strata_from_json(j);
+}
+
 int main(int argc, char** argv) {
     CLI::App app{
         "gm-extract: classify the cells of a cube (SEG-Y, GOCAD Voxet .vo, raw cube with a "
@@ -108,7 +118,7 @@ int main(int argc, char** argv) {
                    "depth unit)")
         ->capture_default_str();
     app.add_option("--ranges", ranges, "V0,V1,...,Vn: n strata, stratum i = values in [Vi, Vi+1)");
-    app.add_flag("--labels", params.labels, "each distinct integer value is its own region");
+    add_switch(app, "labels", params.labels, "each distinct integer value is its own region");
     app.add_option("--names", names,
                    "JSON file of region names by label ({\"7\": \"name\"} or a list of "
                    "{\"id\", \"name\"})");
@@ -122,9 +132,8 @@ int main(int argc, char** argv) {
     app.add_option("--min-thickness", thickness,
                    "NX,NY,NZ: a piece whose longest run of cells along x (y, z) is shorter goes "
                    "to its neighbour, like a small one; default 1,1,1 (off)");
-    app.add_option("--remove-warts", params.remove_warts,
-                   "a cell attached to its region by one face only joins its neighbour")
-        ->capture_default_str();
+    add_switch(app, "remove-warts", params.remove_warts,
+               "a cell attached to its region by one face only joins its neighbour");
     app.add_option("--separate", separate,
                    "regions touching only along an edge or at a corner: discard (a cell at the "
                    "contact joins its neighbour), duplicate (points doubled and moved inward by "
@@ -146,117 +155,135 @@ int main(int argc, char** argv) {
     app.add_option("--classes-out", classes_out,
                    "also write the cleaned classes (region id per cell, 0 outside) as a raw "
                    "uint16 cube: FILE.json sidecar and FILE.raw");
-    app.add_flag("--binary", binary, "binary STL/PLY output");
-    app.add_flag("--strict", strict, "exit 5 when warnings are raised (e.g. NaN cells)");
+    add_switch(app, "binary", binary, "binary STL/PLY output");
+    add_switch(app, "strict", strict, "exit 5 when warnings are raised (e.g. NaN cells)");
     add_common_options(app, common);
+    // What --print-config checks (without a selection: the defaults alone are printed).
+    common.validate = [&]() {
+        ExtractParams p = params;
+        if (!ranges.empty()) {
+            p.strata = strata_from_bounds(parse_bounds(ranges));
+        } else if (common.json_only.contains("ranges")) {
+            p.strata = ranges_from_config(common.json_only["ranges"]);
+        }
+        if (!merge.empty()) p.merge = parse_triple("--merge", merge);
+        if (!thickness.empty()) p.min_thickness = parse_triple("--min-thickness", thickness);
+        p.separate = parse_separation(separate);
+        if (p.strata.empty() && !p.labels) p.labels = true;
+        validate(p);
+    };
     if (int rc = parse(app, common, argc, argv); rc >= 0) {
         return rc;
     }
-    return run_tool("gm-extract", [&]() {
-        try {
-            if (!ranges.empty()) {
-                params.strata = strata_from_bounds(parse_bounds(ranges));
-            } else if (common.json_only.contains("ranges")) {
-                params.strata = strata_from_json(common.json_only["ranges"]);
-            }
-            if (!names.empty()) {
-                std::ifstream in(names);
-                if (!in) throw UsageError("--names: cannot open " + names);
-                nlohmann::json j;
-                try {
-                    j = nlohmann::json::parse(in);
-                } catch (const nlohmann::json::exception& e) {
-                    throw UsageError("--names: " + names + " is not valid JSON (" + e.what() + ")");
+    return run_tool(
+        "gm-extract",
+        [&]() {
+            try {
+                if (!ranges.empty()) {
+                    params.strata = strata_from_bounds(parse_bounds(ranges));
+                } else if (common.json_only.contains("ranges")) {
+                    params.strata = ranges_from_config(common.json_only["ranges"]);
                 }
-                params.label_names = label_names_from_json(j);
-            }
-            if (!merge.empty()) params.merge = parse_triple("--merge", merge);
-            if (!thickness.empty())
-                params.min_thickness = parse_triple("--min-thickness", thickness);
-            params.separate = parse_separation(separate);
-            validate(params);
-            if (output != "-") format_from_path(output);
-        } catch (const InvalidInput& e) {
-            throw UsageError(e.what());
-        }
-        const CubeHeader cube = read_cube_header(input, cube_options);
-        if (cube.cells() >= 4'000'000) use_huge_pages(argv);
-        log(common, "gm-extract: " + input + ": " + std::to_string(cube.dims[0]) + " x " +
-                        std::to_string(cube.dims[1]) + " x " + std::to_string(cube.dims[2]) +
-                        " cells");
-        // Progress on stderr for large cubes: each phase at every tenth.
-        if (!common.quiet && cube.cells() >= 20'000'000) {
-            auto last = std::make_shared<std::pair<std::string, int>>("", -1);
-            params.progress = [last](const std::string& phase, double fraction) {
-                const int tenth = static_cast<int>(fraction * 10.0);
-                if (phase == last->first && tenth == last->second) return;
-                *last = {phase, tenth};
-                std::fprintf(stderr, "gm-extract: %s %d%%\n", phase.c_str(), tenth * 10);
-            };
-        }
-        std::vector<std::uint16_t> classes;
-        if (!classes_out.empty()) params.classes_out = &classes;
-        // The model lives until the process ends: the system takes its memory back at once,
-        // where tearing down millions of mesh elements one by one takes a good part of a
-        // second (still reachable, so no leak checker counts it).
-        static Model* const kept = new Model;
-        Model& model = *kept;
-        ExtractReport r = extract_staircase(cube, params, model);
-        if (!classes_out.empty()) {
-            std::string raw = classes_out;
-            if (raw.size() > 5 && raw.compare(raw.size() - 5, 5, ".json") == 0)
-                raw.resize(raw.size() - 5);
-            raw += ".raw";
-            const Vec3 o =
-                cube.origin + 0.5 * (static_cast<double>(params.merge[0] - 1) * cube.step[0] +
-                                     static_cast<double>(params.merge[1] - 1) * cube.step[1] +
-                                     static_cast<double>(params.merge[2] - 1) * cube.step[2]);
-            for (int d = 0; d < 3; ++d) {
-                const Vec3& s = cube.step[static_cast<std::size_t>(d)];
-                if ((s[(d + 1) % 3] != 0.0) || (s[(d + 2) % 3] != 0.0)) {
-                    throw UsageError(
-                        "--classes-out: the cube's axes are not x, y, z (a sidecar "
-                        "has axis-aligned spacing only)");
+                if (!names.empty()) {
+                    std::ifstream in(names);
+                    if (!in) throw UsageError("--names: cannot open " + names);
+                    nlohmann::json j;
+                    try {
+                        j = nlohmann::json::parse(in);
+                    } catch (const nlohmann::json::exception& e) {
+                        throw UsageError("--names: " + names + " is not valid JSON (" + e.what() +
+                                         ")");
+                    }
+                    params.label_names = label_names_from_json(j);
                 }
+                if (!merge.empty()) params.merge = parse_triple("--merge", merge);
+                if (!thickness.empty())
+                    params.min_thickness = parse_triple("--min-thickness", thickness);
+                params.separate = parse_separation(separate);
+                validate(params);
+                if (output != "-") format_from_path(output);
+            } catch (const InvalidInput& e) {
+                throw UsageError(e.what());
             }
-            nlohmann::json side = {
-                {"dims", r.dims},
-                {"origin", {o[0], o[1], o[2]}},
-                {"spacing",
-                 {static_cast<double>(params.merge[0]) * cube.step[0][0],
-                  static_cast<double>(params.merge[1]) * cube.step[1][1],
-                  static_cast<double>(params.merge[2]) * cube.step[2][2]}},
-                {"dtype", "uint16"},
-                {"endian", "little"},
-                {"order", "x-fastest"},
-                {"z_positive", cube.z_positive_down ? "down" : "up"},
-                {"properties", {{"region", std::filesystem::path(raw).filename().string()}}}};
-            write_file_atomically(raw, [&](std::ostream& out) {
-                for (std::uint16_t c : classes) {
-                    const char b[2] = {static_cast<char>(c & 0xff), static_cast<char>(c >> 8)};
-                    out.write(b, 2);
+            const CubeHeader cube = read_cube_header(input, cube_options);
+            if (cube.cells() >= 4'000'000) use_huge_pages(argv);
+            log(common, "gm-extract: " + input + ": " + std::to_string(cube.dims[0]) + " x " +
+                            std::to_string(cube.dims[1]) + " x " + std::to_string(cube.dims[2]) +
+                            " cells");
+            // Progress on stderr for large cubes: each phase at every tenth.
+            if (!common.quiet && cube.cells() >= 20'000'000) {
+                auto last = std::make_shared<std::pair<std::string, int>>("", -1);
+                params.progress = [last](const std::string& phase, double fraction) {
+                    const int tenth = static_cast<int>(fraction * 10.0);
+                    if (phase == last->first && tenth == last->second) return;
+                    *last = {phase, tenth};
+                    std::fprintf(stderr, "gm-extract: %s %d%%\n", phase.c_str(), tenth * 10);
+                };
+            }
+            std::vector<std::uint16_t> classes;
+            if (!classes_out.empty()) params.classes_out = &classes;
+            // The model lives until the process ends: the system takes its memory back at once,
+            // where tearing down millions of mesh elements one by one takes a good part of a
+            // second (still reachable, so no leak checker counts it).
+            static Model* const kept = new Model;
+            Model& model = *kept;
+            ExtractReport r = extract_staircase(cube, params, model);
+            if (!classes_out.empty()) {
+                std::string raw = classes_out;
+                if (raw.size() > 5 && raw.compare(raw.size() - 5, 5, ".json") == 0)
+                    raw.resize(raw.size() - 5);
+                raw += ".raw";
+                const Vec3 o =
+                    cube.origin + 0.5 * (static_cast<double>(params.merge[0] - 1) * cube.step[0] +
+                                         static_cast<double>(params.merge[1] - 1) * cube.step[1] +
+                                         static_cast<double>(params.merge[2] - 1) * cube.step[2]);
+                for (int d = 0; d < 3; ++d) {
+                    const Vec3& s = cube.step[static_cast<std::size_t>(d)];
+                    if ((s[(d + 1) % 3] != 0.0) || (s[(d + 2) % 3] != 0.0)) {
+                        throw UsageError(
+                            "--classes-out: the cube's axes are not x, y, z (a sidecar "
+                            "has axis-aligned spacing only)");
+                    }
                 }
-            });
-            write_file_atomically(classes_out,
-                                  [&](std::ostream& out) { out << side.dump(2) << "\n"; });
-        }
-        for (const std::string& w : r.warnings) log(common, "gm-extract: warning: " + w);
-        const auto t_write = std::chrono::steady_clock::now();
-        write_output(model, output, output == "-" ? format : "", binary);
-        r.seconds_write =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t_write).count();
-        log(common, "gm-extract: " + std::to_string(r.regions.size()) + " regions, " +
-                        std::to_string(r.surfaces) + " surfaces, " + std::to_string(r.triangles) +
-                        " triangles -> " + output);
-        if (!common.report.empty()) {
-            nlohmann::json j = to_json(r);
-            j["tool"] = "gm-extract";
-            j["version"] = version();
-            j["input"] = input;
-            j["output"] = output;
-            j["model"] = model_summary(model);
-            write_json(j, common.report);
-        }
-        return strict && !r.warnings.empty() ? kExitWarnings : kExitOk;
-    });
+                nlohmann::json side = {
+                    {"dims", r.dims},
+                    {"origin", {o[0], o[1], o[2]}},
+                    {"spacing",
+                     {static_cast<double>(params.merge[0]) * cube.step[0][0],
+                      static_cast<double>(params.merge[1]) * cube.step[1][1],
+                      static_cast<double>(params.merge[2]) * cube.step[2][2]}},
+                    {"dtype", "uint16"},
+                    {"endian", "little"},
+                    {"order", "x-fastest"},
+                    {"z_positive", cube.z_positive_down ? "down" : "up"},
+                    {"properties", {{"region", std::filesystem::path(raw).filename().string()}}}};
+                write_file_atomically(raw, [&](std::ostream& out) {
+                    for (std::uint16_t c : classes) {
+                        const char b[2] = {static_cast<char>(c & 0xff), static_cast<char>(c >> 8)};
+                        out.write(b, 2);
+                    }
+                });
+                write_file_atomically(classes_out,
+                                      [&](std::ostream& out) { out << side.dump(2) << "\n"; });
+            }
+            for (const std::string& w : r.warnings) warn(common, "gm-extract: warning: " + w);
+            const auto t_write = std::chrono::steady_clock::now();
+            write_output(model, output, output == "-" ? format : "", binary);
+            r.seconds_write =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t_write).count();
+            log(common, "gm-extract: " + std::to_string(r.regions.size()) + " regions, " +
+                            std::to_string(r.surfaces) + " surfaces, " +
+                            std::to_string(r.triangles) + " triangles -> " + output);
+            if (!common.report.empty()) {
+                nlohmann::json j = to_json(r);
+                j["tool"] = "gm-extract";
+                j["version"] = version();
+                j["input"] = input;
+                j["output"] = output;
+                j["model"] = model_summary(model);
+                write_json(j, common.report);
+            }
+            return strict && !r.warnings.empty() ? kExitWarnings : kExitOk;
+        },
+        &common);
 }

@@ -1,6 +1,7 @@
 // gm-quality: the paper's quality figures (sec. 6) of a model as a JSON report on stdout, and
 // optionally the histograms as SVG figures.
 
+#include <chrono>
 #include <filesystem>
 
 #include "../common/cli.h"
@@ -17,70 +18,96 @@ int main(int argc, char** argv) {
     CLI::App app{"gm-quality: quality report of a mesh (JSON on stdout)", "gm-quality"};
     CommonOptions common;
     std::vector<std::string> inputs;
-    std::string format, svg_dir, reference;
+    std::string format, svg_dir, reference, output = "-";
     double spacing = 0.0;
-    bool no_self = false, strict = false;
+    bool self = true, strict = false;
     app.add_option("input", inputs, "input files ('-' = stdin); several are merged into one model")
         ->required();
+    app.add_option("-o,--output", output, "the JSON report ('-' = stdout, the default)")
+        ->capture_default_str();
     app.add_option("--format", format, "format of '-'");
-    app.add_option("--spacing", spacing, "requested spacing H: normalise edge lengths by it");
+    app.add_option("--spacing", spacing,
+                   "requested spacing H: normalise edge lengths by it; 0 = none")
+        ->capture_default_str();
     app.add_option("--svg", svg_dir, "write histogram SVG figures into this directory");
     app.add_option("--reference", reference,
                    "model to compare with: Hausdorff distance overall and per surface (by name)");
-    app.add_flag("--no-self-intersections", no_self, "skip the self-intersection search");
-    app.add_flag("--strict", strict, "refuse defective input instead of repairing it");
+    add_switch(app, "self-intersections", self, "search for self-intersecting triangle pairs");
+    add_switch(app, "strict", strict, "refuse defective input instead of repairing it");
     add_common_options(app, common);
+    common.validate = [&]() {
+        QualityParams p;
+        p.spacing = spacing;
+        validate(p);
+    };
     if (int rc = parse(app, common, argc, argv); rc >= 0) {
         return rc;
     }
-    return run_tool("gm-quality", [&]() {
-        QualityParams params;
-        params.spacing = spacing;
-        params.self_intersections = !no_self;
-        try {
-            validate(params);
-        } catch (const InvalidInput& e) {
-            throw UsageError(e.what());
-        }
-        nlohmann::json repairs;
-        Model model = read_input(inputs, format, strict, common, &repairs);
-        const QualityReport report = measure_quality(model, params);
-        nlohmann::json j = to_json(report);
-        if (!model.volume.empty()) {
-            j["volume"] = to_json(measure_volume(model));  // tets: dihedral angles, regions
-        }
-        if (!reference.empty()) {
-            const Model ref = read_input({reference}, "", false, common);
-            const HausdorffSample h = hausdorff_sample(model, ref);
-            j["hausdorff"] = h.distance;
-            j["hausdorff_at"] = {{"point", {h.at[0], h.at[1], h.at[2]}},
-                                 {"surface", h.surface},
-                                 {"on", h.from_first ? "input" : "reference"}};
-            const std::vector<double> per = hausdorff_by_surface(model, ref);
-            for (std::size_t i = 0; i < per.size() && i < j["surfaces"].size(); ++i) {
-                j["surfaces"][i]["hausdorff"] =
-                    per[i] < 0.0 ? nlohmann::json() : nlohmann::json(per[i]);
+    return run_tool(
+        "gm-quality",
+        [&]() {
+            QualityParams params;
+            params.spacing = spacing;
+            params.self_intersections = self;
+            try {
+                validate(params);
+            } catch (const InvalidInput& e) {
+                throw UsageError(e.what());
             }
-            if (spacing > 0.0) j["hausdorff_rel"] = j["hausdorff"].get<double>() / spacing;
-        }
-        j["inputs"] = inputs;
-        j["repairs"] = repairs;
-        if (!svg_dir.empty()) {
-            std::filesystem::create_directories(svg_dir);
-            const auto& o = report.overall;
-            write_text(histogram_svg(o.edge_length, "Normalised edge length",
-                                     report.normalised ? "length / spacing" : "length"),
-                       svg_dir + "/edge_length.svg");
-            write_text(histogram_svg(o.node_ratio, "Ratio of shortest to longest edge at a node",
-                                     "min / max"),
-                       svg_dir + "/node_ratio.svg");
-            write_text(histogram_svg(o.min_angle_deg, "Minimum angle of each triangle", "degrees"),
-                       svg_dir + "/min_angle.svg");
-        }
-        if (!common.report.empty()) {
-            write_json(j, common.report);
-        }
-        write_text(j.dump(2) + "\n", "-");
-        return kExitOk;
-    });
+            nlohmann::json repairs;
+            const auto t0 = std::chrono::steady_clock::now();
+            Model model = read_input(inputs, format, strict, common, &repairs);
+            const auto t1 = std::chrono::steady_clock::now();
+            const QualityReport report = measure_quality(model, params);
+            log_detail(common,
+                       "gm-quality: " + std::to_string(model.surfaces.size()) + " surfaces, " +
+                           std::to_string(model.face_count()) + " triangles, " +
+                           std::to_string(model.volume.tets.size()) + " tets; read in " +
+                           std::to_string(std::chrono::duration<double>(t1 - t0).count()) +
+                           " s, measured in " +
+                           std::to_string(
+                               std::chrono::duration<double>(std::chrono::steady_clock::now() - t1)
+                                   .count()) +
+                           " s");
+            nlohmann::json j = to_json(report);
+            if (!model.volume.empty()) {
+                j["volume"] = to_json(measure_volume(model));  // tets: dihedral angles, regions
+            }
+            if (!reference.empty()) {
+                const Model ref = read_input({reference}, "", false, common);
+                const HausdorffSample h = hausdorff_sample(model, ref);
+                j["hausdorff"] = h.distance;
+                j["hausdorff_at"] = {{"point", {h.at[0], h.at[1], h.at[2]}},
+                                     {"surface", h.surface},
+                                     {"on", h.from_first ? "input" : "reference"}};
+                const std::vector<double> per = hausdorff_by_surface(model, ref);
+                for (std::size_t i = 0; i < per.size() && i < j["surfaces"].size(); ++i) {
+                    j["surfaces"][i]["hausdorff"] =
+                        per[i] < 0.0 ? nlohmann::json() : nlohmann::json(per[i]);
+                }
+                if (spacing > 0.0) j["hausdorff_rel"] = j["hausdorff"].get<double>() / spacing;
+            }
+            j["inputs"] = inputs;
+            j["repairs"] = repairs;
+            if (!svg_dir.empty()) {
+                std::filesystem::create_directories(svg_dir);
+                const auto& o = report.overall;
+                write_text(histogram_svg(o.edge_length, "Normalised edge length",
+                                         report.normalised ? "length / spacing" : "length"),
+                           svg_dir + "/edge_length.svg");
+                write_text(
+                    histogram_svg(o.node_ratio, "Ratio of shortest to longest edge at a node",
+                                  "min / max"),
+                    svg_dir + "/node_ratio.svg");
+                write_text(
+                    histogram_svg(o.min_angle_deg, "Minimum angle of each triangle", "degrees"),
+                    svg_dir + "/min_angle.svg");
+            }
+            if (!common.report.empty()) {
+                write_json(j, common.report);
+            }
+            write_text(j.dump(2) + "\n", output);
+            return kExitOk;
+        },
+        &common);
 }

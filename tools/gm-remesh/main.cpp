@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
     app.add_option("input", inputs, "input files ('-' = stdin); several are merged")->required();
     app.add_option("-o,--output", output, "output file ('-' = stdout)")->required();
     app.add_option("--format", format, "format of '-' (stdin and/or stdout)");
-    app.add_flag("--strict", strict, "refuse defective input; exit 5 when warnings are raised");
+    add_switch(app, "strict", strict, "refuse defective input; exit 5 when warnings are raised");
     add_param_flags(app, params.sizing, sizing_fields());
     add_param_flags(app, params, remesh_fields());
     add_common_options(app, common);
@@ -33,93 +33,112 @@ int main(int argc, char** argv) {
         sizing_from_json(p.sizing, common.json_only);
         return nlohmann::json(to_json(p));
     };
+    common.validate = [&]() {
+        RemeshParams p = params;
+        sizing_from_json(p.sizing, common.json_only);
+        validate(p);
+    };
     if (int rc = parse(app, common, argc, argv); rc >= 0) {
         return rc;
     }
-    return run_tool("gm-remesh", [&]() {
-        try {
-            sizing_from_json(params.sizing, common.json_only);
-            validate(params);
-        } catch (const InvalidInput& e) {
-            throw UsageError(e.what());
-        }
-        const std::string in_fmt = inputs.size() == 1 && inputs[0] == "-" ? format : "";
-        const std::string out_fmt = output == "-" ? format : "";
-        try {
-            if (output != "-") format_from_path(output);
-        } catch (const InvalidInput& e) {
-            throw UsageError(e.what());
-        }
-        nlohmann::json repairs;
-        Model model = read_input(inputs, in_fmt, strict, common, &repairs);
-        log(common, "gm-remesh: " + std::to_string(model.surfaces.size()) + " surfaces, " +
-                        std::to_string(model.face_count()) + " triangles");
-        const RemeshReport r = remesh(model, params, [&](const std::string& line) {
-            if (common.verbose > 0 || !common.quiet) log(common, "gm-remesh: " + line);
-        });
-        for (const std::string& w : r.warnings) log(common, "gm-remesh: warning: " + w);
-        // A result with crossings its input did not have would break every later stage: it is
-        // refused (the report says where), never written.
-        const bool crossed = r.new_crossing_pairs > 0;
-        if (!crossed) write_output(model, output, out_fmt);
-        if (!crossed) {
-            log(common, "gm-remesh: " + std::to_string(r.output_triangles) + " triangles in " +
-                            std::to_string(r.seconds_total) + " s -> " + output);
-        }
-        if (!common.report.empty()) {
-            QualityParams qp;
-            qp.spacing = params.sizing.spacing;
-            nlohmann::json j = {
-                {"tool", "gm-remesh"},
-                {"version", version()},
-                {"inputs", inputs},
-                {"output", output},
-                {"params", to_json(params)},
-                {"repairs", repairs},
-                {"remesh",
-                 {{"input_triangles", r.input_triangles},
-                  {"output_triangles", r.output_triangles},
-                  {"iterations", r.iterations},
-                  {"splits", r.splits},
-                  {"collapses", r.collapses},
-                  {"flips", r.flips},
-                  {"moves", r.moves},
-                  {"refused_collapses", r.refused_collapses},
-                  {"refused_by_intersection", r.refused_by_intersection},
-                  {"refused_by_intersection_by_operator", r.refused_by_intersection_by_operator},
-                  {"refused_by_intersection_by_kind", r.refused_by_intersection_by_kind},
-                  {"refused_by_deviation", r.refused_by_deviation},
-                  {"feature_edges", r.feature_edges},
-                  {"corners", r.corners},
-                  {"curves", r.curves},
-                  {"below_15_deg_at_features", r.below_15_at_features},
-                  {"below_15_deg_interior", r.below_15_interior},
-                  {"max_spacing_ratio", r.max_spacing_ratio},
-                  {"hausdorff", r.hausdorff},
-                  {"input_self_intersecting_pairs", r.input_self_intersecting_pairs},
-                  {"self_intersecting_pairs", r.self_intersecting_pairs},
-                  {"new_crossing_pairs", r.new_crossing_pairs},
-                  {"new_crossing_examples", r.new_crossing_examples},
-                  {"crossings_after_operation", r.crossings_after_operation},
-                  {"first_crossings", r.first_crossings},
-                  {"warnings", r.warnings},
-                  {"timings",
-                   {{"setup", r.seconds_setup},
-                    {"refine", r.seconds_refine},
-                    {"optimise", r.seconds_optimise},
-                    {"total", r.seconds_total}}}}},
-                {"quality", to_json(measure_quality(model, qp))}};
-            if (crossed) j["error"] = r.warnings.front();
-            write_json(j, common.report);
-        }
-        if (crossed) {
-            throw AlgorithmFailure(
-                "the remeshed surfaces would intersect where the input's did not (" +
-                r.new_crossing_examples.front() +
-                "); nothing written. Please report it with the input: gm-remesh checks every "
-                "operation so that this cannot happen");
-        }
-        return strict && (!repairs["warnings"].empty() || !r.warnings.empty()) ? kExitWarnings
-                                                                               : kExitOk;
-    });
+    return run_tool(
+        "gm-remesh",
+        [&]() {
+            try {
+                sizing_from_json(params.sizing, common.json_only);
+                validate(params);
+            } catch (const InvalidInput& e) {
+                throw UsageError(e.what());
+            }
+            const std::string in_fmt = inputs.size() == 1 && inputs[0] == "-" ? format : "";
+            const std::string out_fmt = output == "-" ? format : "";
+            try {
+                if (output != "-") format_from_path(output);
+            } catch (const InvalidInput& e) {
+                throw UsageError(e.what());
+            }
+            nlohmann::json repairs;
+            Model model = read_input(inputs, in_fmt, strict, common, &repairs);
+            log(common, "gm-remesh: " + std::to_string(model.surfaces.size()) + " surfaces, " +
+                            std::to_string(model.face_count()) + " triangles");
+            const RemeshReport r = remesh(
+                model, params, [&](const std::string& line) { log(common, "gm-remesh: " + line); });
+            for (const std::string& w : r.warnings) warn(common, "gm-remesh: warning: " + w);
+            log_detail(common, "gm-remesh: " + std::to_string(r.splits) + " splits, " +
+                                   std::to_string(r.collapses) + " collapses, " +
+                                   std::to_string(r.flips) + " flips, " + std::to_string(r.moves) +
+                                   " moves; refused: " + std::to_string(r.refused_by_intersection) +
+                                   " by the intersection checks, " +
+                                   std::to_string(r.refused_by_deviation) +
+                                   " by the deviation guard; " + "setup " +
+                                   std::to_string(r.seconds_setup) + " s, refine " +
+                                   std::to_string(r.seconds_refine) + " s, optimise " +
+                                   std::to_string(r.seconds_optimise) + " s");
+            // A result with crossings its input did not have would break every later stage: it is
+            // refused (the report says where), never written.
+            const bool crossed = r.new_crossing_pairs > 0;
+            if (!crossed) write_output(model, output, out_fmt);
+            if (!crossed) {
+                log(common, "gm-remesh: " + std::to_string(r.output_triangles) + " triangles in " +
+                                std::to_string(r.seconds_total) + " s -> " + output);
+            }
+            if (!common.report.empty()) {
+                QualityParams qp;
+                qp.spacing = params.sizing.spacing;
+                nlohmann::json j = {
+                    {"tool", "gm-remesh"},
+                    {"version", version()},
+                    {"inputs", inputs},
+                    {"output", output},
+                    {"params", to_json(params)},
+                    {"repairs", repairs},
+                    {"remesh",
+                     {{"input_triangles", r.input_triangles},
+                      {"output_triangles", r.output_triangles},
+                      {"iterations", r.iterations},
+                      {"splits", r.splits},
+                      {"collapses", r.collapses},
+                      {"flips", r.flips},
+                      {"moves", r.moves},
+                      {"refused_collapses", r.refused_collapses},
+                      {"refused_by_intersection", r.refused_by_intersection},
+                      {"refused_by_intersection_by_operator",
+                       r.refused_by_intersection_by_operator},
+                      {"refused_by_intersection_by_kind", r.refused_by_intersection_by_kind},
+                      {"refused_by_deviation", r.refused_by_deviation},
+                      {"feature_edges", r.feature_edges},
+                      {"corners", r.corners},
+                      {"curves", r.curves},
+                      {"below_15_deg_at_features", r.below_15_at_features},
+                      {"below_15_deg_interior", r.below_15_interior},
+                      {"max_spacing_ratio", r.max_spacing_ratio},
+                      {"hausdorff", r.hausdorff},
+                      {"input_self_intersecting_pairs", r.input_self_intersecting_pairs},
+                      {"self_intersecting_pairs", r.self_intersecting_pairs},
+                      {"new_crossing_pairs", r.new_crossing_pairs},
+                      {"new_crossing_examples", r.new_crossing_examples},
+                      {"crossings_after_operation", r.crossings_after_operation},
+                      {"first_crossings", r.first_crossings},
+                      {"warnings", r.warnings},
+                      {"timings",
+                       {{"setup", r.seconds_setup},
+                        {"refine", r.seconds_refine},
+                        {"optimise", r.seconds_optimise},
+                        {"total", r.seconds_total}}}}},
+                    {"quality", to_json(measure_quality(model, qp))}};
+                if (crossed) j["error"] = r.warnings.front();
+                write_json(j, common.report);
+                common.report_written = true;
+            }
+            if (crossed) {
+                throw AlgorithmFailure(
+                    "the remeshed surfaces would intersect where the input's did not (" +
+                    r.new_crossing_examples.front() +
+                    "); nothing written. Please report it with the input: gm-remesh checks every "
+                    "operation so that this cannot happen");
+            }
+            return strict && (!repairs["warnings"].empty() || !r.warnings.empty()) ? kExitWarnings
+                                                                                   : kExitOk;
+        },
+        &common);
 }

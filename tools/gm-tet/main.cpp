@@ -57,6 +57,13 @@ std::map<int, Material> read_materials(const nlohmann::json& j,
                              "' needs density >= 0, youngs_modulus >= 0, -1 < poisson_ratio < "
                              "0.5 and porosity <= 1");
         }
+        // A finite-element code needs the elastic constants of every material (CalculiX stops
+        // on a section whose material has no *ELASTIC): a table without them is refused.
+        if (!(mat.youngs_modulus > 0.0) || !m.contains("poisson_ratio")) {
+            throw UsageError(origin + ": material '" + key +
+                             "' needs youngs_modulus > 0 [Pa] and poisson_ratio (a density alone "
+                             "makes no *ELASTIC, and CalculiX stops on it)");
+        }
         return mat;
     };
     std::optional<Material> fallback;
@@ -81,11 +88,7 @@ std::map<int, Material> read_materials(const nlohmann::json& j,
     }
     if (fallback) {
         for (const Region& r : model.regions) {
-            if (!r.is_universe && !out.count(r.id)) {
-                Material m = *fallback;
-                m.name = "default";
-                out[r.id] = m;
-            }
+            if (!r.is_universe && !out.count(r.id)) out[r.id] = *fallback;
         }
     }
     return out;
@@ -110,7 +113,7 @@ int main(int argc, char** argv) {
     app.add_option("-o,--output", output, "output file ('-' = stdout): .inp, .vtu, .msh, ...")
         ->required();
     app.add_option("--format", format, "format of '-' (stdin and/or stdout)");
-    app.add_flag("--strict", strict, "refuse defective input; exit 5 when warnings are raised");
+    add_switch(app, "strict", strict, "refuse defective input; exit 5 when warnings are raised");
     app.add_option("--spacing", sizing.spacing,
                    "largest spacing in the volume [model units]; 0 = from the surface alone")
         ->capture_default_str();
@@ -129,80 +132,99 @@ int main(int argc, char** argv) {
         j["materials"] = nlohmann::json::object();
         return j;
     };
+    common.validate = [&]() {
+        SizingParams z = sizing;
+        if (common.json_only.contains("sources")) {
+            sizing_from_json(z, {{"sources", common.json_only["sources"]}});
+        }
+        if (z.spacing != 0.0 || !z.sources.empty() || !z.background.empty()) validate(z);
+        validate(params);
+    };
     if (int rc = parse(app, common, argc, argv); rc >= 0) {
         return rc;
     }
-    return run_tool("gm-tet", [&]() {
-        try {
-            if (common.json_only.contains("sources")) {
-                sizing_from_json(sizing, {{"sources", common.json_only["sources"]}});
-            }
-            if (sizing.spacing != 0.0 || !sizing.sources.empty() || !sizing.background.empty()) {
-                validate(sizing);
-            }
-            validate(params);
-        } catch (const InvalidInput& e) {
-            throw UsageError(e.what());
-        }
-        const std::string in_fmt = inputs.size() == 1 && inputs[0] == "-" ? format : "";
-        const std::string out_fmt = output == "-" ? format : "";
-        try {
-            if (output != "-") format_from_path(output);
-        } catch (const InvalidInput& e) {
-            throw UsageError(e.what());
-        }
-        nlohmann::json materials_json;
-        std::string materials_origin;
-        if (!materials_file.empty()) {
-            std::ifstream in(materials_file);
-            if (!in) throw UsageError("cannot open the material table '" + materials_file + "'");
+    return run_tool(
+        "gm-tet",
+        [&]() {
             try {
-                materials_json = nlohmann::json::parse(in);
-            } catch (const std::exception& e) {
-                throw UsageError("material table '" + materials_file +
-                                 "' is not valid JSON: " + e.what());
+                if (common.json_only.contains("sources")) {
+                    sizing_from_json(sizing, {{"sources", common.json_only["sources"]}});
+                }
+                if (sizing.spacing != 0.0 || !sizing.sources.empty() ||
+                    !sizing.background.empty()) {
+                    validate(sizing);
+                }
+                validate(params);
+            } catch (const InvalidInput& e) {
+                throw UsageError(e.what());
             }
-            materials_origin = materials_file;
-        } else if (common.json_only.contains("materials")) {
-            materials_json = common.json_only["materials"];
-            materials_origin = "config 'materials'";
-        }
-        nlohmann::json repairs;
-        Model model = read_input(inputs, in_fmt, strict, common, &repairs);
-        if (!materials_json.is_null()) {
-            model.volume.materials = read_materials(materials_json, model, materials_origin);
-        }
-        log(common, "gm-tet: " + std::to_string(model.surfaces.size()) + " surfaces, " +
-                        std::to_string(model.face_count()) + " triangles, " +
-                        std::to_string(model.regions.size()) + " regions");
-        const bool any_sizing =
-            sizing.spacing > 0.0 || !sizing.sources.empty() || !sizing.background.empty();
-        std::optional<SizingField> field;
-        if (any_sizing) field.emplace(sizing, model);
-        const TetReport r =
-            tetrahedralize(model, params, field ? &*field : nullptr, [&](const std::string& line) {
-                if (!common.quiet) log(common, "gm-tet: " + line);
-            });
-        for (const std::string& w : r.warnings) log(common, "gm-tet: warning: " + w);
-        write_output(model, output, out_fmt);
-        char line[256];
-        std::snprintf(line, sizeof line,
-                      "gm-tet: %zu tets, %zu points, %zu regions, min dihedral %.2f deg, %.2f%% "
-                      "below 30 deg, in %.2f s -> ",
-                      r.tets, r.points, r.quality.regions.size(), r.quality.min_dihedral_deg.min,
-                      100.0 * double(r.quality.below_30) / double(std::max<std::size_t>(r.tets, 1)),
-                      r.seconds_total);
-        log(common, line + output);
-        if (!common.report.empty()) {
-            nlohmann::ordered_json p = to_json(params);
-            p["spacing"] = sizing.spacing;
-            p["background"] = sizing.background;
-            nlohmann::json j = {{"tool", "gm-tet"}, {"version", version()}, {"inputs", inputs},
-                                {"output", output}, {"params", p},          {"repairs", repairs},
-                                {"tet", to_json(r)}};
-            write_json(j, common.report);
-        }
-        const bool warned = !repairs["warnings"].empty() || !r.warnings.empty();
-        return strict && warned ? kExitWarnings : kExitOk;
-    });
+            const std::string in_fmt = inputs.size() == 1 && inputs[0] == "-" ? format : "";
+            const std::string out_fmt = output == "-" ? format : "";
+            try {
+                if (output != "-") format_from_path(output);
+            } catch (const InvalidInput& e) {
+                throw UsageError(e.what());
+            }
+            nlohmann::json materials_json;
+            std::string materials_origin;
+            if (!materials_file.empty()) {
+                std::ifstream in(materials_file);
+                if (!in)
+                    throw UsageError("cannot open the material table '" + materials_file + "'");
+                try {
+                    materials_json = nlohmann::json::parse(in);
+                } catch (const std::exception& e) {
+                    throw UsageError("material table '" + materials_file +
+                                     "' is not valid JSON: " + e.what());
+                }
+                materials_origin = materials_file;
+            } else if (common.json_only.contains("materials")) {
+                materials_json = common.json_only["materials"];
+                materials_origin = "config 'materials'";
+            }
+            nlohmann::json repairs;
+            Model model = read_input(inputs, in_fmt, strict, common, &repairs);
+            if (!materials_json.is_null()) {
+                model.volume.materials = read_materials(materials_json, model, materials_origin);
+            }
+            log(common, "gm-tet: " + std::to_string(model.surfaces.size()) + " surfaces, " +
+                            std::to_string(model.face_count()) + " triangles, " +
+                            std::to_string(model.regions.size()) + " regions");
+            const bool any_sizing =
+                sizing.spacing > 0.0 || !sizing.sources.empty() || !sizing.background.empty();
+            std::optional<SizingField> field;
+            if (any_sizing) field.emplace(sizing, model);
+            const TetReport r =
+                tetrahedralize(model, params, field ? &*field : nullptr,
+                               [&](const std::string& line) { log(common, "gm-tet: " + line); });
+            for (const std::string& w : r.warnings) warn(common, "gm-tet: warning: " + w);
+            write_output(model, output, out_fmt);
+            char line[256];
+            std::snprintf(
+                line, sizeof line,
+                "gm-tet: %zu tets, %zu points, %zu regions, min dihedral %.2f deg, %.2f%% "
+                "below 30 deg, in %.2f s -> ",
+                r.tets, r.points, r.quality.regions.size(), r.quality.min_dihedral_deg.min,
+                100.0 * double(r.quality.below_30) / double(std::max<std::size_t>(r.tets, 1)),
+                r.seconds_total);
+            log(common, line + output);
+            {
+                const nlohmann::json t = to_json(r);
+                if (t.contains("seconds"))
+                    log_detail(common, "gm-tet: seconds " + t["seconds"].dump());
+            }
+            if (!common.report.empty()) {
+                nlohmann::ordered_json p = to_json(params);
+                p["spacing"] = sizing.spacing;
+                p["background"] = sizing.background;
+                nlohmann::json j = {{"tool", "gm-tet"}, {"version", version()},
+                                    {"inputs", inputs}, {"output", output},
+                                    {"params", p},      {"repairs", repairs},
+                                    {"tet", to_json(r)}};
+                write_json(j, common.report);
+            }
+            const bool warned = !repairs["warnings"].empty() || !r.warnings.empty();
+            return strict && warned ? kExitWarnings : kExitOk;
+        },
+        &common);
 }

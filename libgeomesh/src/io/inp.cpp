@@ -8,6 +8,7 @@
 #include <cctype>
 #include <cstdint>
 #include <map>
+#include <set>
 #include <sstream>
 #include <unordered_map>
 
@@ -378,12 +379,25 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
         }
         raw.regions.push_back(std::move(reg));
     }
+    // The tets' regions keep the ids (and names) geomesh wrote for their element sets, so a
+    // region has one number in every format and report; another file's sets count from 1.
+    std::vector<int> set_id(tet_set_names.size());
+    std::vector<std::string> set_name(tet_set_names);
+    for (std::size_t i = 0; i < tet_set_names.size(); ++i) {
+        set_id[i] = static_cast<int>(i) + 1;  // 0 is the universe's
+        auto meta = region_meta.find(detail::to_upper(tet_set_names[i]));
+        if (meta != region_meta.end() && meta->second.count("id")) {
+            set_id[i] = std::stoi(meta->second.at("id"));
+            if (meta->second.count("name")) set_name[i] = meta->second.at("name");
+        }
+    }
+    for (int& tr : raw.volume.tet_region) tr = set_id[static_cast<std::size_t>(tr)];
     // A finite-element file (tets, no region sides): each C3D4 element set is a region.
     if (raw.regions.empty()) {
         for (std::size_t i = 0; i < tet_set_names.size(); ++i) {
             Region reg;
-            reg.id = static_cast<int>(i);
-            reg.name = tet_set_names[i];
+            reg.id = set_id[i];
+            reg.name = set_name[i];
             raw.regions.push_back(std::move(reg));
         }
     }
@@ -449,7 +463,12 @@ void write_inp_volume(const Model& model, const NodeNumbering& nodes, std::ostre
     std::vector<long long> element_id(vm.tets.size());
     long long eid = 0;
     for (const auto& [rid, tets] : by_region) {
-        buf += "** geomesh region id=" + std::to_string(rid) + " set=" + region_set[rid] + "\n";
+        std::string name = "REGION_" + std::to_string(rid);
+        for (const Region& r : model.regions) {
+            if (r.id == rid) name = r.name;
+        }
+        buf += "** geomesh region id=" + std::to_string(rid) + " set=" + region_set[rid] +
+               " name=" + name + "\n";
         buf += "*ELEMENT, TYPE=C3D4, ELSET=" + region_set[rid] + "\n";
         for (std::size_t t : tets) {
             element_id[t] = ++eid;
@@ -544,28 +563,50 @@ void write_inp_volume(const Model& model, const NodeNumbering& nodes, std::ostre
             }
         }
     }
-    // Materials and sections.
+    // Materials, each once under its own name (the table's `name`; a name two regions use with
+    // different properties, or none, becomes M_<region set>), and a section per region.
+    auto same = [](const Material& x, const Material& y) {
+        return x.density == y.density && x.youngs_modulus == y.youngs_modulus &&
+               x.poisson_ratio == y.poisson_ratio && x.porosity == y.porosity;
+    };
+    std::map<std::string, std::vector<int>> users;  // material name -> regions
+    for (const auto& [rid, mat] : vm.materials) {
+        if (region_set.count(rid) && !mat.name.empty()) users[mat.name].push_back(rid);
+    }
+    std::map<int, std::string> material_of;
     for (const auto& [rid, mat] : vm.materials) {
         if (!region_set.count(rid)) continue;
-        const std::string mname = abaqus_name("M_", region_set[rid]);
-        buf += "** geomesh material of region " + region_set[rid] + ": " + mat.name;
-        if (mat.porosity >= 0.0) {
-            buf += ", porosity ";
-            detail::append_double(buf, mat.porosity);
+        bool shared = !mat.name.empty();
+        for (int other : shared ? users[mat.name] : std::vector<int>{}) {
+            shared = shared && same(vm.materials.at(other), mat);
         }
-        buf += "\n*MATERIAL, NAME=" + mname + "\n";
-        if (mat.youngs_modulus > 0.0) {
-            buf += "*ELASTIC\n";
-            detail::append_double(buf, mat.youngs_modulus);
-            buf += ", ";
-            detail::append_double(buf, mat.poisson_ratio);
-            buf += "\n";
+        material_of[rid] = shared ? abaqus_name("", mat.name) : abaqus_name("M_", region_set[rid]);
+    }
+    std::set<std::string> written;
+    for (const auto& [rid, mat] : vm.materials) {
+        if (!region_set.count(rid)) continue;
+        const std::string& mname = material_of[rid];
+        if (written.insert(mname).second) {
+            buf += "** geomesh material " + mname + ": " + mat.name;
+            if (mat.porosity >= 0.0) {
+                buf += ", porosity ";
+                detail::append_double(buf, mat.porosity);
+            }
+            buf += "\n*MATERIAL, NAME=" + mname + "\n";
+            if (mat.youngs_modulus > 0.0) {
+                buf += "*ELASTIC\n";
+                detail::append_double(buf, mat.youngs_modulus);
+                buf += ", ";
+                detail::append_double(buf, mat.poisson_ratio);
+                buf += "\n";
+            }
+            if (mat.density > 0.0) {
+                buf += "*DENSITY\n";
+                detail::append_double(buf, mat.density);
+                buf += "\n";
+            }
         }
-        if (mat.density > 0.0) {
-            buf += "*DENSITY\n";
-            detail::append_double(buf, mat.density);
-            buf += "\n";
-        }
+        buf += "** geomesh material of region " + region_set[rid] + ": " + mat.name + "\n";
         buf += "*SOLID SECTION, ELSET=" + region_set[rid] + ", MATERIAL=" + mname + "\n";
     }
     flush();

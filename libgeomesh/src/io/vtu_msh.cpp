@@ -78,6 +78,10 @@ void write_vtu(const Model& model, std::ostream& out) {
     cell_array(
         "patch", [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.patch, f); },
         [](std::size_t) { return -1; });
+    // The region of each tet (-1 on triangles, which have two: region_front, region_back).
+    cell_array(
+        "region", [](const Surface&, FaceHandle) { return -1; },
+        [&](std::size_t t) { return model.volume.tet_region[t]; });
     cell_array(
         "region_front",
         [](const Surface& s, FaceHandle f) { return s.mesh.property(s.prop.region, f)[0]; },
@@ -104,8 +108,12 @@ void write_vtu(const Model& model, std::ostream& out) {
 void write_msh(const Model& model, std::ostream& out) {
     const NodeNumbering nodes = number_nodes(model);
     std::string b = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n";
-    // Physical groups: surfaces (dim 2, tag id+1), regions with tets (dim 3, tag id+1).
+    // Physical groups: surfaces (dim 2, tag id+1), regions with tets (dim 3, tag = the region's
+    // id, as in every other format and report: geomesh's regions with tets count from 1, the
+    // universe being 0; a model whose ids start lower is shifted so that tags are positive).
     std::set<int> tet_regions(model.volume.tet_region.begin(), model.volume.tet_region.end());
+    const int shift =
+        tet_regions.empty() || *tet_regions.begin() >= 1 ? 0 : 1 - *tet_regions.begin();
     std::size_t n_phys = 0;
     std::string phys;
     for (const Surface& s : model.surfaces) {
@@ -119,7 +127,7 @@ void write_msh(const Model& model, std::ostream& out) {
             if (reg.id == r) name = reg.name;
         }
         ++n_phys;
-        phys += "3 " + std::to_string(r + 1) + " \"" + name + "\"\n";
+        phys += "3 " + std::to_string(r + shift) + " \"" + name + "\"\n";
     }
     b += "$PhysicalNames\n" + std::to_string(n_phys) + "\n" + phys + "$EndPhysicalNames\n";
 
@@ -152,7 +160,8 @@ void write_msh(const Model& model, std::ostream& out) {
     Box3 vbox;
     for (const Vec3& p : model.volume.points) vbox.extend(p);
     for (int r : tet_regions) {
-        b += std::to_string(r + 1) + " " + box_text(vbox) + "1 " + std::to_string(r + 1) + " 0\n";
+        b += std::to_string(r + shift) + " " + box_text(vbox) + "1 " + std::to_string(r + shift) +
+             " 0\n";
     }
     b += "$EndEntities\n";
 
@@ -208,7 +217,7 @@ void write_msh(const Model& model, std::ostream& out) {
     }
     const std::size_t vbase = shared ? 0 : nodes.points.size();
     for (const auto& [r, list] : vblock) {
-        b += "3 " + std::to_string(r + 1) + " 0 " + std::to_string(list.size()) + "\n";
+        b += "3 " + std::to_string(r + shift) + " 0 " + std::to_string(list.size()) + "\n";
         for (int i : list) b += std::to_string(vbase + static_cast<std::size_t>(i) + 1) + '\n';
         for (int i : list) {
             detail::append_point(b, model.volume.points[static_cast<std::size_t>(i)]);
@@ -235,7 +244,7 @@ void write_msh(const Model& model, std::ostream& out) {
         }
     }
     for (const auto& [r, list] : tets_by_region) {
-        b += "3 " + std::to_string(r + 1) + " 4 " + std::to_string(list.size()) + "\n";
+        b += "3 " + std::to_string(r + shift) + " 4 " + std::to_string(list.size()) + "\n";
         for (std::size_t t : list) {
             b += std::to_string(++eid);
             for (int k : model.volume.tets[t])

@@ -13,6 +13,7 @@
 
 #include "engine_common.h"
 #include "geomesh/core/error.h"
+#include "geomesh/core/geometry.h"
 #include "geomesh/core/predicates.h"
 
 namespace geomesh {
@@ -24,12 +25,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-std::string fmt_point(const Vec3& p) {
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "(%.6g, %.6g, %.6g)", p[0], p[1], p[2]);
-    return buf;
 }
 
 /// Key of an unordered triangle (sorted node indices).
@@ -186,7 +181,7 @@ SurfaceCheck check_surface_for_volume(const Model& model, const TetParams& param
                              nodes.points[static_cast<std::size_t>(t.v[2])]) /
                             3.0;
         return "surface '" + s.name + "' triangle " + std::to_string(t.face.idx()) + " at " +
-               fmt_point(centre);
+               format_point(centre);
     };
     // Degenerate and poorly shaped triangles.
     c.min_angle_deg = 180.0;
@@ -288,9 +283,10 @@ SurfaceCheck check_surface_for_volume(const Model& model, const TetParams& param
                     break;
                 }
             }
-            c.problems.push_back(
-                "region '" + r.name + "' is not closed: " + std::to_string(unmatched) +
-                " edges of its boundary are not matched, e.g. the edge at " + fmt_point(mid) + on);
+            c.problems.push_back("region '" + r.name +
+                                 "' is not closed: " + std::to_string(unmatched) +
+                                 " edges of its boundary are not matched, e.g. the edge at " +
+                                 format_point(mid) + on);
         }
     }
     // Self-intersections (exact).
@@ -304,7 +300,7 @@ SurfaceCheck check_surface_for_volume(const Model& model, const TetParams& param
         for (auto v : a.mesh.fv_range(fa)) centre += a.mesh.point(v) / 3.0;
         c.problems.push_back("surface '" + a.name + "' triangle " + std::to_string(e[1]) +
                              " intersects surface '" + b.name + "' triangle " +
-                             std::to_string(e[3]) + " near " + fmt_point(centre));
+                             std::to_string(e[3]) + " near " + format_point(centre));
     }
     if (c.self_intersecting > 0) {
         // What helps depends on where the crossings came from. A model with regions was made
@@ -555,7 +551,7 @@ TetReport tetrahedralize(Model& model,
             "angles below " +
             std::to_string(params.warn_angle_deg) +
             " deg, which a quality mesh cannot keep: remesh the surface (gm-remesh) first, or "
-            "pass --refine-bad-surface true to refine anyway");
+            "pass --refine-bad-surface to refine anyway");
     }
 
     // The PLC over the model's numbered nodes.
@@ -697,7 +693,7 @@ TetReport tetrahedralize(Model& model,
     for (std::size_t i = 0; i < plc.points.size(); ++i) {
         if (res.points[i] != plc.points[i]) {
             throw AlgorithmFailure("the engine moved input point " + std::to_string(i) + " at " +
-                                   fmt_point(plc.points[i]));
+                                   format_point(plc.points[i]));
         }
     }
     // Positive orientation (exact), as C3D4 and VTK expect.
