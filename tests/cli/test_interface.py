@@ -178,12 +178,13 @@ def verbosity():
         rc, _, err = run("gm-convert", tet, "-o", path("t.vtu"))
         m = re.search(r"(\d+) tets", err)
         check("gm-convert counts the tets it writes", rc == 0 and m and int(m.group(1)) > 0, err)
-        region_numbering(tet)
+        region_numbering(tet, model)
 
 
-def region_numbering(tet):
-    """One number per region in the .inp, the .vtu (cell array `region`), the .msh (physical
-    groups of dimension 3) and gm-quality's report, with the same names."""
+def region_numbering(tet, model):
+    """One number per region in the surface model (gm-quality's region_list), the tet mesh's
+    .inp, the .vtu (cell array `region`), the .msh (physical groups of dimension 3) and
+    gm-quality's report of the tets, with the same names."""
     import meshio
     inp_ids = {}
     for line in open(tet):
@@ -204,9 +205,11 @@ def region_numbering(tet):
     msh = meshio.read(path("r.msh"))
     msh_ids = {int(tag): name for name, (tag, dim) in msh.field_data.items() if int(dim) == 3}
     report = {r["id"]: r["name"] for r in json.loads(q)["volume"]["regions"]}
-    check("region numbering: the same ids and names in .inp, .vtu, .msh and gm-quality",
-          inp_ids and set(inp_ids) == vtu == set(msh_ids) == set(report) and inp_ids == msh_ids == report and
-          min(inp_ids) >= 1, (inp_ids, vtu, msh_ids, report))
+    rc, qs, _ = run("gm-quality", model, "--no-self-intersections")
+    surface = {r["id"]: r["name"] for r in json.loads(qs).get("region_list", []) if not r["universe"]}
+    check("region numbering: the same ids and names in the surface model, .inp, .vtu, .msh and gm-quality",
+          inp_ids and set(inp_ids) == vtu == set(msh_ids) == set(report) and
+          inp_ids == msh_ids == report == surface and min(inp_ids) >= 1, (surface, inp_ids, vtu, msh_ids, report))
 
 
 print_config_checks()

@@ -7,6 +7,7 @@
 #include "../common/cli.h"
 #include "../common/model_io.h"
 #include "geomesh/core/error.h"
+#include "geomesh/intersect.h"
 #include "geomesh/quality.h"
 #include "geomesh/remesh.h"
 #include "geomesh/tet.h"
@@ -72,6 +73,17 @@ int main(int argc, char** argv) {
             nlohmann::json j = to_json(report);
             if (!model.volume.empty()) {
                 j["volume"] = to_json(measure_volume(model));  // tets: dihedral angles, regions
+            } else if (!model.regions.empty()) {
+                // A surface model's regions: id, name and the volume their sides enclose.
+                nlohmann::json list = nlohmann::json::array();
+                for (const RegionMeasure& m : measure_regions(model)) {
+                    list.push_back(
+                        {{"id", m.id},
+                         {"name", m.name},
+                         {"universe", m.universe},
+                         {"volume", m.universe ? nlohmann::json() : nlohmann::json(m.volume)}});
+                }
+                j["region_list"] = list;
             }
             if (!reference.empty()) {
                 const Model ref = read_input({reference}, "", false, common);
