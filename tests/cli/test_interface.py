@@ -10,7 +10,7 @@
   config's true/false), seen through --print-config;
 - -q silences progress, not warnings or errors: a run refused under -q says why on stderr, a run
   with warnings under --strict -q exits 5 and prints them; -v adds detail;
-- a failed run writes its --report with the error;
+- a failed run writes its --report with the error; reports state the units and z convention;
 - gm-quality takes -o; gm-convert counts the tets of a volume mesh;
 - a region has one number (and name) in the .inp, .vtu, .msh and gm-quality's report;
 - configs/*.json are the tools' defaults (`--print-config`).
@@ -154,7 +154,8 @@ def verbosity():
     # Progress by default, none under -q, detail under -v.
     box = "0,0,0,1,1,1"
     model = path("m.inp")
-    rc, _, err_default = run("gm-intersect", h, "--box", box, "--spacing", "0.25", "-o", model)
+    rc, _, err_default = run("gm-intersect", h, "--box", box, "--spacing", "0.25", "-o", model, "--report",
+                             path("m_report.json"))
     rc_q, _, err_q = run("gm-intersect", h, "--box", box, "--spacing", "0.25", "-o", path("mq.inp"), "-q")
     rc_v, _, err_v = run("gm-intersect", h, "--box", box, "--spacing", "0.25", "-o", path("mv.inp"), "-v")
     check("gm-intersect: progress by default, nothing under -q, more under -v",
@@ -171,9 +172,14 @@ def verbosity():
     rc, out, err = run("gm-quality", model, "-o", q)
     check("gm-quality -o writes the report there (not stdout)",
           rc == 0 and os.path.exists(q) and "overall" in json.load(open(q)) and out.strip() == b"", (rc, err))
-    tet = path("t.inp")
-    rc, _, err = run("gm-tet", model, "-o", tet, "-q")
+    tet, trep = path("t.inp"), path("t.json")
+    rc, _, err = run("gm-tet", model, "-o", tet, "-q", "--report", trep)
     check("gm-tet on the box", rc == 0, err[-300:])
+    units = [json.load(open(trep)).get("units", {}) if rc == 0 else {},
+             json.load(open(q)).get("units", {}), json.load(open(path("m_report.json"))).get("units", {})]
+    check("the reports state the units and the z convention (gm-tet, gm-quality, gm-intersect)",
+          all(u.get("length") == "m" and "elevation" in u.get("z", "") and u.get("volume") == "m3" for u in units),
+          units)
     if rc == 0:
         rc, _, err = run("gm-convert", tet, "-o", path("t.vtu"))
         m = re.search(r"(\d+) tets", err)

@@ -51,6 +51,16 @@ void write_output(const Model& model,
     write_model(model, path, opt);
 }
 
+nlohmann::json units_of(const Model& model) {
+    const std::string& u = model.meta.units;
+    return {{"length", u},
+            {"area", u + "2"},
+            {"volume", u + "3"},
+            {"angle", "deg"},
+            {"z", model.meta.z_positive_down ? "depth (positive down)" : "elevation (positive up)"},
+            {"crs", model.meta.crs}};
+}
+
 nlohmann::json model_summary(const Model& model) {
     nlohmann::json surfaces = nlohmann::json::array();
     for (const Surface& s : model.surfaces) {
@@ -68,6 +78,7 @@ nlohmann::json model_summary(const Model& model) {
                            {"universe", r.is_universe}});
     }
     return {{"name", model.meta.name},
+            {"units", units_of(model)},
             {"surfaces", surfaces},
             {"nodes", number_nodes(model).points.size()},
             {"vertices", model.vertex_count()},

@@ -28,4 +28,8 @@ void write_output(const Model& model,
 /// Summary counts of a model (surfaces, vertices, triangles, nodes, regions, ...).
 nlohmann::json model_summary(const Model& model);
 
+/// The units of a report's figures: the model's length unit and z convention (geomesh converts
+/// none), volumes and areas in that unit cubed and squared, angles in degrees.
+nlohmann::json units_of(const Model& model);
+
 }  // namespace geomesh::tools

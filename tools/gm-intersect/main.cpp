@@ -117,6 +117,7 @@ int main(int argc, char** argv) {
                 j["output"] = output;
                 j["params"] = p;
                 j["repairs"] = repairs;
+                j["units"] = units_of(model);
                 const nlohmann::ordered_json body = to_json(r, model);
                 for (auto it = body.begin(); it != body.end(); ++it) j[it.key()] = it.value();
                 write_json(nlohmann::json(j), common.report);

@@ -101,6 +101,7 @@ int main(int argc, char** argv) {
             }
             j["inputs"] = inputs;
             j["repairs"] = repairs;
+            j["units"] = units_of(model);
             if (!svg_dir.empty()) {
                 std::filesystem::create_directories(svg_dir);
                 const auto& o = report.overall;

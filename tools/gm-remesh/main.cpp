@@ -92,6 +92,7 @@ int main(int argc, char** argv) {
                     {"output", output},
                     {"params", to_json(params)},
                     {"repairs", repairs},
+                    {"units", units_of(model)},
                     {"remesh",
                      {{"input_triangles", r.input_triangles},
                       {"output_triangles", r.output_triangles},

@@ -221,6 +221,11 @@ int main(int argc, char** argv) {
                                     {"inputs", inputs}, {"output", output},
                                     {"params", p},      {"repairs", repairs},
                                     {"tet", to_json(r)}};
+                j["units"] = units_of(model);
+                if (!model.volume.materials.empty()) {
+                    j["units"]["density"] = "kg/m3";
+                    j["units"]["youngs_modulus"] = "Pa";
+                }
                 write_json(j, common.report);
             }
             const bool warned = !repairs["warnings"].empty() || !r.warnings.empty();
