@@ -47,6 +47,10 @@ add_test(NAME triangulate_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_triangulate.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(triangulate_pipeline PROPERTIES LABELS cli TIMEOUT 900)
+add_test(NAME determinism
+  COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_determinism.py
+          --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(determinism PROPERTIES LABELS cli TIMEOUT 900)
 add_test(NAME interface
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_interface.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
