@@ -33,6 +33,11 @@ int main(int argc, char** argv) {
     app.add_option("--svg", svg_dir, "write histogram SVG figures into this directory");
     app.add_option("--reference", reference,
                    "model to compare with: Hausdorff distance overall and per surface (by name)");
+    int density = 4;
+    app.add_option("--sample-density", density,
+                   "with --reference: each face and edge sampled on a grid of step median edge / "
+                   "this (0 = nodes and face centroids only)")
+        ->capture_default_str();
     add_switch(app, "self-intersections", self, "search for self-intersecting triangle pairs");
     add_switch(app, "strict", strict, "refuse defective input instead of repairing it");
     add_common_options(app, common);
@@ -40,6 +45,7 @@ int main(int argc, char** argv) {
         QualityParams p;
         p.spacing = spacing;
         validate(p);
+        if (density < 0 || density > 64) throw InvalidInput("sample_density must be in 0..64");
     };
     if (int rc = parse(app, common, argc, argv); rc >= 0) {
         return rc;
@@ -50,11 +56,7 @@ int main(int argc, char** argv) {
             QualityParams params;
             params.spacing = spacing;
             params.self_intersections = self;
-            try {
-                validate(params);
-            } catch (const InvalidInput& e) {
-                throw UsageError(e.what());
-            }
+            check_params(common);
             nlohmann::json repairs;
             const auto t0 = std::chrono::steady_clock::now();
             Model model = read_input(inputs, format, strict, common, &repairs);
@@ -87,12 +89,12 @@ int main(int argc, char** argv) {
             }
             if (!reference.empty()) {
                 const Model ref = read_input({reference}, "", false, common);
-                const HausdorffSample h = hausdorff_sample(model, ref);
+                const HausdorffSample h = hausdorff_sample(model, ref, density);
                 j["hausdorff"] = h.distance;
                 j["hausdorff_at"] = {{"point", {h.at[0], h.at[1], h.at[2]}},
                                      {"surface", h.surface},
                                      {"on", h.from_first ? "input" : "reference"}};
-                const std::vector<double> per = hausdorff_by_surface(model, ref);
+                const std::vector<double> per = hausdorff_by_surface(model, ref, density);
                 for (std::size_t i = 0; i < per.size() && i < j["surfaces"].size(); ++i) {
                     j["surfaces"][i]["hausdorff"] =
                         per[i] < 0.0 ? nlohmann::json() : nlohmann::json(per[i]);

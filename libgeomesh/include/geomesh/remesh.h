@@ -97,14 +97,15 @@ struct HausdorffSample {
     std::string surface;
     bool from_first = true;  ///< the point is on the first model (else on the second)
 };
-/// Largest distance between the two models' surfaces, sampled at the nodes and face centroids
-/// of each, both ways, with its place.
-HausdorffSample hausdorff_sample(const Model& a, const Model& b);
+/// Largest distance between the two models' surfaces, both ways, with its place: sampled at the
+/// nodes and face centroids of each (density 0), or also over every face and edge on a grid of
+/// step median edge / density.
+HausdorffSample hausdorff_sample(const Model& a, const Model& b, int density = 0);
 /// Largest distance between the two models' surfaces, sampled at the nodes and face centroids
 /// of each, both ways [model units].
 double hausdorff_distance(const Model& a, const Model& b);
 /// The same per surface of `a`, against the surface of `b` with the same name (-1 when `b` has
 /// none).
-std::vector<double> hausdorff_by_surface(const Model& a, const Model& b);
+std::vector<double> hausdorff_by_surface(const Model& a, const Model& b, int density = 0);
 
 }  // namespace geomesh

@@ -1669,10 +1669,13 @@ private:
 }  // namespace
 
 namespace {
-// Largest distance from the nodes and face centroids of `from` to the triangles of `to`, and
-// where it is.
+// Largest distance from the points of `from` to the triangles of `to`, and where it is: the
+// nodes and face centroids (density 0), or every face on a barycentric grid of step the median
+// edge / density, its edges included (the largest distance can lie anywhere on a face: over a
+// notch of the other surface's border, along an edge cutting across it).
 HausdorffSample one_way_distance(const std::vector<const Surface*>& from,
-                                 const std::vector<const Surface*>& to) {
+                                 const std::vector<const Surface*>& to,
+                                 int density = 0) {
     HausdorffSample out;
     std::vector<Triangle> tris;
     for (const Surface* s : to) {
@@ -1698,6 +1701,32 @@ HausdorffSample one_way_distance(const std::vector<const Surface*>& from,
         for (auto v : s->mesh.vertices()) sample(s, s->mesh.point(v));
         for (auto f : s->mesh.faces()) sample(s, s->mesh.calc_face_centroid(f));
     }
+    if (density > 0) {
+        std::vector<double> len;
+        for (const Surface* s : from)
+            for (auto e : s->mesh.edges()) len.push_back(s->mesh.calc_edge_length(e));
+        if (!len.empty()) {
+            std::nth_element(len.begin(), len.begin() + static_cast<std::ptrdiff_t>(len.size() / 2),
+                             len.end());
+            const double step = len[len.size() / 2] / density;
+            for (const Surface* s : from) {
+                for (auto f : s->mesh.faces()) {
+                    auto it = s->mesh.cfv_iter(f);
+                    const Vec3 a = s->mesh.point(*it), b = s->mesh.point(*++it),
+                               c = s->mesh.point(*++it);
+                    const double longest =
+                        std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+                    const int n = std::clamp(
+                        static_cast<int>(std::ceil(longest / std::max(step, 1e-300))), 1, 256);
+                    for (int i = 0; i <= n; ++i) {
+                        for (int j = 0; i + j <= n; ++j) {
+                            sample(s, a + (b - a) * (double(i) / n) + (c - a) * (double(j) / n));
+                        }
+                    }
+                }
+            }
+        }
+    }
     out.distance = std::sqrt(std::max(d, 0.0));
     return out;
 }
@@ -1709,9 +1738,9 @@ std::vector<const Surface*> all_surfaces(const Model& m) {
 }
 }  // namespace
 
-HausdorffSample hausdorff_sample(const Model& a, const Model& b) {
-    HausdorffSample ab = one_way_distance(all_surfaces(a), all_surfaces(b));
-    HausdorffSample ba = one_way_distance(all_surfaces(b), all_surfaces(a));
+HausdorffSample hausdorff_sample(const Model& a, const Model& b, int density) {
+    HausdorffSample ab = one_way_distance(all_surfaces(a), all_surfaces(b), density);
+    HausdorffSample ba = one_way_distance(all_surfaces(b), all_surfaces(a), density);
     ab.from_first = true;
     ba.from_first = false;
     return ba.distance > ab.distance ? ba : ab;
@@ -1721,7 +1750,7 @@ double hausdorff_distance(const Model& a, const Model& b) {
     return hausdorff_sample(a, b).distance;
 }
 
-std::vector<double> hausdorff_by_surface(const Model& a, const Model& b) {
+std::vector<double> hausdorff_by_surface(const Model& a, const Model& b, int density) {
     std::vector<double> out;
     for (const Surface& s : a.surfaces) {
         const int j = b.find_surface(s.name);
@@ -1730,8 +1759,8 @@ std::vector<double> hausdorff_by_surface(const Model& a, const Model& b) {
             continue;
         }
         const Surface* t = &b.surfaces[static_cast<std::size_t>(j)];
-        out.push_back(
-            std::max(one_way_distance({&s}, {t}).distance, one_way_distance({t}, {&s}).distance));
+        out.push_back(std::max(one_way_distance({&s}, {t}, density).distance,
+                               one_way_distance({t}, {&s}, density).distance));
     }
     return out;
 }
