@@ -308,6 +308,15 @@ TEST(VolumeInp, writes_sets_surfaces_and_materials_and_reads_back) {
         EXPECT_NE(o2.str().find("*MATERIAL, NAME=M_lower"), std::string::npos);
         EXPECT_NE(o2.str().find("*SOLID SECTION, ELSET=upper, MATERIAL=M_upper"),
                   std::string::npos);
+        // Names that become the same Abaqus name, different materials: kept apart too.
+        two.volume.materials[0].name = "sand stone";
+        two.volume.materials[1].name = "sand_stone";
+        std::ostringstream o3;
+        write_model(two, o3, Format::inp);
+        EXPECT_NE(o3.str().find("*SOLID SECTION, ELSET=lower, MATERIAL=sand_stone"),
+                  std::string::npos);
+        EXPECT_NE(o3.str().find("*SOLID SECTION, ELSET=upper, MATERIAL=M_upper"),
+                  std::string::npos);
     }
     EXPECT_EQ(text.find("TYPE=S3"), std::string::npos);  // no shell elements in the FE model
     // The middle plane's tet faces: as many on each side as it has triangles.

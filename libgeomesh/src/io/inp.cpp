@@ -574,13 +574,25 @@ void write_inp_volume(const Model& model, const NodeNumbering& nodes, std::ostre
         if (region_set.count(rid) && !mat.name.empty()) users[mat.name].push_back(rid);
     }
     std::map<int, std::string> material_of;
+    // Abaqus name (upper case: Abaqus ignores case) -> the name written and its material.
+    std::map<std::string, std::pair<std::string, const Material*>> holder;
     for (const auto& [rid, mat] : vm.materials) {
         if (!region_set.count(rid)) continue;
         bool shared = !mat.name.empty();
         for (int other : shared ? users[mat.name] : std::vector<int>{}) {
             shared = shared && same(vm.materials.at(other), mat);
         }
-        material_of[rid] = shared ? abaqus_name("", mat.name) : abaqus_name("M_", region_set[rid]);
+        std::string mname = shared ? abaqus_name("", mat.name) : abaqus_name("M_", region_set[rid]);
+        // Two names the same once made Abaqus names ("sand stone", "sand_stone"; Abaqus ignores
+        // case), but not the same material: the region's own name instead.
+        auto [it, fresh] = holder.emplace(detail::to_upper(mname), std::make_pair(mname, &mat));
+        if (!fresh && same(*it->second.second, mat)) {
+            mname = it->second.first;
+        } else if (!fresh) {
+            mname = abaqus_name("M_", region_set[rid]);
+            holder.emplace(detail::to_upper(mname), std::make_pair(mname, &mat));
+        }
+        material_of[rid] = mname;
     }
     std::set<std::string> written;
     for (const auto& [rid, mat] : vm.materials) {
