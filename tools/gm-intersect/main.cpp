@@ -56,15 +56,9 @@ int main(int argc, char** argv) {
     return run_tool(
         "gm-intersect",
         [&]() {
-            try {
-                if (common.json_only.contains("region_names")) {
-                    intersect_from_json(params,
-                                        {{"region_names", common.json_only["region_names"]}});
-                }
-                validate(params);
-                make_domain(params);  // a malformed box or polygon is a usage error
-            } catch (const InvalidInput& e) {
-                throw UsageError(e.what());
+            check_params(common);
+            if (common.json_only.contains("region_names")) {
+                intersect_from_json(params, {{"region_names", common.json_only["region_names"]}});
             }
             const std::string in_fmt = inputs.size() == 1 && inputs[0] == "-" ? format : "";
             const std::string out_fmt = output == "-" ? format : "";

@@ -44,12 +44,8 @@ int main(int argc, char** argv) {
     return run_tool(
         "gm-remesh",
         [&]() {
-            try {
-                sizing_from_json(params.sizing, common.json_only);
-                validate(params);
-            } catch (const InvalidInput& e) {
-                throw UsageError(e.what());
-            }
+            check_params(common);
+            sizing_from_json(params.sizing, common.json_only);
             const std::string in_fmt = inputs.size() == 1 && inputs[0] == "-" ? format : "";
             const std::string out_fmt = output == "-" ? format : "";
             try {

@@ -146,17 +146,9 @@ int main(int argc, char** argv) {
     return run_tool(
         "gm-tet",
         [&]() {
-            try {
-                if (common.json_only.contains("sources")) {
-                    sizing_from_json(sizing, {{"sources", common.json_only["sources"]}});
-                }
-                if (sizing.spacing != 0.0 || !sizing.sources.empty() ||
-                    !sizing.background.empty()) {
-                    validate(sizing);
-                }
-                validate(params);
-            } catch (const InvalidInput& e) {
-                throw UsageError(e.what());
+            check_params(common);
+            if (common.json_only.contains("sources")) {
+                sizing_from_json(sizing, {{"sources", common.json_only["sources"]}});
             }
             const std::string in_fmt = inputs.size() == 1 && inputs[0] == "-" ? format : "";
             const std::string out_fmt = output == "-" ? format : "";
@@ -208,7 +200,7 @@ int main(int argc, char** argv) {
                 100.0 * double(r.quality.below_30) / double(std::max<std::size_t>(r.tets, 1)),
                 r.seconds_total);
             log(common, line + output);
-            {
+            if (common.verbose > 0) {
                 const nlohmann::json t = to_json(r);
                 if (t.contains("seconds"))
                     log_detail(common, "gm-tet: seconds " + t["seconds"].dump());

@@ -52,6 +52,16 @@ struct Grid {
 
 bool degenerate(const std::array<Vec3, 3>& t) { return collinear(t[0], t[1], t[2]); }
 
+/// Whether triangles a and b meet anywhere but in the corners they share (corners at the same
+/// point are one node: a strip shares the border's nodes and its neighbours' rays), exactly.
+bool meet_apart(const std::array<Vec3, 3>& a, const std::array<Vec3, 3>& b) {
+    std::array<int, 3> na = {0, 1, 2}, nb = {3, 4, 5};
+    for (std::size_t u = 0; u < 3; ++u)
+        for (std::size_t w = 0; w < 3; ++w)
+            if (b[w] == a[u]) nb[w] = na[u];
+    return triangles_meet(a, na, b, nb);
+}
+
 /// The axis a surface with normal n is best seen along (its largest component): dropping that
 /// coordinate projects exactly.
 int view_axis(const Vec3& n) {
@@ -302,12 +312,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                 const Vec3 pad(1e-6 * (hi - lo).norm());
                 all.near(lo - pad, hi + pad, [&](const Tri& o) {
                     if (!ok || crossed.count(o.surface)) return;
-                    std::array<int, 3> qa = {0, 1, 2}, ob = {3, 4, 5};
-                    for (std::size_t u = 0; u < 3; ++u)
-                        for (std::size_t w = 0; w < 3; ++w)
-                            if (o.p[w] == q[u]) ob[w] = qa[u];
-                    if (triangles_meet(q, qa, o.p, ob) ||
-                        (o.surface == si && folds_onto(axis, q, o.p)))
+                    if (meet_apart(q, o.p) || (o.surface == si && folds_onto(axis, q, o.p)))
                         ok = false;
                 });
                 if (!ok) continue;
@@ -745,16 +750,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                             in(ray[j].touched)) {
                             return;
                         }
-                        // Corners at the same point are one node: triangles may share
-                        // them (the edge's nodes, a neighbouring strip's ray), and must meet
-                        // nowhere else (exact).
-                        std::array<int, 3> qa = {0, 1, 2}, ob = {3, 4, 5};
-                        for (std::size_t u = 0; u < 3; ++u) {
-                            for (std::size_t w = 0; w < 3; ++w) {
-                                if (o.p[w] == q[u]) ob[w] = qa[u];
-                            }
-                        }
-                        if (triangles_meet(q, qa, o.p, ob) ||
+                        if (meet_apart(q, o.p) ||
                             (o.surface == static_cast<int>(s) && folds_onto(axis, q, o.p)))
                             ok = false;
                     });
@@ -775,12 +771,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                                                       qw = {at(tris[w][0]), at(tris[w][1]),
                                                             at(tris[w][2])};
                             if (degenerate(qu) || degenerate(qw)) return true;
-                            std::array<int, 3> na = {0, 1, 2}, nb = {3, 4, 5};
-                            for (std::size_t x = 0; x < 3; ++x)
-                                for (std::size_t y = 0; y < 3; ++y)
-                                    if (qw[y] == qu[x]) nb[y] = na[x];
-                            if (triangles_meet(qu, na, qw, nb) || folds_onto(axis, qu, qw))
-                                return true;
+                            if (meet_apart(qu, qw) || folds_onto(axis, qu, qw)) return true;
                         }
                     }
                     return false;
@@ -905,11 +896,7 @@ ExtendReport extend_surfaces(Model& model, const Model& bounds, const ExtendPara
                             std::count(ray[k].targets.begin(), ray[k].targets.end(), o.surface) ||
                             std::count(ray[k].touched.begin(), ray[k].touched.end(), o.surface))
                             return;
-                        std::array<int, 3> qa = {0, 1, 2}, ob = {3, 4, 5};
-                        for (std::size_t u = 0; u < 3; ++u)
-                            for (std::size_t w = 0; w < 3; ++w)
-                                if (o.p[w] == q[u]) ob[w] = qa[u];
-                        if (triangles_meet(q, qa, o.p, ob)) free = false;
+                        if (meet_apart(q, o.p)) free = false;
                     });
                     return free;
                 });
