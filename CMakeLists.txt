@@ -45,6 +45,8 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(PNG REQUIRED)
+find_package(Freetype REQUIRED)
 # segyio's CMake config is broken on Debian: find the library directly.
 find_library(SEGYIO_LIBRARY NAMES segyio)
 find_path(SEGYIO_INCLUDE_DIR NAMES segyio/segy.h)

@@ -17,3 +17,6 @@ bash "$here/intersect.sh" "$build"
 echo
 echo "## Extraction from a velocity cube (bench/extract.sh)"
 bash "$here/extract.sh" "$build"
+echo
+echo "## Pictures (bench/view.sh)"
+bash "$here/view.sh" "$build"

@@ -7,7 +7,7 @@ INPUTS := layered/horizons.ts layered/fault.ts
 all: $(OUT)/.dir $(OUT)/layered.inp $(OUT)/layered.vtu $(OUT)/layered.msh $(OUT)/layered_quality.json \
      $(OUT)/layered_150m.vtu $(OUT)/layered_150m_quality.json \
      $(OUT)/box_tet.inp $(OUT)/box_tet.vtu $(OUT)/box_tet.msh \
-     $(OUT)/layered_tet.vtu extract claudius
+     $(OUT)/layered_tet.vtu pictures extract claudius
 
 # 1. Separate surfaces -> one model file (names, kinds, ids kept; repairs reported).
 $(OUT)/layered.inp: $(INPUTS) | $(OUT)/.dir
@@ -48,6 +48,30 @@ $(OUT)/layered_box_150m.inp: $(OUT)/layered_box.inp
 $(OUT)/layered_tet.vtu: $(OUT)/layered_box_150m.inp
 	$(BIN)/gm-tet $< -o $@ --report $(OUT)/layered_tet.json -q
 
+# Pictures of every stage (gm-view), next to the files: surfaces as read, intersected (coloured
+# by region), remeshed (with their triangles), and the tetrahedra cut through the middle.
+VIEW = $(BIN)/gm-view
+PICTURES := $(OUT)/layered_input.png $(OUT)/layered_box_intersected.png \
+            $(OUT)/layered_box_remeshed.png $(OUT)/layered_tet_cut.png \
+            $(OUT)/box_input.png $(OUT)/box_remeshed.png $(OUT)/box_tet_cut.png
+pictures: $(PICTURES)
+$(OUT)/layered_input.png: $(OUT)/layered.inp
+	$(VIEW) $< -o $@ -q
+$(OUT)/layered_box_intersected.png: $(OUT)/layered_box.inp
+	$(VIEW) $< --color region -o $@ -q
+$(OUT)/layered_box_remeshed.png: $(OUT)/layered_box_150m.inp
+	$(VIEW) $< --edges -o $@ -q
+$(OUT)/layered_tet.inp: $(OUT)/layered_box_150m.inp
+	$(BIN)/gm-tet $< -o $@ -q
+$(OUT)/layered_tet_cut.png: $(OUT)/layered_tet.inp
+	$(VIEW) $< --cut Y=50% --edges -o $@ -q
+$(OUT)/box_input.png: box/layers.inp | $(OUT)/.dir
+	$(VIEW) $< --color region --edges -o $@ -q
+$(OUT)/box_remeshed.png: $(OUT)/box_150m.inp
+	$(VIEW) $< --color region --edges -o $@ -q
+$(OUT)/box_tet_cut.png: $(OUT)/box_tet.inp
+	$(VIEW) $< --cut X=50% --color quality -o $@ -q
+
 # 7. The paper's sec. 6.1 workflow from a velocity cube (examples/extract, a small cube).
 extract:
 	$(MAKE) -C extract BIN=$(BIN) OUT=$(OUT)/extract
@@ -60,7 +84,7 @@ claudius:
 	  $(MAKE) -C claudius BIN=$(abspath $(BIN)) OUT=$(abspath $(OUT))/claudius DATA=$(abspath $(CLAUDIUS)) all; \
 	else echo "claudius: skipped, $(CLAUDIUS) is absent"; fi
 
-.PHONY: all extract claudius
+.PHONY: all pictures extract claudius
 
 $(OUT)/.dir:
 	mkdir -p $(OUT) && touch $@

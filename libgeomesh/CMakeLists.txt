@@ -41,6 +41,10 @@ add_library(geomesh
   src/triangulate/picks.cpp
   src/triangulate/triangulate.cpp
   src/extend/extend.cpp
+  src/view/render.cpp
+  src/view/font.cpp
+  src/view/png.cpp
+  src/view/deviation.cpp
 )
 add_library(geomesh::geomesh ALIAS geomesh)
 target_include_directories(geomesh
@@ -50,6 +54,8 @@ target_link_libraries(geomesh
   PUBLIC OpenMeshCore nlohmann_json::nlohmann_json
   PRIVATE CGAL::CGAL Eigen3::Eigen geomesh_warnings geomesh_sanitize)
 target_compile_definitions(geomesh PUBLIC _USE_MATH_DEFINES)
+# gm-view: PNG through libpng, text through FreeType.
+target_link_libraries(geomesh PRIVATE PNG::PNG Freetype::Freetype)
 # TetGen (AGPL-3.0): only src/tet/tetgen_engine.cpp includes its header.
 target_include_directories(geomesh SYSTEM PRIVATE ${TETGEN_INCLUDE_DIR})
 # segyio (LGPL-3.0): SEG-Y headers, in src/io/cube.cpp only.

@@ -9,6 +9,8 @@ packages=(
   # libraries
   libopenmesh-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev libeigen3-dev nlohmann-json3-dev
   libgtest-dev libcli11-dev libtet1.5-dev libgmsh-dev libsegyio-dev
+  # gm-view: PNG output, text in legends and captions
+  libpng-dev libfreetype-dev fonts-dejavu-core
   # real clients used by the tests
   python3 python3-meshio python3-scipy gmsh calculix-ccx tetgen
   # benchmark peers (bench/)

@@ -19,7 +19,11 @@ echo "box by gm-intersect, regions named; report $out/layered_box_intersect.json
 echo "150 m and filled: $out/layered_tet.vtu."
 echo "From a velocity cube (paper sec. 6.1): $out/extract/ (extracted.inp: stair case, smoothed;"
 echo "remeshed.inp; tet.vtu/tet.inp; with the three planes of Fig. 9: with_planes.inp, planes_tet.vtu)."
+echo "Pictures of every stage (gm-view, PNG): $out/layered_input.png, layered_box_intersected.png,"
+echo "layered_box_remeshed.png, layered_tet_cut.png, box_input.png, box_remeshed.png, box_tet_cut.png;"
+echo "$out/extract/{extracted,remeshed,tet_cut,with_planes}.png."
 if [ -d "$out/claudius" ]; then
+  echo "Claudius pictures: $out/claudius/{triangulated,extended,intersected,remeshed,tet_cut}.png."
   echo "Gap closure (paper sec. 6.3) on Claudius's seismic picks: $out/claudius/ (horizons.obj from the"
   echo "picks, extended.obj, model.obj: five regions; remeshed.inp at 100 m; tet.vtu/tet.inp)."
 fi

@@ -67,3 +67,7 @@ add_test(NAME claudius_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_claudius.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(claudius_pipeline PROPERTIES LABELS cli TIMEOUT 900)
+add_test(NAME view
+  COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_view.py
+          --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(view PROPERTIES LABELS cli TIMEOUT 600)

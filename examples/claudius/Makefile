@@ -17,7 +17,24 @@ BOX ?= 548800,7816600,-11010,552500,7822000,-8400
 TOLERANCE ?= 400
 SPACING ?= 100
 
-all: $(OUT)/tet.vtu $(OUT)/tet.inp $(OUT)/remeshed_quality.json
+VIEW = $(BIN)/gm-view
+PICTURES := $(OUT)/triangulated.png $(OUT)/extended.png $(OUT)/intersected.png \
+            $(OUT)/remeshed.png $(OUT)/tet_cut.png
+
+all: $(OUT)/tet.vtu $(OUT)/tet.inp $(OUT)/remeshed_quality.json $(PICTURES)
+
+# Pictures of the stages (gm-view): the horizons triangulated from the picks with the fault, the
+# extensions (their own patches), the intersected model by region, remeshed, tets cut.
+$(OUT)/triangulated.png: $(OUT)/horizons.obj
+	$(VIEW) $< $(DATA)/Fault.ts -o $@ -q
+$(OUT)/extended.png: $(OUT)/extended.obj
+	$(VIEW) $< --color patch -o $@ -q
+$(OUT)/intersected.png: $(OUT)/model.obj
+	$(VIEW) $< --color region -o $@ -q
+$(OUT)/remeshed.png: $(OUT)/remeshed.inp
+	$(VIEW) $< --edges -o $@ -q
+$(OUT)/tet_cut.png: $(OUT)/tet.inp
+	$(VIEW) $< --cut X=50% -o $@ -q
 
 $(OUT)/horizons.obj: $(DATA)/APoints.csv $(DATA)/BPoints.csv $(DATA)/CPoints.csv $(DATA)/DPoints.csv
 	mkdir -p $(OUT)

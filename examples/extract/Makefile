@@ -21,7 +21,21 @@ TOLERANCE ?= 5
 
 PLANE_SPACING ?= 80
 
-all: $(OUT)/tet.vtu $(OUT)/tet.inp $(OUT)/remeshed_quality.json $(OUT)/planes_tet.vtu
+VIEW = $(BIN)/gm-view
+PICTURES := $(OUT)/extracted.png $(OUT)/remeshed.png $(OUT)/tet_cut.png $(OUT)/with_planes.png
+
+all: $(OUT)/tet.vtu $(OUT)/tet.inp $(OUT)/remeshed_quality.json $(OUT)/planes_tet.vtu $(PICTURES)
+
+# Pictures of the stages (gm-view): extracted strata, remeshed (coloured by edge length: the
+# curvature sizing), the tets cut through the middle, and the model with the three planes.
+$(OUT)/extracted.png: $(OUT)/extracted.inp
+	$(VIEW) $< --color region -o $@ -q
+$(OUT)/remeshed.png: $(OUT)/remeshed.inp
+	$(VIEW) $< --color spacing --edges -o $@ -q
+$(OUT)/tet_cut.png: $(OUT)/tet.inp
+	$(VIEW) $< --cut Y=50% -o $@ -q
+$(OUT)/with_planes.png: $(OUT)/with_planes.inp
+	$(VIEW) $< --color region -o $@ -q
 
 $(OUT)/cube/cube.json: ../../bench/extract_gen.py
 	mkdir -p $(OUT)

@@ -3,7 +3,7 @@
 identical bytes. Generated inputs (a two-block cube, picks on both sides of a fault, a faulted
 layer cake short of its fault), run as a chain: gm-extract, gm-triangulate, gm-extend,
 gm-intersect, gm-remesh, gm-tet (TetGen; HXT is documented as not byte-deterministic),
-gm-convert to each written format and gm-quality's JSON.
+gm-convert to each written format, gm-quality's JSON and gm-view's PNG and SVG.
 
 Run by CTest with Debian's /usr/bin/python3 (numpy)."""
 import json
@@ -98,6 +98,9 @@ def main():
         src = tet if ext_ in ("vtu", "msh") else rem
         twice("gm-convert", [src, "-o", path(f"conv.{ext_}"), "-q"], path(f"conv.{ext_}"))
     twice("gm-quality", [tet, "-o", path("q.json")], path("q.json"))
+    twice("gm-view", [rem, "--edges", "--size", "400,300", "-o", path("rem.png"), "-q"], path("rem.png"))
+    twice("gm-view", [tet, "--cut", "X=50%", "--size", "400,300", "-o", path("cut.png"), "-q"], path("cut.png"))
+    twice("gm-view", [rem, "--color", "quality", "--size", "400,300", "-o", path("rem.svg"), "-q"], path("rem.svg"))
 
 
 main()

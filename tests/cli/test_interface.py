@@ -28,7 +28,7 @@ H = Harness("interface")
 run, check, path = H.run, H.check, H.path
 
 TOOLS = ["gm-convert", "gm-quality", "gm-extend", "gm-extract", "gm-triangulate", "gm-intersect",
-         "gm-remesh", "gm-tet"]
+         "gm-remesh", "gm-tet", "gm-view"]
 NOT_PARAMETERS = {"output", "format", "report", "quiet", "verbose", "config", "print_config", "help",
                   "version", "input"}
 # A value each tool must refuse, and the word its message must hold.
@@ -36,7 +36,7 @@ BAD = {"gm-quality": (["--spacing", "-1"], "spacing"), "gm-extend": (["--toleran
        "gm-extract": (["--min-cells", "-1"], "min_cells"),
        "gm-triangulate": (["--max-edge", "-1"], "max_edge"),
        "gm-intersect": (["--box", "1,2,3"], "box"), "gm-remesh": (["--spacing", "-5"], "spacing"),
-       "gm-tet": (["--engine", "foo"], "engine")}
+       "gm-tet": (["--engine", "foo"], "engine"), "gm-view": (["--size", "10,10"], "size")}
 
 
 def print_config(tool, *argv):
@@ -115,7 +115,7 @@ def print_config_checks():
 
 
 def configs_are_defaults():
-    for name in ("intersect", "remesh", "tet"):
+    for name in ("intersect", "remesh", "tet", "view"):
         want = json.load(open(os.path.join(H.args.source, "configs", name + ".json")))
         rc, cfg, _ = print_config("gm-" + name)
         check(f"configs/{name}.json = gm-{name} --print-config", cfg == want,

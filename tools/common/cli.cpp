@@ -1,5 +1,7 @@
 #include "cli.h"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -138,7 +140,21 @@ nlohmann::json typed(const CLI::Option* opt, const std::vector<std::string>& val
 
 }  // namespace
 
+namespace {
+// The tools build big meshes in many large vectors that are freed and allocated again stage after
+// stage. glibc serves each large block with its own mmap and unmaps it on free, so every new
+// vector page-faults its memory in again: a quarter of the time of reading a 1M-triangle file.
+// Keeping freed memory in the heap instead saves that (peak memory changes little: the blocks
+// are reused).
+void tune_allocator() {
+    mallopt(M_MMAP_THRESHOLD, 1 << 30);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    mallopt(M_TOP_PAD, 64 << 20);
+}
+}  // namespace
+
 int parse(CLI::App& app, CommonOptions& common, int argc, char** argv) {
+    tune_allocator();
     std::vector<std::string> args;
     std::string config;
     bool printing = false;

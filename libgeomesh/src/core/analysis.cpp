@@ -63,19 +63,48 @@ void validate(const FeatureParams& params) {
 OrientationResult orient_triangles(std::vector<std::array<int, 3>>& triangles) {
     OrientationResult result;
     const std::size_t n = triangles.size();
-    // edge (min,max) -> (triangle, direction: 0 when the triangle runs min->max)
-    std::unordered_map<std::uint64_t, std::vector<std::pair<std::size_t, int>>> edges;
-    edges.reserve(n * 2);
-    auto key = [](int a, int b) {
-        const auto lo = static_cast<std::uint32_t>(std::min(a, b));
-        const auto hi = static_cast<std::uint32_t>(std::max(a, b));
-        return (static_cast<std::uint64_t>(lo) << 32) | hi;
-    };
-    for (std::size_t t = 0; t < n; ++t) {
+    // The triangles' edges grouped by their smaller node (counting sort: no hashing, no
+    // allocation per edge), then by the larger one; an edge held by exactly two triangles links
+    // their slots. link[3 t + k] = 3 u + j: edge k of triangle t is edge j of triangle u.
+    int max_node = -1;
+    for (const auto& t : triangles) max_node = std::max({max_node, t[0], t[1], t[2]});
+    const std::size_t nodes = static_cast<std::size_t>(max_node + 1);
+    std::vector<std::size_t> first_slot(nodes + 1, 0);
+    for (const auto& t : triangles) {
         for (int k = 0; k < 3; ++k) {
-            const int a = triangles[t][static_cast<std::size_t>(k)];
-            const int b = triangles[t][static_cast<std::size_t>((k + 1) % 3)];
-            edges[key(a, b)].emplace_back(t, a < b ? 0 : 1);
+            const int a = t[static_cast<std::size_t>(k)],
+                      b = t[static_cast<std::size_t>((k + 1) % 3)];
+            if (a >= 0 && b >= 0) ++first_slot[static_cast<std::size_t>(std::min(a, b)) + 1];
+        }
+    }
+    for (std::size_t v = 0; v < nodes; ++v) first_slot[v + 1] += first_slot[v];
+    std::vector<std::pair<int, std::size_t>> slots(first_slot[nodes]);  // (larger node, 3 t + k)
+    {
+        std::vector<std::size_t> fill(first_slot.begin(), first_slot.end() - 1);
+        for (std::size_t t = 0; t < n; ++t) {
+            for (int k = 0; k < 3; ++k) {
+                const int a = triangles[t][static_cast<std::size_t>(k)];
+                const int b = triangles[t][static_cast<std::size_t>((k + 1) % 3)];
+                if (a < 0 || b < 0) continue;
+                slots[fill[static_cast<std::size_t>(std::min(a, b))]++] = {
+                    std::max(a, b), 3 * t + static_cast<std::size_t>(k)};
+            }
+        }
+    }
+    constexpr std::size_t kNone = ~std::size_t(0);
+    std::vector<std::size_t> link(3 * n, kNone);
+    for (std::size_t v = 0; v < nodes; ++v) {
+        const auto first = slots.begin() + static_cast<std::ptrdiff_t>(first_slot[v]);
+        const auto last = slots.begin() + static_cast<std::ptrdiff_t>(first_slot[v + 1]);
+        std::sort(first, last);
+        for (auto it = first; it != last;) {
+            auto end = it;
+            while (end != last && end->first == it->first) ++end;
+            if (end - it == 2) {  // open or non-manifold edges do not propagate
+                link[it->second] = (it + 1)->second;
+                link[(it + 1)->second] = it->second;
+            }
+            it = end;
         }
     }
     std::vector<int> parity(n, -1);
@@ -95,22 +124,23 @@ OrientationResult orient_triangles(std::vector<std::array<int, 3>>& triangles) {
             queue.pop();
             component.push_back(t);
             for (int k = 0; k < 3; ++k) {
-                const int a = triangles[t][static_cast<std::size_t>(k)];
-                const int b = triangles[t][static_cast<std::size_t>((k + 1) % 3)];
-                const auto& around = edges[key(a, b)];
-                if (around.size() != 2) {
-                    continue;  // open or non-manifold edge: no propagation
-                }
-                const int dir_t = a < b ? 0 : 1;
-                const auto& other = around[0].first == t ? around[1] : around[0];
-                if (other.first == t) {
+                const std::size_t o = link[3 * t + static_cast<std::size_t>(k)];
+                if (o == kNone || o / 3 == t) {
                     continue;
                 }
-                const int want = other.second ^ dir_t ^ parity[t] ^ 1;
-                if (parity[other.first] < 0) {
-                    parity[other.first] = want;
-                    queue.push(other.first);
-                } else if (parity[other.first] != want) {
+                const std::size_t u = o / 3;
+                const auto j = static_cast<std::size_t>(o % 3);
+                const int a = triangles[t][static_cast<std::size_t>(k)];
+                const int b = triangles[t][static_cast<std::size_t>((k + 1) % 3)];
+                const int dir_t = a < b ? 0 : 1;
+                // Direction of the other triangle's edge as it was given (the triangles are
+                // only swapped after the traversal).
+                const int dir_u = triangles[u][j] < triangles[u][(j + 1) % 3] ? 0 : 1;
+                const int want = dir_u ^ dir_t ^ parity[t] ^ 1;
+                if (parity[u] < 0) {
+                    parity[u] = want;
+                    queue.push(u);
+                } else if (parity[u] != want) {
                     orientable = false;
                 }
             }

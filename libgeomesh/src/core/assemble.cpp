@@ -128,7 +128,9 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
 
     // Duplicate nodes: distinct indexed points at one position within one patch of one surface.
     Tally dup{"duplicate nodes merged (coincident nodes within one patch)"};
-    if (raw.indexed_nodes && options.weld) {
+    // Two raw nodes meet at one canonical point only where welding merged points: none welded,
+    // none to look for (most files: skips sorting three corners per triangle).
+    if (raw.indexed_nodes && options.weld && report.welded_vertices > 0) {
         std::vector<std::tuple<int, int, int, int>> corners;  // surface, patch, canonical, raw
         for (std::size_t si = 0; si < raw.surfaces.size(); ++si) {
             const RawSurface& s = raw.surfaces[si];
@@ -210,12 +212,34 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
         next_default_patch = std::max(next_default_patch, id + 1);
     }
 
+    // Canonical point -> vertex of the surface being built (-1: none yet).
+    std::vector<int> vertex_of(n_points, -1);
     for (std::size_t si = 0; si < raw.surfaces.size(); ++si) {
         RawSurface& rs = raw.surfaces[si];
         std::vector<std::array<int, 3>> tris;
         std::vector<int> tpatch;
         std::vector<std::size_t> tsource;
-        std::set<std::array<int, 3>> seen;
+        // Duplicates: every triangle after the first on the same three nodes (found by sorting
+        // the node triples, not by a tree of them: a million triangles read in a fraction of
+        // the time).
+        std::vector<char> repeated(rs.triangles.size(), 0);
+        {
+            std::vector<std::pair<std::array<int, 3>, std::size_t>> keys;
+            keys.reserve(rs.triangles.size());
+            for (std::size_t t = 0; t < rs.triangles.size(); ++t) {
+                std::array<int, 3> key;
+                for (int k = 0; k < 3; ++k) {
+                    key[static_cast<std::size_t>(k)] = canon[static_cast<std::size_t>(
+                        rs.triangles[t][static_cast<std::size_t>(k)])];
+                }
+                std::sort(key.begin(), key.end());
+                keys.emplace_back(key, t);
+            }
+            std::sort(keys.begin(), keys.end());
+            for (std::size_t i = 1; i < keys.size(); ++i) {
+                if (keys[i].first == keys[i - 1].first) repeated[keys[i].second] = 1;
+            }
+        }
         for (std::size_t t = 0; t < rs.triangles.size(); ++t) {
             std::array<int, 3> tri;
             for (int k = 0; k < 3; ++k) {
@@ -226,9 +250,7 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
                 degenerate.add(where(raw, rs, t), options.max_named);
                 continue;
             }
-            std::array<int, 3> key = tri;
-            std::sort(key.begin(), key.end());
-            if (!seen.insert(key).second) {
+            if (repeated[t]) {
                 duplicate.add(where(raw, rs, t), options.max_named);
                 continue;
             }
@@ -282,16 +304,16 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
         surf.info = rs.info;
 
         int default_patch = -1;
-        std::unordered_map<int, VertexHandle> vertex_of;  // canonical point -> vertex
+        surf.mesh.reserve(tris.size() / 2 + 16, tris.size() * 3 / 2 + 16, tris.size());
         std::vector<std::pair<VertexHandle, int>> point_of_vertex;
         auto vertex = [&](int c) {
-            auto it = vertex_of.find(c);
-            if (it != vertex_of.end()) {
-                return it->second;
+            int& at = vertex_of[static_cast<std::size_t>(c)];
+            if (at >= 0) {
+                return VertexHandle(at);
             }
             const int node = node_of_point[static_cast<std::size_t>(c)];
             VertexHandle v = surf.add_vertex(raw.points[static_cast<std::size_t>(c)], node);
-            vertex_of.emplace(c, v);
+            at = v.idx();
             point_of_vertex.emplace_back(v, c);
             return v;
         };
@@ -351,6 +373,9 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
             }
         }
 
+        for (const auto& [v, c] : point_of_vertex) {  // clean for the next surface
+            vertex_of[static_cast<std::size_t>(c)] = -1;
+        }
         // Per-vertex attributes.
         for (const std::string& attr : rs.attribute_names) {
             auto values = raw.point_attributes.find(attr);
