@@ -63,6 +63,13 @@ if(NOT TETGEN_LIBRARY OR NOT TETGEN_INCLUDE_DIR)
   message(FATAL_ERROR "TetGen's library is missing: run scripts/bootstrap.sh (libtet1.5-dev)")
 endif()
 
+# make fuzz: only the readers' fuzz targets, with clang (fuzz/CMakeLists.txt).
+option(GEOMESH_FUZZ "Build the libFuzzer targets of the readers (clang) instead of geomesh" OFF)
+if(GEOMESH_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
 add_subdirectory(libgeomesh)
 if(GEOMESH_BUILD_TOOLS)
   add_subdirectory(tools)

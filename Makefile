@@ -5,7 +5,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release -DGEOMESH_WERROR=ON
 
-.PHONY: all bootstrap build test demo asan lint format clean bench
+.PHONY: all bootstrap build test demo asan fuzz lint format clean bench
 
 all: build
 
@@ -27,6 +27,11 @@ asan: bootstrap
 	cmake --build build-asan -j$(JOBS)
 	cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1 ctest --output-on-failure -j$(JOBS)
 
+# Every reader fuzzed with libFuzzer + ASan/UBSan (clang), FUZZ_SECONDS each (default 600);
+# failing inputs are kept in tests/fuzz/<target>/ and replayed by `make test`.
+fuzz: build
+	@bash scripts/fuzz.sh
+
 lint:
 	@files=$$(git ls-files '*.cpp' '*.h'); clang-format --dry-run -Werror $$files && echo "clang-format: clean"
 
@@ -37,4 +42,4 @@ bench: build
 	@bash bench/run.sh $(BUILD)
 
 clean:
-	rm -rf $(BUILD) build-asan
+	rm -rf $(BUILD) build-asan build-fuzz

@@ -34,6 +34,7 @@ add_library(geomesh
   src/intersect/stratigraphy.cpp
   src/intersect/regions.cpp
   src/intersect/snap.cpp
+  src/intersect/polygon.cpp
   src/extract/extract.cpp
   src/extract/cleanup.cpp
   src/extract/staircase.cpp

@@ -11,6 +11,8 @@ packages=(
   libgtest-dev libcli11-dev libtet1.5-dev libgmsh-dev libsegyio-dev
   # gm-view: PNG output, text in legends and captions
   libpng-dev libfreetype-dev fonts-dejavu-core
+  # make fuzz: libFuzzer, ASan and UBSan from clang
+  clang-14 libclang-rt-14-dev
   # real clients used by the tests
   python3 python3-meshio python3-scipy gmsh calculix-ccx tetgen
   # benchmark peers (bench/)

@@ -71,3 +71,31 @@ add_test(NAME view
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_view.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
 set_tests_properties(view PROPERTIES LABELS cli TIMEOUT 600)
+
+# Every input a fuzz target ever failed on (tests/fuzz/<target>/, kept by `make fuzz`), replayed
+# through the same harness and the readers built again with AddressSanitizer and UBSan, so that
+# a bug that only corrupts memory or overflows a cast fails here too.
+include(${PROJECT_SOURCE_DIR}/fuzz/readers.cmake)
+set(GM_REPLAY_SAN -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
+  -fno-omit-frame-pointer)
+add_library(geomesh_readers_san STATIC ${GM_READER_SOURCES})
+target_include_directories(geomesh_readers_san PUBLIC ${PROJECT_SOURCE_DIR}/libgeomesh/include
+  PRIVATE ${GM_SRC})
+target_include_directories(geomesh_readers_san SYSTEM PRIVATE ${SEGYIO_INCLUDE_DIR})
+target_link_libraries(geomesh_readers_san PUBLIC OpenMeshCore nlohmann_json::nlohmann_json
+  ${SEGYIO_LIBRARY} PRIVATE CGAL::CGAL Eigen3::Eigen)
+target_compile_definitions(geomesh_readers_san PUBLIC _USE_MATH_DEFINES)
+target_compile_options(geomesh_readers_san PRIVATE -O1 ${GM_REPLAY_SAN})
+add_executable(fuzz_replay ${PROJECT_SOURCE_DIR}/fuzz/fuzz_reader.cpp)
+target_compile_options(fuzz_replay PRIVATE -O1 ${GM_REPLAY_SAN})
+target_link_options(fuzz_replay PRIVATE ${GM_REPLAY_SAN})
+target_link_libraries(fuzz_replay PRIVATE geomesh_readers_san)
+file(GLOB _gm_fuzz_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*)
+foreach(dir ${_gm_fuzz_dirs})
+  if(IS_DIRECTORY ${dir})
+    get_filename_component(t ${dir} NAME)
+    add_test(NAME fuzz_regressions_${t} COMMAND fuzz_replay ${t} ${dir})
+    set_tests_properties(fuzz_regressions_${t} PROPERTIES LABELS fuzz TIMEOUT 300
+      ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1;UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1")
+  endif()
+endforeach()

@@ -81,6 +81,10 @@ bad = [
     ("ts_nan.ts", "GOCAD TSurf 1\nTFACE\nVRTX 1 0 nan 0\nEND\n", ":3:"),
     ("not_gocad.ts", "hello\n", "not a GOCAD file"),
     ("binary.inp", "*NODE\n1, 0\x00, 0, 0\n", "NUL byte"),
+    ("huge_coord.obj", "v 1e308 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "point 1 has X = "),
+    ("huge_coord.ts", "GOCAD TSurf 1\nTFACE\nVRTX 1 0 0 0\nVRTX 2 1 0 -3e14\nVRTX 3 0 1 0\nTRGL 1 2 3\nEND\n",
+     "beyond 1e12"),
+    ("coincident.obj", "v 5 5 5\nv 5 5 5\nv 5 5 5\nv 5 5 5\nf 1 2 3\nf 1 3 4\n", "all 4 points of the triangles coincide"),
 ]
 for name, content, fragment in bad:
     path = os.path.join(tmp, name)

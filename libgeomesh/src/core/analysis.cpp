@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <queue>
@@ -63,6 +64,11 @@ void validate(const FeatureParams& params) {
 OrientationResult orient_triangles(std::vector<std::array<int, 3>>& triangles) {
     OrientationResult result;
     const std::size_t n = triangles.size();
+    if (3 * n >= std::numeric_limits<std::uint32_t>::max()) {
+        throw InvalidInput("more than " +
+                           std::to_string(std::numeric_limits<std::uint32_t>::max() / 3) +
+                           " triangles in one surface");
+    }
     // The triangles' edges grouped by their smaller node (counting sort: no hashing, no
     // allocation per edge), then by the larger one; an edge held by exactly two triangles links
     // their slots. link[3 t + k] = 3 u + j: edge k of triangle t is edge j of triangle u.
@@ -78,7 +84,8 @@ OrientationResult orient_triangles(std::vector<std::array<int, 3>>& triangles) {
         }
     }
     for (std::size_t v = 0; v < nodes; ++v) first_slot[v + 1] += first_slot[v];
-    std::vector<std::pair<int, std::size_t>> slots(first_slot[nodes]);  // (larger node, 3 t + k)
+    // (larger node, 3 t + k): 8 bytes an edge side (readers refuse more than 2^31 triangles).
+    std::vector<std::pair<int, std::uint32_t>> slots(first_slot[nodes]);
     {
         std::vector<std::size_t> fill(first_slot.begin(), first_slot.end() - 1);
         for (std::size_t t = 0; t < n; ++t) {
@@ -87,12 +94,13 @@ OrientationResult orient_triangles(std::vector<std::array<int, 3>>& triangles) {
                 const int b = triangles[t][static_cast<std::size_t>((k + 1) % 3)];
                 if (a < 0 || b < 0) continue;
                 slots[fill[static_cast<std::size_t>(std::min(a, b))]++] = {
-                    std::max(a, b), 3 * t + static_cast<std::size_t>(k)};
+                    std::max(a, b),
+                    static_cast<std::uint32_t>(3 * t + static_cast<std::size_t>(k))};
             }
         }
     }
-    constexpr std::size_t kNone = ~std::size_t(0);
-    std::vector<std::size_t> link(3 * n, kNone);
+    constexpr std::uint32_t kNone = ~std::uint32_t(0);
+    std::vector<std::uint32_t> link(3 * n, kNone);
     for (std::size_t v = 0; v < nodes; ++v) {
         const auto first = slots.begin() + static_cast<std::ptrdiff_t>(first_slot[v]);
         const auto last = slots.begin() + static_cast<std::ptrdiff_t>(first_slot[v + 1]);
@@ -124,10 +132,11 @@ OrientationResult orient_triangles(std::vector<std::array<int, 3>>& triangles) {
             queue.pop();
             component.push_back(t);
             for (int k = 0; k < 3; ++k) {
-                const std::size_t o = link[3 * t + static_cast<std::size_t>(k)];
-                if (o == kNone || o / 3 == t) {
+                const std::uint32_t l = link[3 * t + static_cast<std::size_t>(k)];
+                if (l == kNone || l / 3 == t) {
                     continue;
                 }
+                const std::size_t o = l;
                 const std::size_t u = o / 3;
                 const auto j = static_cast<std::size_t>(o % 3);
                 const int a = triangles[t][static_cast<std::size_t>(k)];

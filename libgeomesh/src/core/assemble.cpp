@@ -80,6 +80,8 @@ std::vector<int> weld_points(const std::vector<Vec3>& points, const std::vector<
 
 }  // namespace
 
+constexpr double kMaxCoordinate = 1e12;
+
 Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* report_out) {
     AssembleReport report;
     const std::size_t n_points = raw.points.size();
@@ -88,6 +90,16 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
         if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
             throw InvalidInput(raw.source + ": point " + std::to_string(i + 1) +
                                " has a non-finite coordinate");
+        }
+        // Beyond 1e12 (model units: a million km) a double keeps under a millimetre of
+        // resolution per metre, and squared lengths and cross products overflow long before
+        // 1e308: such a coordinate is a corrupt file or a wrong unit, not a model.
+        for (int k = 0; k < 3; ++k) {
+            if (std::abs(p[k]) > kMaxCoordinate) {
+                throw InvalidInput(raw.source + ": point " + std::to_string(i + 1) + " has " +
+                                   "XYZ"[k] + " = " + std::to_string(p[k]) +
+                                   ": coordinates beyond 1e12 are refused (corrupt or wrong unit)");
+            }
         }
     }
     std::vector<char> used(n_points, 0);
@@ -113,6 +125,24 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
         }
     }
     report.unused_points = static_cast<std::size_t>(std::count(used.begin(), used.end(), 0));
+    {
+        // Every triangle on one point: nothing a mesh can be made of.
+        const Vec3* first = nullptr;
+        bool all_same = true;
+        std::size_t count = 0;
+        for (std::size_t i = 0; i < n_points && all_same; ++i) {
+            if (!used[i]) continue;
+            ++count;
+            if (!first) first = &raw.points[i];
+            all_same = raw.points[i] == *first;
+        }
+        if (first && all_same && count > 1) {
+            throw InvalidInput(raw.source + ": all " + std::to_string(count) +
+                               " points of the triangles coincide, at (" +
+                               std::to_string((*first)[0]) + ", " + std::to_string((*first)[1]) +
+                               ", " + std::to_string((*first)[2]) + ")");
+        }
+    }
 
     std::vector<int> canon(n_points);
     if (options.weld) {
@@ -224,20 +254,25 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
         // the time).
         std::vector<char> repeated(rs.triangles.size(), 0);
         {
-            std::vector<std::pair<std::array<int, 3>, std::size_t>> keys;
+            // (sorted nodes, triangle): 16 bytes a triangle.
+            std::vector<std::array<std::uint32_t, 4>> keys;
             keys.reserve(rs.triangles.size());
             for (std::size_t t = 0; t < rs.triangles.size(); ++t) {
-                std::array<int, 3> key;
+                std::array<std::uint32_t, 4> key;
                 for (int k = 0; k < 3; ++k) {
-                    key[static_cast<std::size_t>(k)] = canon[static_cast<std::size_t>(
-                        rs.triangles[t][static_cast<std::size_t>(k)])];
+                    key[static_cast<std::size_t>(k)] =
+                        static_cast<std::uint32_t>(canon[static_cast<std::size_t>(
+                            rs.triangles[t][static_cast<std::size_t>(k)])]);
                 }
-                std::sort(key.begin(), key.end());
-                keys.emplace_back(key, t);
+                std::sort(key.begin(), key.begin() + 3);
+                key[3] = static_cast<std::uint32_t>(t);
+                keys.push_back(key);
             }
             std::sort(keys.begin(), keys.end());
             for (std::size_t i = 1; i < keys.size(); ++i) {
-                if (keys[i].first == keys[i - 1].first) repeated[keys[i].second] = 1;
+                if (std::equal(keys[i].begin(), keys[i].begin() + 3, keys[i - 1].begin())) {
+                    repeated[keys[i][3]] = 1;
+                }
             }
         }
         for (std::size_t t = 0; t < rs.triangles.size(); ++t) {
@@ -304,7 +339,9 @@ Model assemble(RawModel raw, const AssembleOptions& options, AssembleReport* rep
         surf.info = rs.info;
 
         int default_patch = -1;
-        surf.mesh.reserve(tris.size() / 2 + 16, tris.size() * 3 / 2 + 16, tris.size());
+        // Room for every vertex and edge without a reallocation (E = V + F - chi: a grid has a
+        // few more edges than 1.5 F); reserved memory that is never touched costs no RSS.
+        surf.mesh.reserve(tris.size() + 16, 2 * tris.size() + 16, tris.size());
         std::vector<std::pair<VertexHandle, int>> point_of_vertex;
         auto vertex = [&](int c) {
             int& at = vertex_of[static_cast<std::size_t>(c)];

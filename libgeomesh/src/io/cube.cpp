@@ -213,10 +213,14 @@ CubeHeader read_voxet(const std::string& path) {
             const auto from = static_cast<std::size_t>(t[2].data() - line.data());
             p.file = resolve(path, std::string(detail::trim(std::string_view(line).substr(from))));
         } else if (key == "PROP_OFFSET") {
-            prop(t).offset =
+            // prop(t) first: it checks that t[2] exists (the right side of an assignment is
+            // evaluated before the left).
+            CubeProperty& p = prop(t);
+            p.offset =
                 static_cast<std::uint64_t>(detail::parse_int(t[2], r, "PROP_OFFSET", 0, 1LL << 50));
         } else if (key == "PROP_NO_DATA_VALUE") {
-            prop(t).no_data = detail::parse_double(t[2], r, "PROP_NO_DATA_VALUE");
+            CubeProperty& p = prop(t);
+            p.no_data = detail::parse_double(t[2], r, "PROP_NO_DATA_VALUE");
         } else if (key == "PROP_ESIZE") {
             prop(t);
             esize[detail::parse_int(t[1], r, "property number")] =

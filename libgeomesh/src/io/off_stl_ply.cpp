@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <map>
 #include <sstream>
@@ -473,10 +474,9 @@ RawModel parse_ply(std::istream& in, const std::string& source) {
                         const double v = read_value(pr.type);
                         if (el.name == "face" &&
                             (pr.name == "vertex_indices" || pr.name == "vertex_index")) {
-                            if (v < 0 || v >= static_cast<double>(raw.points.size())) {
-                                throw IoError(
-                                    source + ": face " + std::to_string(i + 1) + ": vertex index " +
-                                    std::to_string(static_cast<long long>(v)) + " out of range");
+                            if (!(v >= 0 && v < static_cast<double>(raw.points.size()))) {
+                                throw IoError(source + ": face " + std::to_string(i + 1) +
+                                              ": vertex index " + detail::fmt(v) + " out of range");
                             }
                             idx.push_back(static_cast<int>(v));
                         }
@@ -491,6 +491,11 @@ RawModel parse_ply(std::istream& in, const std::string& source) {
                         if (pr.name == "y") p[1] = v;
                         if (pr.name == "z") p[2] = v;
                     } else if (el.name == "face" && pr.name == "surface_id") {
+                        if (!(v >= -2147483648.0 && v <= 2147483647.0) || v != std::floor(v)) {
+                            throw IoError(source + ": face " + std::to_string(i + 1) +
+                                          ": surface_id " + detail::fmt(v) +
+                                          " is not a whole number in the int range");
+                        }
                         sid = static_cast<int>(v);
                     }
                 }
