@@ -99,6 +99,13 @@ for name, content, fragment in bad:
 leftovers = [f for f in os.listdir(tmp) if ".tmp." in f]
 check("no temporary files left", not leftovers, str(leftovers))
 
+# A line longer than the readers' bound (64 MiB): refused at the bound, not read whole.
+write("long_line.obj", "v 0 0 0\n# " + "x" * (65 << 20) + "\n")
+rc, _, err = run("gm-convert", os.path.join(tmp, "long_line.obj"), "-o", os.path.join(tmp, "long_line.off"))
+check("line over 64 MiB: exit 3 at line 2", rc == 3 and "long_line.obj:2: line longer than 64 MiB" in err, err)
+check("line over 64 MiB: no output", not os.path.exists(os.path.join(tmp, "long_line.off")))
+os.remove(os.path.join(tmp, "long_line.obj"))
+
 # Binary STL whose header announces more triangles than the file holds.
 stl = bytearray(84)
 stl[80:84] = (1000000).to_bytes(4, "little")

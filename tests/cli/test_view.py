@@ -281,6 +281,17 @@ def main():
         rc, err, jb = view([path("tet.inp"), "--size", "300,240"], path("boundary.png"))
         H.check("tet mesh boundary drawn", rc == 0 and jb["boundary_faces"] > 0, err)
 
+    # Pipes: a model on stdin, the picture on stdout.
+    import subprocess
+    with open(a, "rb") as f:
+        p = subprocess.run([os.path.join(H.bin, "gm-view"), "-", "--input-format", "ts", "-o", "-", "--format", "png",
+                            "--size", "200,150", "-q"], stdin=f, capture_output=True, timeout=60)
+    H.check("stdin to stdout PNG", p.returncode == 0 and p.stdout[:8] == b"\x89PNG\r\n\x1a\n" and
+            not os.path.exists("-"), (p.returncode, p.stderr[-200:]))
+    p = subprocess.run([os.path.join(H.bin, "gm-view"), a, "-o", "-", "--format", "svg", "--size", "200,150", "-q"],
+                       capture_output=True, timeout=60)
+    H.check("SVG on stdout", p.returncode == 0 and p.stdout.startswith(b"<svg"), p.stderr[-200:])
+
     # Bad input: clear error, nothing written.
     for name, args, code, words in [
         ("unknown colouring", [a, "--color", "rainbow"], 2, "rainbow"),

@@ -10,10 +10,38 @@
 namespace geomesh::detail {
 
 bool LineReader::next(std::string& line) {
-    if (!std::getline(in_, line)) {
+    // In chunks, so that a line is never longer than kMaxLineBytes in memory: a binary or
+    // corrupt file without newlines is refused at the bound instead of read whole into a line.
+    line.clear();
+    char buf[1 << 16];
+    bool any = false;
+    for (;;) {
+        in_.getline(buf, sizeof buf);
+        const auto got = static_cast<std::size_t>(in_.gcount());
         if (in_.bad()) {
             throw IoError(source_ + ": read error after line " + std::to_string(line_));
         }
+        if (in_.eof()) {  // the last line, without a newline (or nothing left)
+            line.append(buf, got);
+            any = any || got > 0;
+            break;
+        }
+        if (!in_.fail()) {  // the newline was read (and counted in gcount)
+            line.append(buf, got > 0 ? got - 1 : 0);
+            any = true;
+            break;
+        }
+        // The chunk filled up before a newline: the line goes on.
+        line.append(buf, got);
+        any = true;
+        in_.clear();
+        if (line.size() > kMaxLineBytes) {
+            ++line_;
+            fail("line longer than " + std::to_string(kMaxLineBytes >> 20) +
+                 " MiB: not a text file of this format");
+        }
+    }
+    if (!any) {
         return false;
     }
     ++line_;

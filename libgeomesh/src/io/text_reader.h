@@ -10,7 +10,11 @@
 
 namespace geomesh::detail {
 
-/// Reads lines (any of \n, \r\n), strips trailing CR and counts them.
+/// Longest line a text reader accepts (ASCII cube rows of a 10^6-cell section stay far below).
+inline constexpr std::size_t kMaxLineBytes = std::size_t(64) << 20;
+
+/// Reads lines (any of \n, \r\n), strips trailing CR and counts them; a line longer than
+/// kMaxLineBytes is refused.
 class LineReader {
 public:
     LineReader(std::istream& in, std::string source) : in_(in), source_(std::move(source)) {}

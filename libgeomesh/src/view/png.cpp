@@ -5,6 +5,7 @@
 
 #include <csetjmp>
 #include <cstdio>
+#include <iostream>
 #include <ostream>
 #include <vector>
 
@@ -80,6 +81,13 @@ void write_png(const Image& image, const std::string& path) {
     bytes.reserve(image.rgb.size() / 8);
     Sink sink{&bytes, {}};
     if (!encode(image, sink)) throw IoError(path + ": PNG encoding failed: " + sink.message);
+    if (path == "-") {
+        std::cout.write(reinterpret_cast<const char*>(bytes.data()),
+                        static_cast<std::streamsize>(bytes.size()));
+        std::cout.flush();
+        if (!std::cout) throw IoError("cannot write the PNG to stdout");
+        return;
+    }
     write_file_atomically(path, [&](std::ostream& out) {
         out.write(reinterpret_cast<const char*>(bytes.data()),
                   static_cast<std::streamsize>(bytes.size()));
