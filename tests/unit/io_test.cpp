@@ -304,3 +304,33 @@ TEST(IoRealDataTest, small_ring_cubes_load_with_their_regions) {
         read_model((test::shared_data() / "ringmesh-models/not_sealed_cube.ml").string());
     EXPECT_GT(model_edge_counts(open_cube).open, 0u);
 }
+
+// Node and element ids far beyond their count (a 10^12 id: no dense table of that size) mixed
+// with dense ones; a duplicate is found whichever table holds the first.
+TEST(IoTest, inp_sparse_and_dense_ids) {
+    const std::string text =
+        "*NODE\n1, 0, 0, 0\n1000000000000, 1, 0, 0\n3, 0, 1, 0\n70000, 1, 1, 0\n"
+        "*ELEMENT, TYPE=S3, ELSET=A\n5, 1, 1000000000000, 3\n900000000000, 1000000000000, 70000, "
+        "3\n";
+    const Model m = read_text(text, Format::inp);
+    ASSERT_EQ(m.surfaces.size(), 1u);
+    EXPECT_EQ(m.surfaces[0].mesh.n_faces(), 2u);
+    EXPECT_EQ(m.surfaces[0].mesh.n_vertices(), 4u);
+    try {
+        read_text("*NODE\n1000000000000, 0, 0, 0\n2, 1, 0, 0\n1000000000000, 0, 1, 0\n",
+                  Format::inp);
+        FAIL() << "a node defined twice was accepted";
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find(":4: node 1000000000000 defined twice"),
+                  std::string::npos)
+            << e.what();
+    }
+    try {
+        read_text(text + "900000000000, 1, 3, 70000\n", Format::inp);
+        FAIL() << "an element defined twice was accepted";
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("element 900000000000 defined twice"),
+                  std::string::npos)
+            << e.what();
+    }
+}

@@ -2,6 +2,8 @@
 // surface ids, patches and regions; repairs what real data needs (welding, degenerate and
 // duplicate triangles, orientation) and says so, or refuses with --strict.
 
+#include <chrono>
+
 #include "../common/cli.h"
 #include "../common/model_io.h"
 #include "geomesh/core/error.h"
@@ -52,8 +54,16 @@ int main(int argc, char** argv) {
                 throw UsageError(e.what());
             }
             nlohmann::json repairs;
+            const auto t0 = std::chrono::steady_clock::now();
             Model model = read_input(inputs, in_fmt, strict, common, &repairs);
+            const auto t1 = std::chrono::steady_clock::now();
             write_output(model, output, out_fmt, binary);
+            const auto t2 = std::chrono::steady_clock::now();
+            log_detail(common, "gm-convert: read in " +
+                                   std::to_string(std::chrono::duration<double>(t1 - t0).count()) +
+                                   " s, written in " +
+                                   std::to_string(std::chrono::duration<double>(t2 - t1).count()) +
+                                   " s");
             if (!common.report.empty()) {
                 write_json({{"tool", "gm-convert"},
                             {"version", version()},

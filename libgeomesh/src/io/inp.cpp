@@ -77,10 +77,11 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
     raw.source = source;
     raw.indexed_nodes = true;
     LineReader r(in, source);
-    std::unordered_map<long long, int> node_index;
-    std::unordered_map<long long, std::pair<int, std::size_t>> tri_of;  // id -> surface, tri
-    std::unordered_map<long long, std::size_t> tet_of;                  // id -> tet
-    std::map<std::string, int> surface_of;                              // ELSET name -> surface
+    detail::IdIndex<int> node_index;
+    detail::IdIndex<std::pair<int, std::size_t>> tri_of;  // id -> surface, tri
+    detail::IdIndex<std::size_t> tet_of;                  // id -> tet
+    std::vector<std::string_view> line_tokens;            // the tokens of one line, reused
+    std::map<std::string, int> surface_of;                // ELSET name -> surface
     std::map<std::string, std::map<std::string, std::string>> surface_meta;  // by elset
     std::map<std::string, std::map<std::string, std::string>> region_meta;   // by surface name
     std::map<std::string, int> region_of_elset;  // C3D4 ELSET -> region id
@@ -105,28 +106,28 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
 
     auto finish_element = [&](const std::vector<std::string_view>& tok) {
         const long long id = detail::parse_int(tok[0], r, "element id", 1);
-        if (tri_of.count(id) || tet_of.count(id)) {
+        if (tri_of.find(id) || tet_of.find(id)) {
             r.fail("element " + std::to_string(id) + " defined twice");
         }
         std::array<int, 4> idx{};
         for (int k = 0; k < cur_nodes_per_elem; ++k) {
             const long long nid =
                 detail::parse_int(tok[static_cast<std::size_t>(k + 1)], r, "node id");
-            auto it = node_index.find(nid);
-            if (it == node_index.end()) {
+            const int* at = node_index.find(nid);
+            if (!at) {
                 r.fail("element " + std::to_string(id) + " refers to undefined node " +
                        std::to_string(nid));
             }
-            idx[static_cast<std::size_t>(k)] = it->second;
+            idx[static_cast<std::size_t>(k)] = *at;
         }
         if (cur_nodes_per_elem == 3) {
             RawSurface& s = raw.surfaces[static_cast<std::size_t>(cur_surface)];
-            tri_of[id] = {cur_surface, s.triangles.size()};
+            tri_of.insert(id, {cur_surface, s.triangles.size()});
             s.triangles.push_back({idx[0], idx[1], idx[2]});
             s.triangle_patch.push_back(-1);
             s.triangle_line.push_back(r.line_no());
         } else {
-            tet_of[id] = raw.volume.tets.size();
+            tet_of.insert(id, raw.volume.tets.size());
             raw.volume.tets.push_back(idx);
             raw.volume.tet_region.push_back(tet_region);
         }
@@ -235,7 +236,8 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
             case Mode::nset:
                 break;
             case Mode::node: {
-                auto tok = detail::split(l, true);
+                auto& tok = line_tokens;
+                detail::split_into(l, tok, true);
                 if (tok.size() < 3 || tok.size() > 4) {
                     r.fail("a *NODE line needs an id and 2 or 3 coordinates, found " +
                            std::to_string(tok.size()) + " values");
@@ -245,19 +247,24 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
                 for (std::size_t k = 1; k < tok.size(); ++k) {
                     p[static_cast<int>(k - 1)] = detail::parse_double(tok[k], r, "coordinate");
                 }
-                if (!node_index.emplace(id, static_cast<int>(raw.points.size())).second) {
+                if (!node_index.insert(id, static_cast<int>(raw.points.size()))) {
                     r.fail("node " + std::to_string(id) + " defined twice");
                 }
                 raw.points.push_back(p);
                 break;
             }
             case Mode::element: {
-                pending_storage += std::string(l);
+                auto& tok = line_tokens;
                 const bool continued = l.back() == ',';
-                if (continued) {
-                    pending_storage += ' ';
+                if (pending_storage.empty() && !continued) {
+                    detail::split_into(l, tok, true);  // one line: no copy
+                } else {
+                    pending_storage += std::string(l);
+                    if (continued) {
+                        pending_storage += ' ';
+                    }
+                    detail::split_into(pending_storage, tok, true);
                 }
-                auto tok = detail::split(pending_storage, true);
                 const std::size_t need = static_cast<std::size_t>(cur_nodes_per_elem) + 1;
                 if (continued && tok.size() < need) {
                     pending.assign(tok.begin(), tok.end());
@@ -344,13 +351,12 @@ RawModel parse_inp(std::istream& in, const std::string& source) {
         patch_of_set[name] = pi;
         raw.patches.push_back(p);
         for (long long e : members) {
-            auto it = tri_of.find(e);
-            if (it == tri_of.end()) {
+            const auto* at = tri_of.find(e);
+            if (!at) {
                 throw IoError(source + ": *ELSET " + name + " names element " + std::to_string(e) +
                               ", which is not a triangle of the file");
             }
-            raw.surfaces[static_cast<std::size_t>(it->second.first)]
-                .triangle_patch[it->second.second] = pi;
+            raw.surfaces[static_cast<std::size_t>(at->first)].triangle_patch[at->second] = pi;
         }
     }
     // Regions: element-based *SURFACE over patch sets with SPOS/SNEG.

@@ -45,6 +45,8 @@ RawModel parse_obj(std::istream& in, const std::string& source) {
         pending_meta.clear();
         cur_patch = -1;
     };
+    std::vector<std::string_view> tok;  // reused line after line
+    std::vector<int> idx;
     while (r.next(line)) {
         std::string_view l = detail::trim(line);
         if (l.empty()) {
@@ -90,7 +92,7 @@ RawModel parse_obj(std::istream& in, const std::string& source) {
             }
             continue;
         }
-        auto tok = detail::split(l);
+        detail::split_into(l, tok);
         const std::string_view cmd = tok[0];
         if (cmd == "v") {
             if (tok.size() < 4) {
@@ -107,7 +109,7 @@ RawModel parse_obj(std::istream& in, const std::string& source) {
             if (cur < 0) {
                 surface("surface");
             }
-            std::vector<int> idx;
+            idx.clear();
             for (std::size_t k = 1; k < tok.size(); ++k) {
                 std::string_view t = tok[k].substr(0, tok[k].find('/'));
                 long long v = detail::parse_int(t, r, "vertex index");

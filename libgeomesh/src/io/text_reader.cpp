@@ -60,6 +60,12 @@ void LineReader::fail(const std::string& message) const {
 
 std::vector<std::string_view> split(std::string_view line, bool commas) {
     std::vector<std::string_view> out;
+    split_into(line, out, commas);
+    return out;
+}
+
+void split_into(std::string_view line, std::vector<std::string_view>& out, bool commas) {
+    out.clear();
     std::size_t i = 0;
     auto is_sep = [&](char c) { return c == ' ' || c == '\t' || (commas && c == ','); };
     while (i < line.size()) {
@@ -75,7 +81,6 @@ std::vector<std::string_view> split(std::string_view line, bool commas) {
         }
         i = j;
     }
-    return out;
 }
 
 std::string_view trim(std::string_view s) {

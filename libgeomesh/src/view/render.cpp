@@ -1088,9 +1088,9 @@ CutPlane parse_cut_plane(const std::string& text) {
 }
 
 void validate(const ViewParams& p) {
-    if (p.width < 64 || p.width > 16384 || p.height < 64 || p.height > 16384) {
+    if (p.width < 64 || p.width > 8192 || p.height < 64 || p.height > 8192) {
         throw InvalidInput("size " + std::to_string(p.width) + "x" + std::to_string(p.height) +
-                           ": width and height must be in 64..16384 pixels");
+                           ": width and height must be in 64..8192 pixels");
     }
     if (!std::isfinite(p.azimuth) || !std::isfinite(p.elevation) || p.elevation < -90.0 ||
         p.elevation > 90.0) {
