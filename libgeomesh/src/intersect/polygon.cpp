@@ -8,6 +8,7 @@
 
 #include "geomesh/core/error.h"
 #include "geomesh/intersect.h"
+#include "io/text_reader.h"
 
 namespace geomesh {
 
@@ -17,8 +18,9 @@ std::vector<std::array<double, 2>> read_polygon(const std::string& path) {
     std::vector<std::array<double, 2>> pts;
     std::string line;
     std::size_t no = 0;
-    while (std::getline(in, line)) {
-        ++no;
+    detail::LineReader reader(in, path);  // lines bounded in length
+    while (reader.next(line)) {
+        no = reader.line_no();
         const auto hash = line.find('#');
         if (hash != std::string::npos) line.resize(hash);
         for (char& c : line) {

@@ -11,6 +11,7 @@
 
 #include "geomesh/core/error.h"
 #include "geomesh/triangulate.h"
+#include "io/text_reader.h"
 
 namespace geomesh {
 
@@ -89,8 +90,9 @@ std::vector<PickSet> read_text(const std::string& path,
     int cx = 0, cy = 1, cz = 2, cs = -1;
     std::vector<std::string> header;
     std::map<std::string, std::vector<Vec3>> groups;
-    while (std::getline(in, line)) {
-        ++n;
+    detail::LineReader reader(in, path);  // lines bounded in length
+    while (reader.next(line)) {
+        n = reader.line_no();
         if (!line.empty() && line.back() == '\r') line.pop_back();
         const std::string t = trim(line);
         if (t.empty() || t[0] == '#') continue;
@@ -153,8 +155,9 @@ std::vector<PickSet> read_vset(const std::string& path, std::istream& in) {
     std::size_t n = 0;
     std::vector<Vec3> pts;
     bool in_header = false;
-    while (std::getline(in, line)) {
-        ++n;
+    detail::LineReader reader(in, path);
+    while (reader.next(line)) {
+        n = reader.line_no();
         std::istringstream ss(line);
         std::string key;
         ss >> key;
@@ -183,7 +186,8 @@ std::vector<PickSet> read_picks(const std::string& path, const std::string& spli
     const std::string ext = lower(std::filesystem::path(path).extension().string());
     if (ext == ".vs" || ext == ".pl" || ext == ".pts") {
         std::string first;
-        std::getline(in, first);
+        detail::LineReader(in, path).next(first);
+        in.clear();
         in.seekg(0);
         if (first.rfind("GOCAD", 0) == 0) return read_vset(path, in);
     }
