@@ -84,6 +84,8 @@ bad = [
     ("huge_coord.obj", "v 1e308 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "point 1 has X = "),
     ("huge_coord.ts", "GOCAD TSurf 1\nTFACE\nVRTX 1 0 0 0\nVRTX 2 1 0 -3e14\nVRTX 3 0 1 0\nTRGL 1 2 3\nEND\n",
      "beyond 1e12"),
+    ("stl_endsolid_in_loop.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+     "endsolid x\nendloop\n", ":7: 'endsolid' inside a facet's loop"),
     ("coincident.obj", "v 5 5 5\nv 5 5 5\nv 5 5 5\nv 5 5 5\nf 1 2 3\nf 1 3 4\n", "all 4 points of the triangles coincide"),
 ]
 for name, content, fragment in bad:

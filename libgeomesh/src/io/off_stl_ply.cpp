@@ -196,6 +196,7 @@ RawModel parse_stl(std::istream& in, const std::string& source) {
             cur = &raw.surfaces.back();
         } else if (key == "ENDSOLID") {
             if (!cur) r.fail("'endsolid' without 'solid'");
+            if (corner >= 0) r.fail("'endsolid' inside a facet's loop");
             cur = nullptr;
         } else if (key == "OUTER") {
             if (!cur) r.fail("'outer loop' outside a solid");
@@ -209,6 +210,7 @@ RawModel parse_stl(std::istream& in, const std::string& source) {
                                     detail::parse_double(tok[2], r, "y"),
                                     detail::parse_double(tok[3], r, "z"));
         } else if (key == "ENDLOOP") {
+            if (!cur) r.fail("'endloop' outside a solid");
             if (corner != 3) r.fail("a facet needs exactly 3 vertices");
             cur->triangles.push_back(tri);
             cur->triangle_line.push_back(r.line_no());
