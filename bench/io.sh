@@ -35,3 +35,10 @@ time_cmd "gm-convert RING A4 .ml -> .inp" "$bin/gm-convert" "$data"/ringmesh-mod
 "$bin/gm-convert" "$data"/ringmesh-models/modelA4.ml -o "$tmp/a4.inp" -q
 time_cmd "gm-convert RING A4 .inp -> .vtu" "$bin/gm-convert" "$tmp/a4.inp" -o "$tmp/a4.vtu" -q
 time_cmd "meshio RING A4 .inp -> .vtu (peer)" /usr/bin/python3 -c "import meshio; meshio.write('$tmp/m.vtu', meshio.read('$tmp/a4.inp'))"
+# A generated 2M-triangle surface (bench/make_big_surface.py, 80 MB of .obj), issue 20's case.
+/usr/bin/python3 "$(dirname "$0")/make_big_surface.py" "$tmp/big.obj" --nx 1000 --ny 1000 >/dev/null
+"$bin/gm-convert" "$tmp/big.obj" -o "$tmp/big.inp" -q
+time_cmd "gm-convert 2M triangles .obj (80 MB) -> .inp" "$bin/gm-convert" "$tmp/big.obj" -o "$tmp/big2.inp" -q
+time_cmd "gm-convert 2M triangles .inp -> .inp" "$bin/gm-convert" "$tmp/big.inp" -o "$tmp/big2.inp" -q
+time_cmd "gm-convert 2M triangles .inp -> .ts" "$bin/gm-convert" "$tmp/big.inp" -o "$tmp/big2.ts" -q
+time_cmd "meshio 2M triangles .obj -> .inp (peer)" /usr/bin/python3 -c "import meshio; meshio.write('$tmp/m2.inp', meshio.read('$tmp/big.obj'))"

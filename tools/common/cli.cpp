@@ -1,9 +1,11 @@
 #include "cli.h"
 
 #include <malloc.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -151,9 +153,31 @@ void tune_allocator() {
     mallopt(M_TRIM_THRESHOLD, 1 << 30);
     mallopt(M_TOP_PAD, 64 << 20);
 }
+
+// Meshes are big arrays walked in mesh order, not memory order: with 4 KiB pages most of the
+// time of building a 2M-triangle mesh goes to TLB misses and page faults. glibc's
+// malloc.hugetlb tunable backs the heap with transparent huge pages (where the kernel allows
+// them: "madvise" mode, Debian's default), which halves the CPU time of reading it
+// (bench/RESULTS.md). Tunables are read only at start-up, so the tool starts itself again once
+// with it set; never under valgrind (the new process would run outside it), never when the
+// user set the tunable or GEOMESH_NO_HUGEPAGES, and it just goes on if exec fails.
+void use_huge_pages(char** argv) {
+    const char* tunables = std::getenv("GLIBC_TUNABLES");
+    if (tunables && std::strstr(tunables, "glibc.malloc.hugetlb")) return;
+    if (std::getenv("GEOMESH_NO_HUGEPAGES")) return;
+    const char* preload = std::getenv("LD_PRELOAD");
+    if (preload && std::strstr(preload, "vgpreload")) return;  // valgrind
+    const std::string value = tunables && *tunables
+                                  ? std::string(tunables) + ":glibc.malloc.hugetlb=1"
+                                  : std::string("glibc.malloc.hugetlb=1");
+    if (setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
+    execv("/proc/self/exe", argv);
+    // Still here: exec failed (no /proc); go on without huge pages.
+}
 }  // namespace
 
 int parse(CLI::App& app, CommonOptions& common, int argc, char** argv) {
+    use_huge_pages(argv);
     tune_allocator();
     std::vector<std::string> args;
     std::string config;
