@@ -672,9 +672,7 @@ private:
 
     void finish_legend() {
         if (s_.ramp) return;
-        const bool tets = p_.cut && !m_.volume.empty() && p_.color != ViewColor::surface &&
-                          p_.color != ViewColor::patch;
-        if (p_.color == ViewColor::region || (tets && p_.color == ViewColor::region)) {
+        if (p_.color == ViewColor::region) {
             for (const Region& r : m_.regions) {
                 if (!r.is_universe && used_regions_.count(r.id)) {
                     s_.legend.push_back({r.name, region_color_.at(r.id), r.id});
