@@ -1152,15 +1152,15 @@ Image render_image(const Model& model,
         for (const LegendEntry& e : s.legend) {
             ras.rect(lx, ly - fp + 2, lx + fp, ly + 2, e.rgb);
             std::string name = e.name;
-            while (name.size() > 1 && font.width(name) > room) {
-                name.pop_back();
-                while (!name.empty() && (static_cast<unsigned char>(name.back()) & 0xC0) == 0x80) {
-                    name.pop_back();  // never cut a UTF-8 sequence
+            if (font.width(name) > room) {  // shortened, with "..." to say so
+                while (name.size() > 1 && font.width(name + "...") > room) {
+                    name.pop_back();
+                    while (!name.empty() &&
+                           (static_cast<unsigned char>(name.back()) & 0xC0) == 0x80) {
+                        name.pop_back();  // never cut a UTF-8 sequence
+                    }
                 }
-                if (font.width(name + "...") <= room) {
-                    name += "...";
-                    break;
-                }
+                name += "...";
             }
             font.draw(img, lx + fp * 3 / 2, ly, name, kInk);
             ly += fp * 3 / 2;
@@ -1175,7 +1175,7 @@ Image render_image(const Model& model,
     ras.rect(bx, by - 2, bx + bar_px, by + 1, kInk);
     ras.rect(bx, by - fp / 2, bx + 1, by + 1, kInk);
     ras.rect(bx + bar_px - 1, by - fp / 2, bx + bar_px, by + 1, kInk);
-    font.draw(img, bx, by - fp / 2 - 3, fmt(pr.report.scale_bar) + " " + model.meta.units, kInk);
+    font.draw(img, bx, by - fp / 2 - 3, coord(pr.report.scale_bar) + " " + model.meta.units, kInk);
     double dx = 0.0, dy = 0.0;
     if (!arrow_label(cam, dx, dy).empty()) {
         const double ax = bx + bar_px + 3.0 * fp, ay = by - 1.5 * fp, L = 1.2 * fp;
@@ -1316,7 +1316,7 @@ std::string render_svg(const Model& model,
     const double bar_px = pr.report.scale_bar * cam.scale;
     o << "<path d=\"M" << bx << ' ' << by - fp / 2 << " V" << by << " H" << bx + bar_px << " V"
       << by - fp / 2 << "\" fill=\"none\" stroke=\"" << hex(kInk) << "\" stroke-width=\"2\"/>\n";
-    o << "<text x=\"" << bx << "\" y=\"" << by - fp / 2 - 3 << "\">" << fmt(pr.report.scale_bar)
+    o << "<text x=\"" << bx << "\" y=\"" << by - fp / 2 - 3 << "\">" << coord(pr.report.scale_bar)
       << ' ' << esc(model.meta.units) << "</text>\n";
     for (std::size_t i = 0; i < s.caption.size(); ++i) {
         o << "<text x=\"" << fp / 2 << "\" y=\""
