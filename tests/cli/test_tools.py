@@ -84,6 +84,9 @@ bad = [
     ("huge_coord.obj", "v 1e308 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "point 1 has X = "),
     ("huge_coord.ts", "GOCAD TSurf 1\nTFACE\nVRTX 1 0 0 0\nVRTX 2 1 0 -3e14\nVRTX 3 0 1 0\nTRGL 1 2 3\nEND\n",
      "beyond 1e12"),
+    ("ply_surface_id.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+     "element face 1\nproperty list uchar int vertex_indices\nproperty double surface_id\nend_header\n"
+     "0 0 0\n1 0 0\n0 1 0\n3 0 1 2 2e109\n", "face 1: surface_id 2e+109 is not a whole number"),
     ("stl_endsolid_in_loop.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
      "endsolid x\nendloop\n", ":7: 'endsolid' inside a facet's loop"),
     ("coincident.obj", "v 5 5 5\nv 5 5 5\nv 5 5 5\nv 5 5 5\nf 1 2 3\nf 1 3 4\n", "all 4 points of the triangles coincide"),
