@@ -84,7 +84,7 @@ OrientationResult orient_triangles(std::vector<std::array<int, 3>>& triangles) {
         }
     }
     for (std::size_t v = 0; v < nodes; ++v) first_slot[v + 1] += first_slot[v];
-    // (larger node, 3 t + k): 8 bytes an edge side (readers refuse more than 2^31 triangles).
+    // (larger node, 3 t + k): 8 bytes an edge side (3 n fits in 32 bits: checked above).
     std::vector<std::pair<int, std::uint32_t>> slots(first_slot[nodes]);
     {
         std::vector<std::size_t> fill(first_slot.begin(), first_slot.end() - 1);
