@@ -66,6 +66,7 @@ printf 'GOCAD Voxet 1\nHEADER {\nname: v\n}\nAXIS_O 0 0 0\nAXIS_U 175 0 0\nAXIS_
 # --- runs ----------------------------------------------------------------------------------------
 run_target() {
   local t=$1 log=$out/logs/$1.log
+  rm -rf "$out/artifacts/$t"  # only this run's failures are counted and kept
   mkdir -p "$out/artifacts/$t" "$out/logs" "$out/corpus/$t"
   "$out/bin/fuzz_$t" "$out/corpus/$t" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2560 \
     -max_len=131072 -print_final_stats=1 -artifact_prefix="$out/artifacts/$t/" >"$log" 2>&1 || true
