@@ -165,6 +165,10 @@ void use_huge_pages(char** argv) {
     const char* tunables = std::getenv("GLIBC_TUNABLES");
     if (tunables && std::strstr(tunables, "glibc.malloc.hugetlb")) return;
     if (std::getenv("GEOMESH_NO_HUGEPAGES")) return;
+    // Started once again already: never a second time (a process in secure-execution mode
+    // loses GLIBC_TUNABLES at start-up and would otherwise start itself again forever).
+    if (std::getenv("GEOMESH_HUGEPAGES_TRIED")) return;
+    if (setenv("GEOMESH_HUGEPAGES_TRIED", "1", 1) != 0) return;
     const char* preload = std::getenv("LD_PRELOAD");
     if (preload && std::strstr(preload, "vgpreload")) return;  // valgrind
     const std::string value = tunables && *tunables
