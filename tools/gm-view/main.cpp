@@ -19,23 +19,9 @@ using namespace geomesh::tools;
 
 namespace {
 
+// Two numbers A,B of a flag (the list parsed as the cut planes are).
 std::vector<double> pair_of(const std::string& text, const std::string& flag) {
-    std::vector<double> v;
-    std::stringstream ss(text);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-        std::size_t used = 0;
-        double x = 0.0;
-        try {
-            x = std::stod(item, &used);
-        } catch (const std::exception&) {
-            used = 0;
-        }
-        if (used == 0 || used != item.size() || !std::isfinite(x)) {
-            throw UsageError(flag + ": '" + item + "' is not a number");
-        }
-        v.push_back(x);
-    }
+    const std::vector<double> v = parse_numbers(text, flag);
     if (v.size() != 2) throw UsageError(flag + ": '" + text + "' is not two numbers A,B");
     return v;
 }

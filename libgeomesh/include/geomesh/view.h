@@ -32,6 +32,9 @@ struct CutPlane {
     /// resolved when drawing ("X=50%"); < 0: `point` as given.
     double fraction = -1.0;
 };
+/// Parses "A,B,..." into finite numbers; `what` (e.g. "--size") names the option in the
+/// message. \throws InvalidInput.
+std::vector<double> parse_numbers(const std::string& text, const std::string& what);
 /// Parses "X=VALUE", "Y=VALUE", "Z=VALUE" (case-insensitive axis), or "X=P%" for P percent of
 /// the model's extent along the axis. \throws InvalidInput.
 CutPlane parse_axis_cut(const std::string& text);

@@ -1021,8 +1021,7 @@ ViewColor parse_view_color(const std::string& name) {
     return it->second;
 }
 
-namespace {
-std::vector<double> numbers(const std::string& text, const std::string& what) {
+std::vector<double> parse_numbers(const std::string& text, const std::string& what) {
     std::vector<double> v;
     std::stringstream ss(text);
     std::string item;
@@ -1042,7 +1041,6 @@ std::vector<double> numbers(const std::string& text, const std::string& what) {
     }
     return v;
 }
-}  // namespace
 
 CutPlane parse_axis_cut(const std::string& text) {
     const auto eq = text.find('=');
@@ -1056,7 +1054,7 @@ CutPlane parse_axis_cut(const std::string& text) {
     std::string value = text.substr(2);
     const bool percent = !value.empty() && value.back() == '%';
     if (percent) value.pop_back();
-    const std::vector<double> v = numbers(value, "--cut");
+    const std::vector<double> v = parse_numbers(value, "--cut");
     if (v.size() != 1) throw InvalidInput("--cut: '" + text + "' needs one value");
     CutPlane c;
     const int k = axis - 'X';
@@ -1074,7 +1072,7 @@ CutPlane parse_axis_cut(const std::string& text) {
 }
 
 CutPlane parse_cut_plane(const std::string& text) {
-    const std::vector<double> v = numbers(text, "--cut-plane");
+    const std::vector<double> v = parse_numbers(text, "--cut-plane");
     if (v.size() != 6) {
         throw InvalidInput("--cut-plane: '" + text + "' is not PX,PY,PZ,NX,NY,NZ");
     }
