@@ -6,11 +6,13 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "geomesh/core/error.h"
 #include "geomesh/core/model.h"
+#include "geomesh/core/predicates.h"
 
 namespace geomesh {
 namespace {
@@ -539,6 +541,61 @@ TEST(QualityTest, large_wavy_grid_has_no_self_intersections) {
                  {Vec3(100.2, 100.3, -5), Vec3(100.4, 100.1, 5), Vec3(100.6, 100.7, 0)});
     model.rebuild_links();
     EXPECT_GE(count_self_intersections(model), 1u);
+}
+
+// PlaneSide's filter must give orientation()'s sign for every point, above all those within
+// rounding of the plane at real-world coordinates (UTM metres), where the filter has to hand
+// over to the exact predicate.
+TEST(QualityTest, plane_side_agrees_with_the_exact_orientation) {
+    std::mt19937_64 rng(42);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    int near_plane = 0, on_plane = 0;
+    for (int trial = 0; trial < 200; ++trial) {
+        const Vec3 origin(550000.0 + 1000.0 * unit(rng), 7816000.0 + 1000.0 * unit(rng),
+                          -9000.0 + 100.0 * unit(rng));
+        const double size = trial % 2 ? 100.0 : 1e-3;  // ordinary faces and slivers' scale
+        // Half the planes are level (z exactly equal): points on it exactly, and an ulp off.
+        const bool level = trial % 4 < 2;
+        const Vec3 a = origin,
+                   b = origin + size * Vec3(unit(rng), unit(rng), level ? 0.0 : unit(rng)),
+                   c = origin + size * Vec3(unit(rng), unit(rng), level ? 0.0 : 0.01 * unit(rng));
+        if (collinear(a, b, c)) continue;
+        const PlaneSide side(a, b, c);
+        for (int k = 0; k < 200; ++k) {
+            // A point in the plane's span, pushed off it by 0, a few ulps or a clear distance.
+            const double u = 2.0 * unit(rng), v = 2.0 * unit(rng);
+            Vec3 d = a + u * (b - a) + v * (c - a);
+            if (level) d[2] = a[2];
+            const int mode = k % 4;
+            if (mode == 1) d[2] = std::nextafter(d[2], 1e300);
+            if (mode == 2) d[2] = std::nextafter(std::nextafter(d[2], -1e300), -1e300);
+            if (mode == 3) d[2] += size * unit(rng);
+            const int exact = orientation(a, b, c, d);
+            ASSERT_EQ(side(d), exact) << "trial " << trial << " point " << k;
+            near_plane += mode != 3;
+            on_plane += exact == 0;
+        }
+    }
+    // Integer planes and points: lattice points of the plane lie on it exactly, though the
+    // determinant's products exceed 2^53 and round (the case the filter must hand over).
+    std::uniform_int_distribution<int> big(-1000000, 1000000), small(-3, 3);
+    for (int trial = 0; trial < 200; ++trial) {
+        const Vec3 a(550000.0 + big(rng), 7816000.0 + big(rng), -9000.0 + big(rng));
+        const Vec3 b = a + Vec3(big(rng), big(rng), big(rng));
+        const Vec3 c = a + Vec3(big(rng), big(rng), big(rng));
+        if (collinear(a, b, c)) continue;
+        const PlaneSide side(a, b, c);
+        for (int k = 0; k < 50; ++k) {
+            Vec3 d = a + double(small(rng)) * (b - a) + double(small(rng)) * (c - a);
+            d[k % 3] += static_cast<double>(k % 5 - 2);  // on the plane for k % 5 == 2
+            const int exact = orientation(a, b, c, d);
+            ASSERT_EQ(side(d), exact) << "integer trial " << trial << " point " << k;
+            on_plane += exact == 0;
+        }
+    }
+    // Points off the plane by an ulp or two were tried; many lay exactly on it.
+    EXPECT_GT(near_plane, 10000);
+    EXPECT_GT(on_plane, 1000);
 }
 
 }  // namespace

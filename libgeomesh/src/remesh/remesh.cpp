@@ -22,6 +22,7 @@
 #include <numbers>
 #include <queue>
 #include <set>
+#include <tuple>
 #include <unordered_map>
 
 #include "geomesh/core/analysis.h"
@@ -268,6 +269,12 @@ public:
     Vec3 onto_surface(int s, const Vec3& p) const {
         const auto& tree = trees_[static_cast<std::size_t>(s)];
         return tree ? V(tree->closest_point(P(p))) : p;
+    }
+    // The same, given `hint`, a point of the reference surface s near p (an earlier result):
+    // the search starts from its distance instead of a nearest-neighbour search.
+    Vec3 onto_surface(int s, const Vec3& p, const Vec3& hint) const {
+        const auto& tree = trees_[static_cast<std::size_t>(s)];
+        return tree ? V(tree->closest_point(P(p), P(hint))) : p;
     }
 
     // Whether p is within `tol` of surface s of the input.
@@ -926,11 +933,12 @@ private:
     // Faces around the nodes `a` and `b` (all surfaces), each once.
     std::vector<std::pair<int, FaceHandle>> faces_around(int a, int b) {
         std::vector<std::pair<int, FaceHandle>> out;
-        std::set<std::uint64_t> seen;
         for (int nd : {a, b}) {
             for (const NodeRef& r : m_.links.occurrences(nd)) {
                 for (auto f : S(r.surface).mesh.vf_range(r.vertex)) {
-                    if (seen.insert(face_key(r.surface, f)).second) out.emplace_back(r.surface, f);
+                    const std::pair<int, FaceHandle> x(r.surface, f);
+                    // A fan is small: a linear search beats a set.
+                    if (std::find(out.begin(), out.end(), x) == out.end()) out.push_back(x);
                 }
             }
         }
@@ -945,9 +953,14 @@ private:
         int a, int b, const Vec3& pos, double h_target, bool with_intersections) {
         double worst = 180.0, worst_old = 180.0;
         const auto faces = faces_around(a, b);
-        std::vector<std::array<Vec3, 3>> new_tris, old_tris;
-        std::vector<std::array<int, 3>> new_nodes, old_nodes;
-        std::vector<int> new_surface, old_surface;
+        // Buffers kept between calls (no allocation per candidate).
+        auto& [new_tris, old_tris, new_nodes, old_nodes, new_surface, old_surface] = fan_;
+        new_tris.clear();
+        old_tris.clear();
+        new_nodes.clear();
+        old_nodes.clear();
+        new_surface.clear();
+        old_surface.clear();
         for (const auto& [s, f] : faces) {
             const TriMesh& mesh = S(s).mesh;
             old_surface.push_back(s);
@@ -1035,9 +1048,11 @@ private:
         // One query for the whole neighbourhood, then each candidate against each new triangle.
         Box3 all;
         std::vector<Box3> boxes(tris.size());
+        std::vector<PlaneSide> planes(tris.size());
         for (std::size_t t = 0; t < tris.size(); ++t) {
             for (const Vec3& q : tris[t]) boxes[t].extend(q);
             all.extend(boxes[t]);
+            planes[t] = PlaneSide(tris[t][0], tris[t][1], tris[t][2]);
         }
         const std::vector<std::uint64_t> ids = index_->query(all);
         auto crossed_before = [&](const std::array<Vec3, 3>& o, const std::array<int, 3>& on) {
@@ -1072,7 +1087,7 @@ private:
         for (std::size_t t = 0; t < tris.size(); ++t) {
             for (std::size_t u = t + 1; u < tris.size(); ++u) {
                 if (!boxes[t].overlaps(boxes[u])) continue;
-                if (meet(tris[t], nodes[t], tris[u], nodes[u]) &&
+                if (meet(tris[t], nodes[t], planes[t], tris[u], nodes[u], planes[u]) &&
                     !excused(surface[t], surface[u])) {
                     refusal_kind_ = "new faces of two surfaces";
                     if (surface[t] == surface[u]) refusal_kind_ = "new faces of one surface";
@@ -1094,9 +1109,10 @@ private:
             for (std::size_t t = 0; t < tris.size() && !near; ++t) near = boxes[t].overlaps(obox);
             if (!near) continue;
             if (collinear(o[0], o[1], o[2])) continue;  // counted as degenerate, not decidable
+            const PlaneSide oplane(o[0], o[1], o[2]);
             for (std::size_t t = 0; t < tris.size(); ++t) {
                 if (!boxes[t].overlaps(obox)) continue;
-                if (meet(tris[t], nodes[t], o, on) && !excused(surface[t], s)) {
+                if (meet(tris[t], nodes[t], planes[t], o, on, oplane) && !excused(surface[t], s)) {
                     int shared = 0;
                     for (int a : nodes[t])
                         shared += static_cast<int>(std::count(on.begin(), on.end(), a));
@@ -1112,22 +1128,50 @@ private:
         return false;
     }
 
-    // Whether two non-degenerate triangles meet beyond the nodes they share (exact), after a
-    // floating-point separation test that settles most pairs.
+    // Whether the corners of `b` not in `shared_mask` (bit k: corner k is a node of `a`) all
+    // lie strictly on one side of the plane of `a` (exact): then `b` meets that plane, and so
+    // `a`, only in the shared nodes (two triangles sharing an edge: they are not coplanar).
+    static bool off_plane(const PlaneSide& a, const std::array<Vec3, 3>& b, unsigned shared_mask) {
+        int side = 0;
+        for (std::size_t k = 0; k < 3; ++k) {
+            if (shared_mask & (1u << k)) continue;
+            const int o = a(b[k]);
+            if (o == 0 || (side != 0 && o != side)) return false;
+            side = o;
+        }
+        return side != 0;
+    }
+
     static bool meet(const std::array<Vec3, 3>& t,
                      const std::array<int, 3>& tn,
                      const std::array<Vec3, 3>& o,
                      const std::array<int, 3>& on) {
+        return meet(t, tn, PlaneSide(t[0], t[1], t[2]), o, on, PlaneSide(o[0], o[1], o[2]));
+    }
+
+    // Whether two non-degenerate triangles meet beyond the nodes they share (exact), given their
+    // planes. Most pairs are settled by the plane test (the corners of one that it does not
+    // share lie strictly on one side of the other's plane) or a floating-point separation test.
+    static bool meet(const std::array<Vec3, 3>& t,
+                     const std::array<int, 3>& tn,
+                     const PlaneSide& tp,
+                     const std::array<Vec3, 3>& o,
+                     const std::array<int, 3>& on,
+                     const PlaneSide& op) {
         int shared = 0, si = -1, sj = -1;
+        unsigned tmask = 0, omask = 0;
         for (int i = 0; i < 3; ++i) {
             for (int j = 0; j < 3; ++j) {
                 if (tn[static_cast<std::size_t>(i)] == on[static_cast<std::size_t>(j)]) {
                     ++shared;
                     si = i;
                     sj = j;
+                    tmask |= 1u << i;
+                    omask |= 1u << j;
                 }
             }
         }
+        if (shared < 3 && (off_plane(tp, o, omask) || off_plane(op, t, tmask))) return false;
         if (shared == 0 && clearly_separated(t.data(), 3, o.data(), 3)) return false;
         if (shared == 1) {
             // They meet beyond the shared node iff an edge opposite it touches the other.
@@ -1664,6 +1708,15 @@ private:
     std::size_t changes_at_last_rebuild_ = ~std::size_t(0);
     std::set<std::pair<int, int>> input_crossing_;  // surface pairs that cross in the input
     std::string refusal_kind_;  // what the last refused operation's new faces would meet
+    // evaluate_collapse's fan before and after: corners, node ids and surfaces of the new and
+    // the old faces.
+    std::tuple<std::vector<std::array<Vec3, 3>>,
+               std::vector<std::array<Vec3, 3>>,
+               std::vector<std::array<int, 3>>,
+               std::vector<std::array<int, 3>>,
+               std::vector<int>,
+               std::vector<int>>
+        fan_;
 };
 
 }  // namespace

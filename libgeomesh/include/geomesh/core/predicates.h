@@ -3,6 +3,9 @@
 /// Exact geometric predicates on double coordinates (CGAL's exact-predicates kernel behind a
 /// plain interface, so that CGAL headers stay out of widely included files).
 
+#include <algorithm>
+#include <cmath>
+
 #include "geomesh/core/mesh.h"
 
 namespace geomesh {
@@ -30,5 +33,36 @@ bool segment_intersects_triangle(
 /// In the plane of coplanar triangles sharing edge (p, q): whether r and s lie on the same side
 /// of the line pq (CGAL::coplanar_orientation). \pre p, q, r, s coplanar.
 bool coplanar_same_side(const Vec3& p, const Vec3& q, const Vec3& r, const Vec3& s);
+
+/// The exact orientation of many points against one plane (a, b, c), as orientation(a, b, c, d)
+/// gives it: what depends on the plane alone is computed once, a floating-point filter settles
+/// most points (the determinant and its error bound as in CGAL's static filter for
+/// Orientation_3, with twice its bound), and the rest go to the exact predicate.
+class PlaneSide {
+public:
+    PlaneSide() = default;
+    PlaneSide(const Vec3& a, const Vec3& b, const Vec3& c) : a_(a), b_(b), c_(c) {
+        const Vec3 u = b - a, v = c - a;
+        n_ = Vec3(u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]);
+        for (int i = 0; i < 3; ++i) m_[i] = std::max(std::abs(u[i]), std::abs(v[i]));
+    }
+    /// +1, 0 or -1: the side of the plane d lies on (exact).
+    int operator()(const Vec3& d) const {
+        const Vec3 w = d - a_;
+        const double mx = std::max(m_[0], std::abs(w[0])), my = std::max(m_[1], std::abs(w[1])),
+                     mz = std::max(m_[2], std::abs(w[2]));
+        const double lo = std::min({mx, my, mz}), hi = std::max({mx, my, mz});
+        if (lo > 1e-97 && hi < 1e102) {  // no underflow or overflow in the bound
+            const double det = n_[0] * w[0] + n_[1] * w[1] + n_[2] * w[2];
+            const double eps = 1.0222e-14 * mx * my * mz;
+            if (det > eps) return 1;
+            if (det < -eps) return -1;
+        }
+        return orientation(a_, b_, c_, d);
+    }
+
+private:
+    Vec3 a_, b_, c_, n_, m_;
+};
 
 }  // namespace geomesh
