@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -35,6 +36,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "format_util.h"
 #include "geomesh/core/error.h"
 #include "geomesh/io/io.h"
 #include "text_reader.h"
@@ -890,8 +892,23 @@ void write_tsurf(const Surface& s,
     // in the first part that uses it, and referenced by the TRGLs of the later ones.
     std::vector<int> id(s.mesh.n_vertices(), 0);
     int next_id = 1;
+    // The node and triangle lines go through a buffer (shortest round-trip numbers, no stream
+    // formatting per number), written out in blocks.
+    std::string buf;
+    buf.reserve(1 << 20);
+    auto flush = [&](bool force) {
+        if (force || buf.size() >= (1u << 20)) {
+            out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+            buf.clear();
+        }
+    };
+    auto append_int = [&](int v) {
+        char tmp[16];
+        auto [end, ec] = std::to_chars(tmp, tmp + sizeof(tmp), v);
+        buf.append(tmp, end);
+    };
     for (const auto& [patch, faces] : l.parts) {
-        out << "TFACE\n";
+        buf += "TFACE\n";
         for (FaceHandle f : faces) {
             for (VertexHandle v : s.mesh.fv_range(f)) {
                 int& vid = id[static_cast<std::size_t>(v.idx())];
@@ -899,24 +916,30 @@ void write_tsurf(const Surface& s,
                     continue;
                 }
                 vid = next_id++;
-                const Vec3& p = s.mesh.point(v);
-                out << (attr.empty() ? "VRTX " : "PVRTX ") << vid << " " << p[0] << " " << p[1]
-                    << " " << p[2];
+                buf += attr.empty() ? "VRTX " : "PVRTX ";
+                append_int(vid);
+                buf += ' ';
+                detail::append_point(buf, s.mesh.point(v));
                 for (const auto& h : attr) {
                     const double value = s.mesh.property(h, v);
-                    out << " " << (std::isfinite(value) ? value : kNoData);
+                    buf += ' ';
+                    detail::append_double(buf, std::isfinite(value) ? value : kNoData);
                 }
-                out << "\n";
+                buf += '\n';
+                flush(false);
             }
         }
         for (FaceHandle f : faces) {
-            out << "TRGL";
+            buf += "TRGL";
             for (VertexHandle v : s.mesh.fv_range(f)) {
-                out << " " << id[static_cast<std::size_t>(v.idx())];
+                buf += ' ';
+                append_int(id[static_cast<std::size_t>(v.idx())]);
             }
-            out << "\n";
+            buf += '\n';
+            flush(false);
         }
     }
+    flush(true);
     out << "END\n";
 }
 
