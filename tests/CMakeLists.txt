@@ -3,6 +3,7 @@ include(GoogleTest)
 
 add_executable(geomesh_tests
   unit/model_test.cpp
+  unit/spatial_index_test.cpp
   unit/assemble_test.cpp
   unit/topology_ops_test.cpp
   unit/analysis_test.cpp

@@ -274,7 +274,7 @@ check("gm-quality --reference: Hausdorff distance and where it is",
 
 # A notch in the reference's border: the largest distance lies on the input's edge, at (5, 0),
 # 3/sqrt(10) from the notch's sides, where no node or centroid is: found by the dense sampling
-# (within 2%; nodes and centroids alone see 0).
+# (within 2%; nodes and centroids alone see 0, to rounding).
 plate = write("plate.obj", "v 0 0 0\nv 10 0 0\nv 10 10 0\nv 0 10 0\nf 1 2 3\nf 1 3 4\n")
 notch = write("notch.obj", "v 0 0 0\nv 4 0 0\nv 5 3 0\nv 6 0 0\nv 10 0 0\nv 10 10 0\nv 0 10 0\n"
               "f 1 2 3\nf 3 4 5\nf 3 5 6\nf 1 3 6\nf 1 6 7\n")
@@ -283,7 +283,7 @@ rc, out, err = run("gm-quality", plate, "--reference", notch, "--no-self-interse
 rc0, out0, _ = run("gm-quality", plate, "--reference", notch, "--no-self-intersections", "--sample-density", "0")
 d, d0 = (json.loads(out)["hausdorff"] if rc == 0 else -1), (json.loads(out0)["hausdorff"] if rc0 == 0 else -1)
 check("gm-quality --reference samples faces and edges: the notch's 0.9487 within 2% (0 at nodes and centroids)",
-      abs(d - want) <= 0.02 * want and d0 == 0.0, (d, d0))
+      abs(d - want) <= 0.02 * want and 0.0 <= d0 <= 1e-12, (d, d0))
 
 shutil.rmtree(tmp, ignore_errors=True)
 print(f"{passed} passed, {failed} failed, {skipped} skipped")

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "geomesh/core/error.h"
+#include "geomesh/core/geometry.h"
 #include "geomesh/core/model.h"
 
 namespace geomesh {
@@ -189,6 +190,126 @@ std::vector<std::uint64_t> BoxIndex::query(const Box3& box) const {
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
     return out;
+}
+
+TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles)
+    : tris_(std::move(triangles)) {
+    if (tris_.empty()) return;
+    Box3 all;
+    double total = 0.0;
+    for (const auto& t : tris_) {
+        for (const Vec3& q : t) all.extend(q);
+        total += (t[1] - t[0]).norm() + (t[2] - t[1]).norm() + (t[0] - t[2]).norm();
+    }
+    origin_ = all.lo;
+    const double extent =
+        std::max({all.hi[0] - all.lo[0], all.hi[1] - all.lo[1], all.hi[2] - all.lo[2]});
+    // The mean edge, and at most 2^20 cells along an axis (keys of 21 bits).
+    cell_ = std::max(
+        {total / (3.0 * static_cast<double>(tris_.size())), extent * std::ldexp(1.0, -20), 1e-12});
+    for (int d = 0; d < 3; ++d) {
+        dims_[static_cast<std::size_t>(d)] =
+            static_cast<std::int64_t>(std::floor((all.hi[d] - all.lo[d]) / cell_)) + 1;
+    }
+    auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+        return (static_cast<std::uint64_t>(i) << 42) | (static_cast<std::uint64_t>(j) << 21) |
+               static_cast<std::uint64_t>(k);
+    };
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> entries;
+    for (std::size_t t = 0; t < tris_.size(); ++t) {
+        Box3 b;
+        for (const Vec3& q : tris_[t]) b.extend(q);
+        const auto lo = cell_of(b.lo), hi = cell_of(b.hi);
+        const double n = static_cast<double>(hi[0] - lo[0] + 1) *
+                         static_cast<double>(hi[1] - lo[1] + 1) *
+                         static_cast<double>(hi[2] - lo[2] + 1);
+        if (n > 512.0) {
+            large_.push_back(static_cast<std::uint32_t>(t));
+            continue;
+        }
+        for (std::int64_t i = lo[0]; i <= hi[0]; ++i)
+            for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+                for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
+                    entries.emplace_back(key(i, j, k), static_cast<std::uint32_t>(t));
+    }
+    std::sort(entries.begin(), entries.end());
+    ids_.reserve(entries.size());
+    for (std::size_t a = 0; a < entries.size();) {
+        std::size_t b = a;
+        while (b < entries.size() && entries[b].first == entries[a].first) {
+            ids_.push_back(entries[b].second);
+            ++b;
+        }
+        cells_.emplace(entries[a].first, std::make_pair(static_cast<std::uint32_t>(a),
+                                                        static_cast<std::uint32_t>(b)));
+        a = b;
+    }
+}
+
+std::array<std::int64_t, 3> TriangleGrid::cell_of(const Vec3& p) const {
+    std::array<std::int64_t, 3> c{};
+    for (int d = 0; d < 3; ++d) {
+        const double x = std::floor((p[d] - origin_[d]) / cell_);
+        const double top = static_cast<double>(dims_[static_cast<std::size_t>(d)] - 1);
+        c[static_cast<std::size_t>(d)] = static_cast<std::int64_t>(std::clamp(x, 0.0, top));
+    }
+    return c;
+}
+
+void TriangleGrid::visit(const Vec3& p, double r, Hit& best) const {
+    auto test = [&](std::uint32_t t) {
+        const auto& q = tris_[t];
+        const Vec3 c = closest_on_triangle(p, q[0], q[1], q[2]).point;
+        const double d2 = (c - p).sqrnorm();
+        if (d2 < best.distance2 || (d2 == best.distance2 && t < best.triangle)) {
+            best.distance2 = d2;
+            best.point = c;
+            best.triangle = t;
+        }
+    };
+    for (std::uint32_t t : large_) test(t);
+    Box3 box;
+    box.extend(p);
+    box.inflate(r);
+    const auto lo = cell_of(box.lo), hi = cell_of(box.hi);
+    const double n = static_cast<double>(hi[0] - lo[0] + 1) *
+                     static_cast<double>(hi[1] - lo[1] + 1) *
+                     static_cast<double>(hi[2] - lo[2] + 1);
+    if (n > static_cast<double>(tris_.size())) {  // cheaper to look at every triangle
+        for (std::size_t t = 0; t < tris_.size(); ++t) test(static_cast<std::uint32_t>(t));
+        return;
+    }
+    for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
+        for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
+            for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
+                const std::uint64_t key = (static_cast<std::uint64_t>(i) << 42) |
+                                          (static_cast<std::uint64_t>(j) << 21) |
+                                          static_cast<std::uint64_t>(k);
+                auto it = cells_.find(key);
+                if (it == cells_.end()) continue;
+                for (std::uint32_t a = it->second.first; a < it->second.second; ++a) test(ids_[a]);
+            }
+        }
+    }
+}
+
+TriangleGrid::Hit TriangleGrid::closest(const Vec3& p) const {
+    Hit best;
+    if (tris_.empty()) return best;
+    // Most queries lie close to the triangles (a distance sampler's points are on a surface
+    // that follows them): a small first box, which touches at most 2 cells per axis.
+    double r = 0.05 * cell_;
+    for (;;) {
+        visit(p, r, best);
+        if (best.distance2 <= r * r) return best;
+        // The nearest triangle found lies farther than the box searched: a closer one, if any,
+        // lies within that distance, so one more search within it is exact.
+        if (std::isfinite(best.distance2)) {
+            visit(p, std::sqrt(best.distance2), best);
+            return best;
+        }
+        r *= 4.0;
+    }
 }
 
 Box3 face_box(const TriMesh& mesh, FaceHandle f) {

@@ -108,8 +108,8 @@ void remesh_from_json(RemeshParams& p, const nlohmann::json& j) {
 
 namespace {
 
-// Projection and distances need no exact predicates (and CGAL's exact distance comparisons
-// would dominate the run time): a plain double kernel for the AABB trees.
+// Projection needs no exact predicates (and CGAL's exact distance comparisons would dominate
+// the run time): a plain double kernel for the AABB trees.
 using K = CGAL::Simple_cartesian<double>;
 using Triangle = K::Triangle_3;
 using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
@@ -222,6 +222,7 @@ public:
     Reference(const Model& m, const std::map<std::uint64_t, int>& curve_of_pair) {
         trees_.resize(m.surfaces.size());
         tris_.resize(m.surfaces.size());
+        tri_corners_.resize(m.surfaces.size());
         double total = 0.0;
         std::size_t n = 0;
         std::set<std::uint64_t> seen;  // a shared curve edge is one reference segment
@@ -232,6 +233,7 @@ public:
                 const Vec3 a = s.mesh.point(*it), b = s.mesh.point(*++it), c = s.mesh.point(*++it);
                 if (!collinear(a, b, c)) {
                     tris_[si].emplace_back(P(a), P(b), P(c));
+                    tri_corners_[si].push_back({a, b, c});
                 }
             }
             if (!tris_[si].empty()) {
@@ -269,12 +271,6 @@ public:
     Vec3 onto_surface(int s, const Vec3& p) const {
         const auto& tree = trees_[static_cast<std::size_t>(s)];
         return tree ? V(tree->closest_point(P(p))) : p;
-    }
-    // The same, given `hint`, a point of the reference surface s near p (an earlier result):
-    // the search starts from its distance instead of a nearest-neighbour search.
-    Vec3 onto_surface(int s, const Vec3& p, const Vec3& hint) const {
-        const auto& tree = trees_[static_cast<std::size_t>(s)];
-        return tree ? V(tree->closest_point(P(p), P(hint))) : p;
     }
 
     // Whether p is within `tol` of surface s of the input.
@@ -420,7 +416,6 @@ private:
             }
         }
         for (const Sample& p : samples_) all.extend(p.at);
-        tri_corners_.resize(m.surfaces.size());
         large_.resize(m.surfaces.size());
         if (samples_.empty()) return;
         origin_ = all.lo;
@@ -432,10 +427,7 @@ private:
         }
         // The triangles, in every cell their box touches; very large ones in a list of their
         // own, visited by every search.
-        for (std::size_t si = 0; si < tris_.size(); ++si) {
-            for (const Triangle& t : tris_[si]) {
-                tri_corners_[si].push_back({V(t[0]), V(t[1]), V(t[2])});
-            }
+        for (std::size_t si = 0; si < tri_corners_.size(); ++si) {
             for (std::size_t ti = 0; ti < tri_corners_[si].size(); ++ti) {
                 Box3 b;
                 for (const Vec3& q : tri_corners_[si][ti]) b.extend(q);
@@ -1730,20 +1722,19 @@ HausdorffSample one_way_distance(const std::vector<const Surface*>& from,
                                  const std::vector<const Surface*>& to,
                                  int density = 0) {
     HausdorffSample out;
-    std::vector<Triangle> tris;
+    std::vector<std::array<Vec3, 3>> tris;
     for (const Surface* s : to) {
         for (auto f : s->mesh.faces()) {
             auto it = s->mesh.cfv_iter(f);
             const Vec3 p = s->mesh.point(*it), q = s->mesh.point(*++it), r = s->mesh.point(*++it);
-            if (!collinear(p, q, r)) tris.emplace_back(P(p), P(q), P(r));
+            if (!collinear(p, q, r)) tris.push_back({p, q, r});
         }
     }
     if (tris.empty()) return out;
-    Tree tree(tris.begin(), tris.end());
-    tree.accelerate_distance_queries();
+    const TriangleGrid grid(std::move(tris));
     double d = -1.0;
     auto sample = [&](const Surface* s, const Vec3& p) {
-        const double e = tree.squared_distance(P(p));
+        const double e = grid.closest(p).distance2;
         if (e > d) {
             d = e;
             out.at = p;

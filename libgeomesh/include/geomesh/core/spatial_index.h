@@ -73,6 +73,38 @@ private:
     std::array<std::vector<std::uint64_t>, kLevels> level_items_;  // lazily pruned of removed ids
 };
 
+/// Static nearest-triangle search for many queries against one fixed set of triangles (the
+/// distance samplers): a uniform grid of cells of the mean edge length, each triangle in the
+/// cells its box touches (very large ones in a list every query visits). A query looks in the
+/// cells within a twentieth of a cell of the point, then, when the nearest triangle found there is
+/// farther, within that distance, which makes the answer exact (the nearest triangle's closest
+/// point lies in that box, so the triangle touches one of its cells).
+class TriangleGrid {
+public:
+    explicit TriangleGrid(std::vector<std::array<Vec3, 3>> triangles);
+
+    struct Hit {
+        double distance2 = std::numeric_limits<double>::infinity();  ///< squared distance
+        Vec3 point{0.0, 0.0, 0.0};                                   ///< closest point
+        std::uint32_t triangle = 0;                                  ///< its index
+    };
+    /// The closest point of the triangles to p (distance2 infinite when there are none).
+    Hit closest(const Vec3& p) const;
+    std::size_t size() const { return tris_.size(); }
+
+private:
+    std::array<std::int64_t, 3> cell_of(const Vec3& p) const;
+    void visit(const Vec3& p, double r, Hit& best) const;
+
+    std::vector<std::array<Vec3, 3>> tris_;
+    std::vector<std::uint32_t> large_;
+    std::unordered_map<std::uint64_t, std::pair<std::uint32_t, std::uint32_t>> cells_;
+    std::vector<std::uint32_t> ids_;  // cells_ ranges index this
+    Vec3 origin_{0.0, 0.0, 0.0};
+    std::array<std::int64_t, 3> dims_{0, 0, 0};
+    double cell_ = 1.0;
+};
+
 /// Box of face `f` of `mesh`.
 Box3 face_box(const TriMesh& mesh, FaceHandle f);
 /// Box of edge `e` of `mesh`.
