@@ -18,5 +18,8 @@ echo
 echo "## Extraction from a velocity cube (bench/extract.sh)"
 bash "$here/extract.sh" "$build"
 echo
+echo "## Claudius chain (bench/claudius.sh)"
+bash "$here/claudius.sh" "$build"
+echo
 echo "## Pictures (bench/view.sh)"
 bash "$here/view.sh" "$build"

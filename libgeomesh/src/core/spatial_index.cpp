@@ -155,8 +155,8 @@ void BoxIndex::remove(std::uint64_t id) {
 
 void BoxIndex::update(std::uint64_t id, const Box3& box) { insert(id, box); }
 
-std::vector<std::uint64_t> BoxIndex::query(const Box3& box) const {
-    std::vector<std::uint64_t> out;
+template <class F>
+void BoxIndex::for_overlaps(const Box3& box, F f) const {
     for (int level = 0; level < kLevels; ++level) {
         if (level_count_[static_cast<std::size_t>(level)] == 0) {
             continue;
@@ -170,7 +170,7 @@ std::vector<std::uint64_t> BoxIndex::query(const Box3& box) const {
                 auto it = items_.find(id);
                 if (it != items_.end() && it->second.level == level &&
                     it->second.box.overlaps(box)) {
-                    out.push_back(id);
+                    f(id, it->second.box);
                 }
             }
             continue;
@@ -182,14 +182,29 @@ std::vector<std::uint64_t> BoxIndex::query(const Box3& box) const {
             }
             for (const Entry& e : c->second) {
                 if (e.box.overlaps(box)) {
-                    out.push_back(e.id);
+                    f(e.id, e.box);
                 }
             }
         });
     }
+}
+
+std::vector<std::uint64_t> BoxIndex::query(const Box3& box) const {
+    std::vector<std::uint64_t> out;
+    for_overlaps(box, [&](std::uint64_t id, const Box3&) { out.push_back(id); });
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
     return out;
+}
+
+void BoxIndex::query(const Box3& box, std::vector<std::pair<std::uint64_t, Box3>>& out) const {
+    out.clear();
+    for_overlaps(box, [&](std::uint64_t id, const Box3& b) { out.emplace_back(id, b); });
+    std::sort(out.begin(), out.end(),
+              [](const auto& x, const auto& y) { return x.first < y.first; });
+    out.erase(std::unique(out.begin(), out.end(),
+                          [](const auto& x, const auto& y) { return x.first == y.first; }),
+              out.end());
 }
 
 TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles)

@@ -1046,7 +1046,10 @@ private:
             all.extend(boxes[t]);
             planes[t] = PlaneSide(tris[t][0], tris[t][1], tris[t][2]);
         }
-        const std::vector<std::uint64_t> ids = index_->query(all);
+        // The candidates with their stored boxes (inflated by slack_): a candidate whose stored
+        // box touches no new triangle's box is settled before its corners are looked up.
+        std::vector<std::pair<std::uint64_t, Box3>>& ids = candidates_;
+        index_->query(all, ids);
         auto crossed_before = [&](const std::array<Vec3, 3>& o, const std::array<int, 3>& on) {
             for (std::size_t t = 0; t < old_tris.size(); ++t) {
                 const auto& q = old_tris[t];
@@ -1059,7 +1062,7 @@ private:
             if (!crossed_in_input(s, other)) return false;
             auto [it, fresh] = crossed_here.emplace(other, false);
             if (!fresh) return it->second;
-            for (std::uint64_t id : ids) {
+            for (const auto& [id, stored] : ids) {
                 if (static_cast<int>(id >> 32) != other ||
                     std::binary_search(replaced.begin(), replaced.end(), id)) {
                     continue;
@@ -1087,7 +1090,11 @@ private:
                 }
             }
         }
-        for (std::uint64_t id : ids) {
+        for (const auto& [id, stored] : ids) {
+            bool maybe = false;
+            for (std::size_t t = 0; t < tris.size() && !maybe; ++t)
+                maybe = boxes[t].overlaps(stored);
+            if (!maybe) continue;
             if (std::binary_search(replaced.begin(), replaced.end(), id)) continue;
             const int s = static_cast<int>(id >> 32);
             const FaceHandle f(static_cast<int>(id & 0xffffffffu));
@@ -1700,6 +1707,7 @@ private:
     std::size_t changes_at_last_rebuild_ = ~std::size_t(0);
     std::set<std::pair<int, int>> input_crossing_;  // surface pairs that cross in the input
     std::string refusal_kind_;  // what the last refused operation's new faces would meet
+    std::vector<std::pair<std::uint64_t, Box3>> candidates_;  // intersects()' query
     // evaluate_collapse's fan before and after: corners, node ids and surfaces of the new and
     // the old faces.
     std::tuple<std::vector<std::array<Vec3, 3>>,

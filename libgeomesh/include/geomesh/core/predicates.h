@@ -52,6 +52,9 @@ public:
         const double mx = std::max(m_[0], std::abs(w[0])), my = std::max(m_[1], std::abs(w[1])),
                      mz = std::max(m_[2], std::abs(w[2]));
         const double lo = std::min({mx, my, mz}), hi = std::max({mx, my, mz});
+        // All differences along one axis zero (an axis-aligned plane and a point on it): a zero
+        // column, the determinant is exactly 0.
+        if (lo == 0.0) return 0;
         if (lo > 1e-97 && hi < 1e102) {  // no underflow or overflow in the bound
             const double det = n_[0] * w[0] + n_[1] * w[1] + n_[2] * w[2];
             const double eps = 1.0222e-14 * mx * my * mz;

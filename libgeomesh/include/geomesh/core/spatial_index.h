@@ -48,6 +48,8 @@ public:
 
     /// Ids whose box overlaps `box`, sorted ascending, each once.
     std::vector<std::uint64_t> query(const Box3& box) const;
+    /// The same with the stored boxes: `out` is cleared and filled, sorted by id.
+    void query(const Box3& box, std::vector<std::pair<std::uint64_t, Box3>>& out) const;
 
 private:
     using CellKey = std::uint64_t;
@@ -65,6 +67,9 @@ private:
     std::array<std::int64_t, 6> range(const Box3& box, int level) const;
     template <class F>
     void for_cells(const Box3& box, int level, F f) const;
+    // Calls f(id, stored box) for every item overlapping `box` (an item may come more than once).
+    template <class F>
+    void for_overlaps(const Box3& box, F f) const;
 
     double cell_;
     std::unordered_map<std::uint64_t, Item> items_;
