@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <random>
 #include <vector>
 
@@ -57,10 +58,18 @@ TEST(TriangleGridTest, closest_matches_brute_force) {
         Vec3 p;
         const double x = 3000.0 * u(rng), y = 3000.0 * u(rng);
         switch (k % 4) {
-            case 0: p = o + Vec3(x, y, z(x, y)); break;                         // on the sheet
-            case 1: p = o + Vec3(x, y, z(x, y) + 20.0 * u(rng) - 10.0); break;  // near it
-            case 2: p = o + Vec3(x, y, 2000.0 * u(rng) - 1000.0); break;        // far off
-            default: p = o + Vec3(20000.0 * u(rng) - 10000.0, -5000.0, 3000.0); break;  // outside
+            case 0:
+                p = o + Vec3(x, y, z(x, y));
+                break;  // on the sheet
+            case 1:
+                p = o + Vec3(x, y, z(x, y) + 20.0 * u(rng) - 10.0);
+                break;  // near it
+            case 2:
+                p = o + Vec3(x, y, 2000.0 * u(rng) - 1000.0);
+                break;  // far off
+            default:
+                p = o + Vec3(20000.0 * u(rng) - 10000.0, -5000.0, 3000.0);
+                break;  // outside
         }
         const TriangleGrid::Hit hit = grid.closest(p);
         ASSERT_EQ(hit.distance2, brute_force(tris, p)) << "query " << k;
@@ -68,6 +77,53 @@ TEST(TriangleGridTest, closest_matches_brute_force) {
         ASSERT_EQ((hit.point - p).sqrnorm(), hit.distance2);
     }
     EXPECT_TRUE(std::isinf(TriangleGrid({}).closest(o).distance2));
+}
+
+// BoxIndex under inserts, moves and removals of boxes from centimetres to kilometres: both
+// queries give exactly the ids a brute-force scan finds, sorted, with the stored boxes.
+TEST(BoxIndexTest, queries_match_brute_force) {
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    BoxIndex index(50.0);
+    std::map<std::uint64_t, Box3> boxes;
+    auto random_box = [&]() {
+        Box3 b;
+        const Vec3 lo(10000.0 * u(rng), 10000.0 * u(rng), 1000.0 * u(rng));
+        const double size = std::pow(10.0, -2.0 + 5.0 * u(rng));  // 1 cm to 1 km
+        b.extend(lo);
+        b.extend(lo + size * Vec3(u(rng), u(rng), u(rng)));
+        return b;
+    };
+    for (std::uint64_t id = 0; id < 3000; ++id) {
+        boxes[id] = random_box();
+        index.insert(id, boxes[id]);
+    }
+    for (std::uint64_t id = 0; id < 3000; id += 3) {  // moves and removals
+        if (id % 2) {
+            boxes[id] = random_box();
+            index.update(id, boxes[id]);
+        } else {
+            boxes.erase(id);
+            index.remove(id);
+        }
+    }
+    ASSERT_EQ(index.size(), boxes.size());
+    std::vector<std::pair<std::uint64_t, Box3>> with_boxes;
+    for (int k = 0; k < 300; ++k) {
+        Box3 q = random_box();
+        if (k % 10 == 0) q.inflate(5000.0);  // a huge query
+        std::vector<std::uint64_t> want;
+        for (const auto& [id, b] : boxes)
+            if (b.overlaps(q)) want.push_back(id);
+        ASSERT_EQ(index.query(q), want) << "query " << k;
+        index.query(q, with_boxes);
+        ASSERT_EQ(with_boxes.size(), want.size());
+        for (std::size_t i = 0; i < want.size(); ++i) {
+            ASSERT_EQ(with_boxes[i].first, want[i]);
+            ASSERT_TRUE(with_boxes[i].second.contains(boxes[want[i]]));
+            ASSERT_TRUE(boxes[want[i]].contains(with_boxes[i].second));
+        }
+    }
 }
 
 }  // namespace
