@@ -42,3 +42,19 @@ time_cmd "gm-convert 2M triangles .obj (80 MB) -> .inp" "$bin/gm-convert" "$tmp/
 time_cmd "gm-convert 2M triangles .inp -> .inp" "$bin/gm-convert" "$tmp/big.inp" -o "$tmp/big2.inp" -q
 time_cmd "gm-convert 2M triangles .inp -> .ts" "$bin/gm-convert" "$tmp/big.inp" -o "$tmp/big2.ts" -q
 time_cmd "meshio 2M triangles .obj -> .inp (peer)" /usr/bin/python3 -c "import meshio; meshio.write('$tmp/m2.inp', meshio.read('$tmp/big.obj'))"
+# Every text format of the 2M-triangle surface, written from the .inp and read back: time and
+# throughput (the text parsed plus the text written, over the wall time of the conversion).
+echo
+inp_mb=$(du -m "$tmp/big.inp" | awk '{print $1}')
+echo "| 2M triangles, format | file MB | .inp ($inp_mb MB) -> format: median s ($runs runs) | MB/s | format -> .inp: median s | MB/s |"
+echo "|---|---|---|---|---|---|"
+for f in obj off stl ply ts vtu msh; do
+  w=$(for _ in $(seq $runs); do /usr/bin/time -f "%e" -o "$tmp/t" "$bin/gm-convert" "$tmp/big.inp" -o "$tmp/big_out.$f" -q >/dev/null 2>&1; cat "$tmp/t"; done | median)
+  mb=$(du -m "$tmp/big_out.$f" | awk '{print $1}')
+  if "$bin/gm-convert" "$tmp/big_out.$f" -o "$tmp/big_back.inp" -q >/dev/null 2>&1; then
+    r=$(for _ in $(seq $runs); do /usr/bin/time -f "%e" -o "$tmp/t" "$bin/gm-convert" "$tmp/big_out.$f" -o "$tmp/big_back.inp" -q >/dev/null 2>&1; cat "$tmp/t"; done | median)
+    awk -v f="$f" -v mb="$mb" -v i="$inp_mb" -v w="$w" -v r="$r" 'BEGIN { printf "| .%s | %d | %s | %.0f | %s | %.0f |\n", f, mb, w, (mb + i) / w, r, (mb + i) / r }'
+  else
+    awk -v f="$f" -v mb="$mb" -v i="$inp_mb" -v w="$w" 'BEGIN { printf "| .%s | %d | %s | %.0f | (not read) | |\n", f, mb, w, (mb + i) / w }'
+  fi
+done
