@@ -9,13 +9,6 @@
 
 namespace geomesh {
 
-void Box3::extend(const Vec3& p) {
-    for (int i = 0; i < 3; ++i) {
-        lo[i] = std::min(lo[i], p[i]);
-        hi[i] = std::max(hi[i], p[i]);
-    }
-}
-
 void Box3::extend(const Box3& b) {
     if (!b.empty()) {
         extend(b.lo);
@@ -28,15 +21,6 @@ void Box3::inflate(double d) {
         lo[i] -= d;
         hi[i] += d;
     }
-}
-
-bool Box3::overlaps(const Box3& b) const {
-    for (int i = 0; i < 3; ++i) {
-        if (lo[i] > b.hi[i] || b.lo[i] > hi[i]) {
-            return false;
-        }
-    }
-    return true;
 }
 
 bool Box3::contains(const Box3& b) const {
@@ -175,15 +159,21 @@ void BoxIndex::for_overlaps(const Box3& box, F f) const {
             }
             continue;
         }
+        // An item lies in every cell its box touches: it is reported from one of them only,
+        // the cell holding the low corner of its overlap with the query.
+        const double c = std::ldexp(cell_, level);
         for_cells(box, level, [&](CellKey k) {
-            auto c = cells_.find(k);
-            if (c == cells_.end()) {
+            auto cell = cells_.find(k);
+            if (cell == cells_.end()) {
                 return;
             }
-            for (const Entry& e : c->second) {
-                if (e.box.overlaps(box)) {
-                    f(e.id, e.box);
-                }
+            for (const Entry& e : cell->second) {
+                if (!e.box.overlaps(box)) continue;
+                const auto corner = [&](int d) {
+                    return static_cast<std::int64_t>(
+                        std::floor(std::max(e.box.lo[d], box.lo[d]) / c));
+                };
+                if (key(level, corner(0), corner(1), corner(2)) == k) f(e.id, e.box);
             }
         });
     }

@@ -20,10 +20,18 @@ namespace geomesh {
 /// Axis-aligned box.
 struct Box3 {
     Vec3 lo{std::numeric_limits<double>::max()}, hi{std::numeric_limits<double>::lowest()};
-    void extend(const Vec3& p);
+    void extend(const Vec3& p) {
+        for (int i = 0; i < 3; ++i) {
+            lo[i] = p[i] < lo[i] ? p[i] : lo[i];
+            hi[i] = p[i] > hi[i] ? p[i] : hi[i];
+        }
+    }
     void extend(const Box3& b);
     void inflate(double d);
-    bool overlaps(const Box3& b) const;
+    bool overlaps(const Box3& b) const {
+        return !(lo[0] > b.hi[0] || b.lo[0] > hi[0] || lo[1] > b.hi[1] || b.lo[1] > hi[1] ||
+                 lo[2] > b.hi[2] || b.lo[2] > hi[2]);
+    }
     bool contains(const Box3& b) const;
     bool contains(const Vec3& p) const {
         return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1] && p[2] >= lo[2] &&
