@@ -216,10 +216,6 @@ TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles)
         dims_[static_cast<std::size_t>(d)] =
             static_cast<std::int64_t>(std::floor((all.hi[d] - all.lo[d]) / cell_)) + 1;
     }
-    auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) {
-        return (static_cast<std::uint64_t>(i) << 42) | (static_cast<std::uint64_t>(j) << 21) |
-               static_cast<std::uint64_t>(k);
-    };
     std::vector<std::pair<std::uint64_t, std::uint32_t>> entries;
     for (std::size_t t = 0; t < tris_.size(); ++t) {
         Box3 b;
@@ -287,10 +283,7 @@ void TriangleGrid::visit(const Vec3& p, double r, Hit& best) const {
     for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
         for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
             for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
-                const std::uint64_t key = (static_cast<std::uint64_t>(i) << 42) |
-                                          (static_cast<std::uint64_t>(j) << 21) |
-                                          static_cast<std::uint64_t>(k);
-                auto it = cells_.find(key);
+                auto it = cells_.find(key(i, j, k));
                 if (it == cells_.end()) continue;
                 for (std::uint32_t a = it->second.first; a < it->second.second; ++a) test(ids_[a]);
             }

@@ -20,7 +20,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -902,11 +901,6 @@ void write_tsurf(const Surface& s,
             buf.clear();
         }
     };
-    auto append_int = [&](int v) {
-        char tmp[16];
-        auto [end, ec] = std::to_chars(tmp, tmp + sizeof(tmp), v);
-        buf.append(tmp, end);
-    };
     for (const auto& [patch, faces] : l.parts) {
         buf += "TFACE\n";
         for (FaceHandle f : faces) {
@@ -917,7 +911,7 @@ void write_tsurf(const Surface& s,
                 }
                 vid = next_id++;
                 buf += attr.empty() ? "VRTX " : "PVRTX ";
-                append_int(vid);
+                buf += std::to_string(vid);
                 buf += ' ';
                 detail::append_point(buf, s.mesh.point(v));
                 for (const auto& h : attr) {
@@ -933,7 +927,7 @@ void write_tsurf(const Surface& s,
             buf += "TRGL";
             for (VertexHandle v : s.mesh.fv_range(f)) {
                 buf += ' ';
-                append_int(id[static_cast<std::size_t>(v.idx())]);
+                buf += std::to_string(id[static_cast<std::size_t>(v.idx())]);
             }
             buf += '\n';
             flush(false);

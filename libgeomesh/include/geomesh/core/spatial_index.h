@@ -107,6 +107,10 @@ public:
 
 private:
     std::array<std::int64_t, 3> cell_of(const Vec3& p) const;
+    static std::uint64_t key(std::int64_t i, std::int64_t j, std::int64_t k) {
+        return (static_cast<std::uint64_t>(i) << 42) | (static_cast<std::uint64_t>(j) << 21) |
+               static_cast<std::uint64_t>(k);
+    }
     void visit(const Vec3& p, double r, Hit& best) const;
 
     std::vector<std::array<Vec3, 3>> tris_;
