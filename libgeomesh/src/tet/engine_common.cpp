@@ -68,11 +68,12 @@ EngineResult read_engine_result(const std::string& data) {
     for (std::size_t i = 0; i < np; ++i) {
         r.points[i] = Vec3(coords[3 * i], coords[3 * i + 1], coords[3 * i + 2]);
     }
+    // Through the arrays' storage (data() of an empty vector may be null: no member call on it).
     r.tets.resize(nt);
-    p = get(p, end, r.tets.data()->data(), nt * 4);
+    p = get(p, end, reinterpret_cast<int*>(r.tets.data()), nt * 4);
     if (nn) {
         r.neighbours.resize(nt);
-        p = get(p, end, r.neighbours.data()->data(), nt * 4);
+        p = get(p, end, reinterpret_cast<int*>(r.neighbours.data()), nt * 4);
     }
     if (nm) {
         r.point_spacing.resize(np);
