@@ -171,6 +171,43 @@ for name, spacing, regions in MODELS:
 for key, f in figures.items():
     print(f"{key}: {f}")
 
+# --- Issue 18: tets that follow the spacing. A1 remeshed at 300 m, filled with --spacing 300: the
+# edges of the written file against the uniform 300 m (numpy), with and without the adaptation.
+def edges_in_band(P, T, h):
+    E = np.unique(np.sort(np.vstack([T[:, [i, j]] for i in range(4) for j in range(i + 1, 4)]), axis=1), axis=0)
+    L = np.linalg.norm(P[E[:, 0]] - P[E[:, 1]], axis=1) / h
+    return float(((L >= 2 ** -0.5) & (L <= 2 ** 0.5)).mean())
+
+
+if "A1" in figures:
+    band = {}
+    for mode in ([], ["--no-adapt-sizes"]):
+        out = path(f"A1_spacing{''.join(mode)}.vtu")
+        rep = path(f"A1_spacing{''.join(mode)}.json")
+        rc, _, err = run("gm-tet", path("A1_surface.inp"), "--spacing", "300", *mode, "-o", out, "--report", rep, "-q")
+        check(f"A1 --spacing 300 {mode} runs", rc == 0, err[-500:])
+        if rc != 0:
+            continue
+        m = meshio.read(out)
+        P, T = m.points, tets_of(m)
+        key = "adapted" if not mode else "engine only"
+        band[key] = edges_in_band(P, T, 300.0)
+        md = min_dihedral_deg(P, T)
+        o = json.load(open(rep))["tet"]
+        print(f"A1 --spacing 300, {key}: {len(T)} tets, {100 * band[key]:.2f}% of edges in band, "
+              f"min dihedral {md.min():.2f}, {100 * (md < 30).mean():.3f}% below 30; "
+              f"engine {o['seconds']['engine']:.1f} s, optimise {o['seconds']['optimise']:.1f} s")
+        check(f"A1 --spacing 300 {key}: min dihedral >= 15 deg", md.min() >= 15.0, f"{md.min():.2f}")
+        check(f"A1 --spacing 300 {key}: < 1% below 30 deg", (md < 30).mean() < 0.01, f"{(md < 30).mean():.4f}")
+        if not mode:
+            check("A1 --spacing 300: >= 99% of the edges within [H/sqrt2, sqrt2 H]", band[key] >= 0.99, f"{band[key]:.4f}")
+            check("A1 --spacing 300: the report's share in band is the file's",
+                  abs(o["quality"]["edge_length"]["share_in_band"] - band[key]) < 0.005,
+                  f"{o['quality']['edge_length']['share_in_band']} vs {band[key]}")
+    if len(band) == 2:
+        check("A1 --spacing 300: the adaptation is what puts the edges in band",
+              band["engine only"] < 0.9 < band["adapted"], str(band))
+
 # --- gm-quality reads a gm-tet .inp back: the volume figures and the regions by name. -----------
 if "A1" in figures:
     p = subprocess.run([os.path.join(BIN, "gm-quality"), path("A1_tetgen_volume.inp"), "-q"], capture_output=True,

@@ -85,8 +85,9 @@ void expect_valid_result(const VolumeMesh& before,
                          const std::vector<Tri>& fixed_faces,
                          const std::vector<int>& fixed_points = {}) {
     ASSERT_EQ(after.tets.size(), after.tet_region.size());
-    // Insertion only appends points.
-    ASSERT_GE(after.points.size(), before.points.size());
+    // Surface points keep their indices (insertion appends points, size adaptation may also
+    // remove free ones).
+    ASSERT_GE(after.points.size(), before.surface_points);
     for (std::size_t t = 0; t < after.tets.size(); ++t) {
         const auto& c = after.tets[t];
         for (int v : c) {
@@ -678,4 +679,161 @@ TEST(TetOptimiseTest, insertion_is_deterministic) {
     EXPECT_EQ(a.tets, b.tets);
     EXPECT_EQ(a.tet_region, b.tet_region);
     EXPECT_EQ(ra.min_dihedral_after, rb.min_dihedral_after);
+}
+
+namespace {
+
+// The share of the mesh's edges within [1/sqrt(2), sqrt(2)] of the mean target of their ends,
+// measured here from the mesh alone.
+double share_in_band(const VolumeMesh& vm, const std::vector<double>& target) {
+    std::map<std::pair<int, int>, bool> edges;
+    for (const auto& c : vm.tets) {
+        for (int i = 0; i < 4; ++i) {
+            for (int j = i + 1; j < 4; ++j) {
+                const int a =
+                    std::min(c[static_cast<std::size_t>(i)], c[static_cast<std::size_t>(j)]);
+                const int b =
+                    std::max(c[static_cast<std::size_t>(i)], c[static_cast<std::size_t>(j)]);
+                const double h = 0.5 * (target[static_cast<std::size_t>(a)] +
+                                        target[static_cast<std::size_t>(b)]);
+                const double r = (vm.points[static_cast<std::size_t>(a)] -
+                                  vm.points[static_cast<std::size_t>(b)])
+                                     .norm() /
+                                 h;
+                edges[{a, b}] = r >= std::sqrt(0.5) && r <= std::sqrt(2.0);
+            }
+        }
+    }
+    std::size_t inside = 0;
+    for (const auto& [e, in] : edges) {
+        inside += in ? 1 : 0;
+    }
+    return static_cast<double>(inside) / static_cast<double>(edges.size());
+}
+
+void expect_every_point_used(const VolumeMesh& vm) {
+    std::vector<bool> used(vm.points.size(), false);
+    for (const auto& c : vm.tets) {
+        for (int v : c) {
+            used[static_cast<std::size_t>(v)] = true;
+        }
+    }
+    for (std::size_t v = 0; v < vm.points.size(); ++v) {
+        EXPECT_TRUE(used[v]) << "point " << v;
+    }
+}
+
+}  // namespace
+
+TEST(TetOptimiseTest, size_adaptation_splits_edges_longer_than_the_target) {
+    // Cells of 1/4 and a target of 1/8: the interior edges (1, sqrt 2 and sqrt 3 cells) are all
+    // too long; the surface edges must stay as they are.
+    Cube cube = jittered_cube(4, 0.2, 5);
+    const VolumeMesh before = cube.vm;
+    std::vector<double> target(before.points.size(), 0.125);
+    const TetOptimiseReport r = optimise_tets(cube.vm, cube.fixed_faces, {}, {}, &target);
+    expect_valid_result(before, cube.vm, cube.fixed_faces);
+    expect_every_point_used(cube.vm);
+    ASSERT_EQ(target.size(), cube.vm.points.size());
+    EXPECT_GT(r.splits, 100u);
+    EXPECT_GT(cube.vm.points.size(), before.points.size() + 100);
+    EXPECT_NEAR(r.in_band_before,
+                share_in_band(before, std::vector<double>(before.points.size(), 0.125)), 1e-12);
+    EXPECT_NEAR(r.in_band_after, share_in_band(cube.vm, target), 1e-12);
+    EXPECT_GT(r.in_band_after, r.in_band_before + 0.3);
+    // A split or collapse never takes the worst tet below min(its worst before, the floor).
+    EXPECT_GE(r.min_dihedral_after,
+              std::min(r.min_dihedral_before, TetOptimiseParams{}.size_floor_deg));
+    for (std::size_t v = before.points.size(); v < target.size(); ++v) {
+        EXPECT_EQ(target[v], 0.125);
+    }
+}
+
+TEST(TetOptimiseTest, size_adaptation_collapses_free_points_along_short_edges) {
+    // Cells of 1/7 and a target of 1/2: the free points are too close together and go, the
+    // surface points stay at their indices. (Odd n: no fixed interface, whose points would be
+    // interleaved with the free ones, which keeps those from going.)
+    Cube cube = jittered_cube(7, 0.2, 8);
+    const VolumeMesh before = cube.vm;
+    std::vector<double> target(before.points.size(), 0.5);
+    for (std::size_t v = 0; v < target.size(); ++v) {
+        target[v] += 1e-3 * static_cast<double>(v % 7);  // not uniform: targets must follow
+    }
+    const std::vector<double> target_before = target;
+    const TetOptimiseReport r = optimise_tets(cube.vm, cube.fixed_faces, {}, {}, &target);
+    expect_valid_result(before, cube.vm, cube.fixed_faces);
+    expect_every_point_used(cube.vm);
+    EXPECT_GT(r.collapses, 20u);
+    ASSERT_EQ(target.size(), cube.vm.points.size());
+    EXPECT_EQ(cube.vm.points.size() + r.collapses, before.points.size() + r.splits + r.insertions);
+    for (std::size_t v = 0; v < before.surface_points; ++v) {
+        EXPECT_EQ(target[v], target_before[v]);
+    }
+    EXPECT_GT(r.in_band_after, r.in_band_before);
+    EXPECT_NEAR(r.in_band_after, share_in_band(cube.vm, target), 1e-12);
+    EXPECT_GE(r.min_dihedral_after,
+              std::min(r.min_dihedral_before, TetOptimiseParams{}.size_floor_deg));
+}
+
+TEST(TetOptimiseTest, size_adaptation_is_deterministic_and_can_be_switched_off) {
+    const Cube cube = jittered_cube(5, 0.45, 13);
+    std::vector<double> ta(cube.vm.points.size(), 0.12), tb = ta, tc = ta;
+    VolumeMesh a = cube.vm, b = cube.vm, c = cube.vm, d = cube.vm;
+    optimise_tets(a, cube.fixed_faces, {}, {}, &ta);
+    optimise_tets(b, cube.fixed_faces, {}, {}, &tb);
+    EXPECT_EQ(a.points, b.points);
+    EXPECT_EQ(a.tets, b.tets);
+    EXPECT_EQ(ta, tb);
+    TetOptimiseParams off;
+    off.sizing = false;
+    const TetOptimiseReport r = optimise_tets(c, cube.fixed_faces, off, {}, &tc);
+    EXPECT_EQ(r.splits + r.collapses, 0u);
+    EXPECT_GE(r.in_band_after, 0.0);  // measured all the same
+    optimise_tets(d, cube.fixed_faces, off);
+    EXPECT_EQ(c.tets, d.tets);  // without sizing the target changes nothing
+    EXPECT_EQ(c.points, d.points);
+}
+
+TEST(TetOptimiseTest, size_adaptation_rejects_a_bad_target) {
+    const Cube cube = jittered_cube(3, 0.2, 2);
+    VolumeMesh vm = cube.vm;
+    std::vector<double> short_target(vm.points.size() - 1, 0.3);
+    EXPECT_THROW(optimise_tets(vm, cube.fixed_faces, {}, {}, &short_target), InvalidInput);
+    for (const double bad : {0.0, -1.0, std::nan(""), HUGE_VAL}) {
+        std::vector<double> target(vm.points.size(), 0.3);
+        target[3] = bad;
+        EXPECT_THROW(optimise_tets(vm, cube.fixed_faces, {}, {}, &target), InvalidInput);
+    }
+    EXPECT_EQ(vm.points, cube.vm.points);
+    EXPECT_EQ(vm.tets, cube.vm.tets);
+    TetOptimiseParams p;
+    p.size_floor_deg = 61.0;
+    EXPECT_THROW(validate(p), InvalidInput);
+    p = {};
+    p.size_passes = -1;
+    EXPECT_THROW(validate(p), InvalidInput);
+}
+
+TEST(TetOptimiseTest, size_adaptation_keeps_the_indices_of_fixed_face_points) {
+    // Even n: the fixed interface's points lie among the free ones; the free points below the
+    // last of them must stay (they would renumber it), only later ones may go.
+    Cube cube = jittered_cube(6, 0.2, 8);
+    const VolumeMesh before = cube.vm;
+    int last_fixed = 0;
+    for (const Tri& f : cube.fixed_faces) {
+        last_fixed = std::max({last_fixed, f[0], f[1], f[2]});
+    }
+    ASSERT_GT(static_cast<std::size_t>(last_fixed), before.surface_points);
+    std::vector<double> target(before.points.size(), 0.5);
+    const TetOptimiseReport r = optimise_tets(cube.vm, cube.fixed_faces, {}, {}, &target);
+    expect_valid_result(before, cube.vm, cube.fixed_faces);
+    expect_every_point_used(cube.vm);
+    for (int v = 0; v <= last_fixed; ++v) {
+        if (before.points[static_cast<std::size_t>(v)][2] == 0.5) {
+            EXPECT_EQ(cube.vm.points[static_cast<std::size_t>(v)],
+                      before.points[static_cast<std::size_t>(v)]);
+        }
+    }
+    EXPECT_GE(cube.vm.points.size(), static_cast<std::size_t>(last_fixed) + 1);
+    EXPECT_GT(r.in_band_after, r.in_band_before);
 }

@@ -33,6 +33,15 @@ struct TetOptimiseParams {
                             ///< remaining bad tet at a new free point (appended to vm.points,
                             ///< then placed by smoothing), and sweep again; fixes slivers whose
                             ///< four corners are fixed
+    bool sizing = true;     ///< with a target spacing: split interior edges longer than sqrt(2)
+                            ///< of it, collapse free points along edges shorter than 1/sqrt(2)
+                            ///< of it, flip away short edges between fixed points, move free
+                            ///< points towards the target lengths; then remove slivers, and adapt
+                            ///< again without going below the sliver target
+    int size_passes = 12;   ///< rounds of size operations per adaptation at most, >= 0
+    double size_floor_deg = 20.0;  ///< a split or collapse may lower the smallest minimum
+                                   ///< dihedral angle of the tets it changes, but not below
+                                   ///< min(their worst before, this) [deg], [0, 60]
 };
 /// \throws InvalidInput when a field is out of its range.
 void validate(const TetOptimiseParams& params);
@@ -41,8 +50,14 @@ nlohmann::ordered_json to_json(const TetOptimiseParams& p);
 
 /// flips_other counts the edge removals of n >= 4 tets (4-4, 5-6, ...); moves counts accepted
 /// point moves (a point may move several times); insertions counts the edge splits (new points).
+/// splits, collapses and removals count the size adaptation's edge splits, point removals and
+/// edge removal flips of short edges.
 struct TetOptimiseReport {
     std::size_t flips_23 = 0, flips_32 = 0, flips_other = 0, moves = 0, insertions = 0;
+    std::size_t splits = 0, collapses = 0, removals = 0;
+    /// Share of the mesh's edges within [1/sqrt(2), sqrt(2)] of the target spacing (mean of
+    /// the two ends) before and after; -1 without a target.
+    double in_band_before = -1.0, in_band_after = -1.0;
     double min_dihedral_before = 0.0, min_dihedral_after = 0.0;  ///< [deg]
     std::size_t below_target_before = 0, below_target_after = 0;
 };
@@ -66,6 +81,18 @@ struct TetOptimiseReport {
 /// and not on the boundary.
 /// Points whose move could change the surface or a region's volume stay put as well: the
 /// vertices of fixed faces, of boundary faces (faces of one tet) and of tets of two regions.
+/// With `target_spacing` (one value > 0 per point) and `params.sizing`, edges are adapted to it
+/// as well (MMG's operators, restricted as above): interior edges longer than sqrt(2) of the
+/// target are split at their midpoint, free points along edges shorter than 1/sqrt(2) of it are
+/// removed by collapsing them onto the edge's other end (only when no new edge gets longer than
+/// 1.6 times the target), short edges between fixed points go by edge removal, and free points
+/// move towards where their edges have the target length; each change is kept only when its
+/// worst new tet is not below min(the worst tet it replaces, size_floor_deg). Slivers are then
+/// removed, and a second adaptation keeps the floor at max(size_floor_deg,
+/// target_dihedral_deg). Only points
+/// above every surface point, fixed point and point of a fixed face can be removed: they leave
+/// `vm.points` and the later points move down, so every point a caller names keeps its index.
+/// `target_spacing` follows `vm.points` (a new point gets the mean of its edge's ends).
 /// \pre `vm.tets` is a conforming, positively oriented tet mesh (each face shared by at most two
 ///      tets), `vm.tet_region.size() == vm.tets.size()`, every fixed face is a face of a tet.
 /// Quality is the minimum dihedral angle (as tet_min_dihedral_deg() in quality.h). Run time is
@@ -76,6 +103,7 @@ struct TetOptimiseReport {
 TetOptimiseReport optimise_tets(VolumeMesh& vm,
                                 const std::vector<std::array<int, 3>>& fixed_faces,
                                 const TetOptimiseParams& params = {},
-                                const std::vector<int>& fixed_points = {});
+                                const std::vector<int>& fixed_points = {},
+                                std::vector<double>* target_spacing = nullptr);
 
 }  // namespace geomesh

@@ -24,10 +24,14 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 constexpr int kMaxRing = 10;               // upper bound of TetOptimiseParams::max_edge_ring
 constexpr int kMaxNewTets = 2 * kMaxRing;  // edge removal makes 2n - 4 tets, a split 2n
+constexpr int kMaxOpTets = 96;             // a collapse removes the ball of a point
 constexpr int kSmoothIterations = 4;       // accepted moves per point and pass at most
 constexpr double kActiveBandDeg = 0.5;     // tets this close to the worst one steer the ascent
 constexpr int kInsertionRounds = 3;        // insertion passes, each followed by sweeps
 constexpr int kSplitSmoothCalls = 4;       // smoothing rounds that place a new point
+// A collapse may make edges up to this long (relative to the target): a little beyond the band,
+// which the next round's splits bring back, as the short edge it removes outweighs them.
+constexpr double kCollapseMaxLength = 1.6;
 
 // (v[o[0]], v[o[1]], v[o[2]], v[i]) is an even permutation of a tet's corners, so the face
 // opposite corner i, taken in this order, sees corner i on its normal's side.
@@ -82,24 +86,45 @@ double min_dihedral_deg(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3&
     return cos_to_deg(max_dihedral_cos(a, b, c, d));
 }
 
-bool contains(const int* list, int n, int value) {
-    return std::find(list, list + n, value) != list + n;
-}
-
 // A change of the mesh: the tets it removes and the tets that fill the same cavity.
 struct Operation {
-    enum class Kind { none, flip23, edge_removal, split, undo } kind = Kind::none;
+    enum class Kind {
+        none,
+        flip23,
+        edge_removal,
+        split,
+        size_split,
+        collapse,
+        size_removal,
+        undo
+    } kind = Kind::none;
     double new_min = -kInf;  // smallest minimum dihedral angle of the new tets [deg]
     int old_count = 0;
-    std::array<int, kMaxNewTets> old_tets{};
+    std::array<int, kMaxOpTets> old_tets{};
     int new_count = 0;
-    std::array<Tet, kMaxNewTets> new_tets{};
+    std::array<Tet, kMaxOpTets> new_tets{};
+};
+
+using Slots = std::array<int, kMaxOpTets>;
+
+// A face of a new tet, or of the cavity's boundary, in apply()'s matching.
+struct FaceRef {
+    Tri key;
+    int outer;  // 0: face `index` of the new tets, 1: boundary face `index` of the cavity
+    int index;
+    bool operator<(const FaceRef& o) const {
+        return key != o.key ? key < o.key : (outer != o.outer ? outer < o.outer : index < o.index);
+    }
 };
 
 class Optimiser {
 public:
-    Optimiser(VolumeMesh& vm, const TetOptimiseParams& params)
-        : pts_(vm.points), tets_(vm.tets), region_(vm.tet_region), params_(params) {}
+    Optimiser(VolumeMesh& vm, const TetOptimiseParams& params, std::vector<double>* target)
+        : pts_(vm.points),
+          tets_(vm.tets),
+          region_(vm.tet_region),
+          params_(params),
+          target_(target) {}
 
     void setup(const VolumeMesh& vm,
                const std::vector<Tri>& fixed_faces,
@@ -167,17 +192,45 @@ private:
     // Flips.
     std::size_t flip_pass();
     void consider_flip23(int t, int i, Operation& best) const;
-    void consider_edge_removal(int t, int e, Operation& best) const;
-    std::array<int, kMaxNewTets> apply(const Operation& op);
+    // Without `floor`, the new tets must beat the ring's worst by min_gain_deg; with it (size
+    // adaptation), they must not fall below min(the ring's worst, floor).
+    void consider_edge_removal(int t, int e, Operation& best, double floor = -kInf) const;
+    Slots apply(const Operation& op);
     int new_slot();
 
     // Insertion.
     bool edge_ring(
         int t, int e, std::array<int, kMaxRing>& ring_tets, int& n, double& old_min) const;
-    double split_edge(
-        int a, int b, const std::array<int, kMaxRing>& ring_tets, int n, Vec3& pos, bool keep);
+    double split_edge(int a,
+                      int b,
+                      const std::array<int, kMaxRing>& ring_tets,
+                      int n,
+                      Vec3& pos,
+                      bool keep,
+                      Operation::Kind kind = Operation::Kind::split);
     std::size_t insertion_pass();
     std::size_t sweeps();
+
+    // Size adaptation.
+    double spacing(int a, int b) const {
+        return 0.5 *
+               ((*target_)[static_cast<std::size_t>(a)] + (*target_)[static_cast<std::size_t>(b)]);
+    }
+    double relative_length(int a, int b) const {
+        return (pts_[static_cast<std::size_t>(a)] - pts_[static_cast<std::size_t>(b)]).norm() /
+               spacing(a, b);
+    }
+    bool try_size_split(int t, int a, int b);
+    double collapse_quality(int v, int w, double& old_min);
+    bool try_collapse(int a, int b);
+    bool try_size_removal(int t, int a, int b);
+    std::size_t size_pass(const std::vector<int>& tets);
+    bool size_smooth_point(int v);
+    std::size_t size_smooth_pass(const std::vector<int>& tets);
+    void live_once(std::vector<int>& tets);
+    void adapt_sizes(double floor);
+    void remove_slivers();
+    double in_band() const;
 
     // Smoothing.
     std::size_t smooth_pass();
@@ -194,6 +247,7 @@ private:
     std::vector<Tet>& tets_;
     std::vector<int>& region_;
     const TetOptimiseParams& params_;
+    std::vector<double>* target_;  // target spacing per point, or null
 
     std::vector<Tet> adj_;  // adj_[t][i] = 4 * u + j: face i of t is face j of u; kNone: boundary
     std::vector<std::uint8_t> fixed_mask_;  // bit i: face i of the tet is a fixed face
@@ -211,6 +265,24 @@ private:
     std::vector<std::pair<int, int>> ball_;  // (tet, corner index of the point)
     std::vector<int> link_;                  // the ball's other points
     std::vector<std::uint32_t> point_mark_;
+
+    struct Outer {
+        Tri key;
+        int nb;  // 4 * tet + face outside the cavity, or kNone
+        bool fixed;
+    };
+    std::vector<Outer> outer_;  // apply()'s scratch
+    std::vector<Tri> keys_;
+    std::vector<FaceRef> faces_;
+    std::vector<int> removed_;  // points removed by collapses
+    int pinned_ = -1;           // the largest index of a fixed point or of a fixed face's
+                                // point: the points up to it keep their indices
+    double floor_ = 0.0;        // size operations keep the worst tet they change above
+                                // min(its worst before, floor_) [deg]
+    bool track_ = false;        // apply() records the slots it fills in touched_
+    std::vector<int> touched_;
+    std::vector<std::uint32_t> seen_;  // live_once()'s marks
+    std::uint32_t seen_round_ = 0;
 
     TetOptimiseReport report_;
 };
@@ -404,8 +476,30 @@ void Optimiser::setup(const VolumeMesh& vm,
                       const std::vector<Tri>& fixed_faces,
                       const std::vector<int>& fixed_points) {
     check_input(vm);
+    if (target_) {
+        if (target_->size() != vm.points.size()) {
+            throw InvalidInput("optimise_tets: " + std::to_string(target_->size()) +
+                               " target spacings for " + std::to_string(vm.points.size()) +
+                               " points");
+        }
+        for (std::size_t i = 0; i < target_->size(); ++i) {
+            const double h = (*target_)[i];
+            if (!(h > 0.0 && std::isfinite(h))) {
+                throw InvalidInput("optimise_tets: point " + std::to_string(i) +
+                                   ": target spacing " + std::to_string(h) +
+                                   " is not positive and finite");
+            }
+        }
+    }
     build_adjacency(fixed_faces);
     mark_movable(vm.surface_points, fixed_points);
+    pinned_ = static_cast<int>(vm.surface_points) - 1;
+    for (const Tri& f : fixed_faces) {
+        pinned_ = std::max({pinned_, f[0], f[1], f[2]});
+    }
+    for (const int v : fixed_points) {
+        pinned_ = std::max(pinned_, v);
+    }
     const std::size_t nt = tets_.size();
     q_.resize(nt);
     for (std::size_t t = 0; t < nt; ++t) {
@@ -473,7 +567,7 @@ void Optimiser::consider_flip23(int t, int i, Operation& best) const {
 // the tets (p_i, p_j, p_k, b) and (p_i, p_k, p_j, a) over a triangulation of the ring p_0..p_n-1,
 // the one whose worst tet is best (dynamic programming over the ring's sub-polygons, Klincsek's
 // algorithm as in Shewchuk's edge removal). n = 3 is the 3-2 flip.
-void Optimiser::consider_edge_removal(int t, int e, Operation& best) const {
+void Optimiser::consider_edge_removal(int t, int e, Operation& best, double floor) const {
     const auto ts = static_cast<std::size_t>(t);
     const Tet& c = tets_[ts];
     const int* ed = kEdges[e];
@@ -525,7 +619,9 @@ void Optimiser::consider_edge_removal(int t, int e, Operation& best) const {
         throw InvariantViolation("edge (" + std::to_string(a) + ", " + std::to_string(b) +
                                  ") has a ring of " + std::to_string(n) + " tets");
     }
-    const double ceiling = deg_to_cos(std::max(old_min + params_.min_gain_deg, best.new_min));
+    const double required =
+        floor == -kInf ? old_min + params_.min_gain_deg : std::min(old_min, floor);
+    const double ceiling = deg_to_cos(std::max(required, best.new_min));
     // dp[i][j]: the smallest worst dihedral cosine over the triangulations of the sub-polygon
     // p_i..p_j (i < j) closed by the chord (i, j); arg[i][j]: the apex k of that chord.
     double dp[kMaxRing][kMaxRing];
@@ -613,22 +709,19 @@ int Optimiser::new_slot() {
 // Replaces the cavity's tets by the new ones and stitches them to the tets around it: each
 // boundary face of the cavity must be a face of exactly one new tet, every other face of a new
 // tet must be shared by exactly two new tets.
-std::array<int, kMaxNewTets> Optimiser::apply(const Operation& op) {
-    struct Outer {
-        Tri key;
-        int nb;  // 4 * tet + face outside the cavity, or kNone
-        bool fixed;
-        bool used;
-    };
-    std::array<Outer, 4 * kMaxNewTets> outer{};
-    int n_outer = 0;
+Slots Optimiser::apply(const Operation& op) {
+    outer_.clear();
     const int* old = op.old_tets.data();
+    // The cavity's tets die first: a live tet's neighbour is dead exactly when it is one of them.
+    for (int k = 0; k < op.old_count; ++k) {
+        dead_[static_cast<std::size_t>(old[k])] = 1;
+    }
     for (int k = 0; k < op.old_count; ++k) {
         const auto o = static_cast<std::size_t>(old[k]);
         for (int i = 0; i < 4; ++i) {
             const int nb = adj_[o][static_cast<std::size_t>(i)];
             const bool fixed = (fixed_mask_[o] >> i) & 1u;
-            if (nb != kNone && contains(old, op.old_count, nb >> 2)) {
+            if (nb != kNone && dead_[static_cast<std::size_t>(nb >> 2)]) {
                 if (fixed) {
                     throw InvariantViolation("flip would remove fixed face of tet " +
                                              std::to_string(o));
@@ -636,25 +729,21 @@ std::array<int, kMaxNewTets> Optimiser::apply(const Operation& op) {
                 continue;
             }
             const int* f = kFaceOrder[i];
-            outer[static_cast<std::size_t>(n_outer++)] = {
-                sorted_tri(tets_[o][static_cast<std::size_t>(f[0])],
-                           tets_[o][static_cast<std::size_t>(f[1])],
-                           tets_[o][static_cast<std::size_t>(f[2])]),
-                nb, fixed, false};
+            outer_.push_back({sorted_tri(tets_[o][static_cast<std::size_t>(f[0])],
+                                         tets_[o][static_cast<std::size_t>(f[1])],
+                                         tets_[o][static_cast<std::size_t>(f[2])]),
+                              nb, fixed});
         }
     }
     const int region = region_[static_cast<std::size_t>(old[0])];
-    std::array<int, kMaxNewTets> slot{};
-    for (int k = 0; k < op.old_count; ++k) {
-        dead_[static_cast<std::size_t>(old[k])] = 1;
-    }
+    Slots slot{};
     for (int k = 0; k < op.new_count; ++k) {
         slot[static_cast<std::size_t>(k)] = k < op.old_count ? old[k] : new_slot();
     }
     for (int k = op.new_count; k < op.old_count; ++k) {
         free_slots_.push_back(old[k]);
     }
-    std::array<Tri, 4 * kMaxNewTets> keys{};
+    keys_.resize(static_cast<std::size_t>(4 * op.new_count));
     for (int k = 0; k < op.new_count; ++k) {
         const auto s = static_cast<std::size_t>(slot[static_cast<std::size_t>(k)]);
         const Tet& c = op.new_tets[static_cast<std::size_t>(k)];
@@ -665,60 +754,59 @@ std::array<int, kMaxNewTets> Optimiser::apply(const Operation& op) {
         q_[s] = quality(c);
         ++stamp_[s];
         dead_[s] = 0;
+        if (track_) {
+            touched_.push_back(static_cast<int>(s));
+        }
         for (int i = 0; i < 4; ++i) {
             const int* f = kFaceOrder[i];
-            keys[static_cast<std::size_t>(4 * k + i)] =
+            keys_[static_cast<std::size_t>(4 * k + i)] =
                 sorted_tri(c[static_cast<std::size_t>(f[0])], c[static_cast<std::size_t>(f[1])],
                            c[static_cast<std::size_t>(f[2])]);
             vert_tet_[static_cast<std::size_t>(c[static_cast<std::size_t>(i)])] =
                 static_cast<int>(s);
         }
     }
-    const int n_faces = 4 * op.new_count;
-    std::array<bool, 4 * kMaxNewTets> done{};
-    for (int f = 0; f < n_faces; ++f) {
-        if (done[static_cast<std::size_t>(f)]) {
+    // Each face of a new tet is shared with exactly one other new tet or one boundary face of
+    // the cavity, and each boundary face with exactly one new tet: sorted, every key occurs
+    // twice, the first time as a new tet's face.
+    faces_.clear();
+    for (std::size_t f = 0; f < keys_.size(); ++f) {
+        faces_.push_back({keys_[f], 0, static_cast<int>(f)});
+    }
+    for (std::size_t h = 0; h < outer_.size(); ++h) {
+        faces_.push_back({outer_[h].key, 1, static_cast<int>(h)});
+    }
+    std::sort(faces_.begin(), faces_.end());
+    auto face_slot = [&](int f) {
+        return static_cast<int>(4 * slot[static_cast<std::size_t>(f / 4)]) + f % 4;
+    };
+    for (std::size_t i = 0; i < faces_.size(); i += 2) {
+        const FaceRef& first = faces_[i];
+        const bool paired = i + 1 < faces_.size() && faces_[i + 1].key == first.key &&
+                            (i + 2 >= faces_.size() || faces_[i + 2].key != first.key);
+        if (!paired || first.outer) {
+            throw InvariantViolation(first.outer
+                                         ? "flip: cavity face " + tri_text(first.key) + " lost"
+                                         : "flip: new face " + tri_text(first.key) +
+                                               " matches no face of the cavity");
+        }
+        const FaceRef& second = faces_[i + 1];
+        const int here = face_slot(first.index);
+        const auto s = static_cast<std::size_t>(here >> 2);
+        if (!second.outer) {
+            const int there = face_slot(second.index);
+            adj_[s][static_cast<std::size_t>(here & 3)] = there;
+            adj_[static_cast<std::size_t>(there >> 2)][static_cast<std::size_t>(there & 3)] = here;
             continue;
         }
-        const auto s = static_cast<std::size_t>(slot[static_cast<std::size_t>(f / 4)]);
-        const int here = static_cast<int>(4 * s) + f % 4;
-        const Tri& key = keys[static_cast<std::size_t>(f)];
-        bool matched = false;
-        for (int g = f + 1; g < n_faces && !matched; ++g) {
-            if (!done[static_cast<std::size_t>(g)] && keys[static_cast<std::size_t>(g)] == key) {
-                const auto s2 = static_cast<std::size_t>(slot[static_cast<std::size_t>(g / 4)]);
-                const int there = static_cast<int>(4 * s2) + g % 4;
-                adj_[s][static_cast<std::size_t>(f % 4)] = there;
-                adj_[s2][static_cast<std::size_t>(g % 4)] = here;
-                done[static_cast<std::size_t>(g)] = true;
-                matched = true;
-            }
+        const Outer& out = outer_[static_cast<std::size_t>(second.index)];
+        adj_[s][static_cast<std::size_t>(here & 3)] = out.nb;
+        if (out.nb != kNone) {
+            adj_[static_cast<std::size_t>(out.nb >> 2)][static_cast<std::size_t>(out.nb & 3)] =
+                here;
         }
-        for (int h = 0; h < n_outer && !matched; ++h) {
-            Outer& out = outer[static_cast<std::size_t>(h)];
-            if (!out.used && out.key == key) {
-                out.used = true;
-                matched = true;
-                adj_[s][static_cast<std::size_t>(f % 4)] = out.nb;
-                if (out.nb != kNone) {
-                    adj_[static_cast<std::size_t>(out.nb >> 2)]
-                        [static_cast<std::size_t>(out.nb & 3)] = here;
-                }
-                if (out.fixed) {
-                    fixed_mask_[s] = static_cast<std::uint8_t>(fixed_mask_[s] | (1u << (f % 4)));
-                }
-            }
-        }
-        if (!matched) {
-            throw InvariantViolation("flip: new face " + tri_text(key) +
-                                     " matches no face of the cavity");
-        }
-        done[static_cast<std::size_t>(f)] = true;
-    }
-    for (int h = 0; h < n_outer; ++h) {
-        if (!outer[static_cast<std::size_t>(h)].used) {
-            throw InvariantViolation("flip: cavity face " +
-                                     tri_text(outer[static_cast<std::size_t>(h)].key) + " lost");
+        if (out.fixed) {
+            fixed_mask_[s] = static_cast<std::uint8_t>(fixed_mask_[s] | (1u << (here & 3)));
         }
     }
     switch (op.kind) {
@@ -734,6 +822,15 @@ std::array<int, kMaxNewTets> Optimiser::apply(const Operation& op) {
             break;
         case Operation::Kind::split:
             ++report_.insertions;
+            break;
+        case Operation::Kind::size_split:
+            ++report_.splits;
+            break;
+        case Operation::Kind::collapse:
+            ++report_.collapses;
+            break;
+        case Operation::Kind::size_removal:
+            ++report_.removals;
             break;
         case Operation::Kind::none:
         case Operation::Kind::undo:
@@ -775,7 +872,7 @@ std::size_t Optimiser::flip_pass() {
         if (best.kind == Operation::Kind::none) {
             continue;
         }
-        const std::array<int, kMaxNewTets> slots = apply(best);
+        const Slots slots = apply(best);
         ++done;
         for (int k = 0; k < best.new_count; ++k) {
             const auto s = static_cast<std::size_t>(slots[static_cast<std::size_t>(k)]);
@@ -1059,21 +1156,32 @@ bool Optimiser::edge_ring(
 // Unless `keep`, the new point is then placed by smoothing, `pos` gets its final position and the
 // split is undone. Returns the smallest quality of the new tets, or -inf when one would not be
 // positively oriented (nothing changed then).
-double Optimiser::split_edge(
-    int a, int b, const std::array<int, kMaxRing>& ring_tets, int n, Vec3& pos, bool keep) {
+double Optimiser::split_edge(int a,
+                             int b,
+                             const std::array<int, kMaxRing>& ring_tets,
+                             int n,
+                             Vec3& pos,
+                             bool keep,
+                             Operation::Kind kind) {
     const int m = static_cast<int>(pts_.size());
     pts_.push_back(pos);
     movable_.push_back(1);
     vert_tet_.push_back(kNone);
     point_mark_.push_back(0);
+    if (target_) {
+        target_->push_back(spacing(a, b));
+    }
     auto drop_point = [&] {
         pts_.pop_back();
         movable_.pop_back();
         vert_tet_.pop_back();
         point_mark_.pop_back();
+        if (target_) {
+            target_->pop_back();
+        }
     };
     Operation op;
-    op.kind = keep ? Operation::Kind::split : Operation::Kind::undo;
+    op.kind = keep ? kind : Operation::Kind::undo;
     Operation undo;
     undo.kind = Operation::Kind::undo;
     op.old_count = n;
@@ -1096,7 +1204,7 @@ double Optimiser::split_edge(
         op.new_tets[static_cast<std::size_t>(2 * k + 1)] = c2;
         undo.new_tets[static_cast<std::size_t>(k)] = c;
     }
-    const std::array<int, kMaxNewTets> slots = apply(op);
+    const Slots slots = apply(op);
     if (!keep) {
         const std::size_t moves = report_.moves;
         for (int r = 0; r < kSplitSmoothCalls && params_.smoothing; ++r) {
@@ -1181,6 +1289,370 @@ std::size_t Optimiser::insertion_pass() {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Size adaptation
+
+// Splits the edge (a, b) of tet t at its midpoint when the edge can be split (edge_ring) and no
+// new tet would be inverted or below min(the ring's worst, size_floor_deg).
+bool Optimiser::try_size_split(int t, int a, int b) {
+    const Tet c = tets_[static_cast<std::size_t>(t)];
+    int e = 0;
+    while (e < 6 && !((c[static_cast<std::size_t>(kEdges[e][0])] == a &&
+                       c[static_cast<std::size_t>(kEdges[e][1])] == b) ||
+                      (c[static_cast<std::size_t>(kEdges[e][0])] == b &&
+                       c[static_cast<std::size_t>(kEdges[e][1])] == a))) {
+        ++e;
+    }
+    std::array<int, kMaxRing> ring{};
+    int n = 0;
+    double old_min = kInf;
+    if (e == 6 || !edge_ring(t, e, ring, n, old_min)) {
+        return false;
+    }
+    const int ea = c[static_cast<std::size_t>(kEdges[e][0])];
+    const int eb = c[static_cast<std::size_t>(kEdges[e][1])];
+    Vec3 pos = 0.5 * (pts_[static_cast<std::size_t>(ea)] + pts_[static_cast<std::size_t>(eb)]);
+    const double ceiling = deg_to_cos(std::min(old_min, floor_));
+    for (int k = 0; k < n; ++k) {
+        const int r = ring[static_cast<std::size_t>(k)];
+        const Tet& rt = tets_[static_cast<std::size_t>(r)];
+        for (const int moved : {index_in(r, ea), index_in(r, eb)}) {
+            if (!(cos_moved(rt, moved, pos) <= ceiling) || !positive_moved(rt, moved, pos)) {
+                return false;
+            }
+        }
+    }
+    split_edge(ea, eb, ring, n, pos, true, Operation::Kind::size_split);
+    return true;
+}
+
+// The smallest quality of the tets that collapsing the free point v onto w (along their edge)
+// leaves: the tets around v without w, with v moved to w; -inf when the collapse is not allowed:
+// one of them inverted (which also keeps the mesh conforming: the cone from w over the ball's
+// boundary fills the ball exactly when all its tets are positive), below min(the ball's worst,
+// size_floor_deg), or with a new edge longer than sqrt(2) of the target. Leaves the ball of v
+// in ball_.
+double Optimiser::collapse_quality(int v, int w, double& old_min) {
+    collect_ball(v);
+    if (ball_.size() > static_cast<std::size_t>(kMaxOpTets) ||
+        std::find(link_.begin(), link_.end(), w) == link_.end()) {
+        return -kInf;
+    }
+    old_min = kInf;
+    for (const auto& tv : ball_) {
+        old_min = std::min(old_min, q_[static_cast<std::size_t>(tv.first)]);
+    }
+    const Vec3 pw = pts_[static_cast<std::size_t>(w)];
+    for (int x : link_) {
+        if (x != w &&
+            (pw - pts_[static_cast<std::size_t>(x)]).norm() > kCollapseMaxLength * spacing(w, x)) {
+            return -kInf;
+        }
+    }
+    const double ceiling = deg_to_cos(std::min(old_min, floor_));
+    double worst = -1.0;
+    for (const auto& [t, iv] : ball_) {
+        if (index_in(t, w) != kNone) {
+            continue;
+        }
+        const double c = cos_moved(tets_[static_cast<std::size_t>(t)], iv, pw);
+        if (!(c <= ceiling)) {
+            return -kInf;
+        }
+        worst = std::max(worst, c);
+    }
+    for (const auto& [t, iv] : ball_) {
+        if (index_in(t, w) == kNone &&
+            !positive_moved(tets_[static_cast<std::size_t>(t)], iv, pw)) {
+            return -kInf;
+        }
+    }
+    return cos_to_deg(worst);
+}
+
+// Removes a free end of the short edge (a, b) by collapsing it onto the other end, the one of
+// the two ways (when both ends are free) that leaves the better worst tet.
+bool Optimiser::try_collapse(int a, int b) {
+    double best_q = -kInf;
+    int v = kNone;
+    int last = kNone;  // whose ball ball_ holds
+    double old_min = kInf;
+    for (const auto& [from, to] : {std::pair{a, b}, std::pair{b, a}}) {
+        if (!movable_[static_cast<std::size_t>(from)] || from <= pinned_) {
+            continue;
+        }
+        const double q = collapse_quality(from, to, old_min);
+        last = from;
+        if (q > best_q) {
+            best_q = q;
+            v = from;
+        }
+    }
+    if (v == kNone) {
+        return false;
+    }
+    const int w = v == a ? b : a;
+    if (last != v && collapse_quality(v, w, old_min) != best_q) {
+        throw InvariantViolation("collapse of point " + std::to_string(v) + " is not repeatable");
+    }
+    Operation op;
+    op.kind = Operation::Kind::collapse;
+    for (const auto& [t, iv] : ball_) {
+        op.old_tets[static_cast<std::size_t>(op.old_count++)] = t;
+        if (index_in(t, w) == kNone) {
+            Tet c = tets_[static_cast<std::size_t>(t)];
+            c[static_cast<std::size_t>(iv)] = w;
+            op.new_tets[static_cast<std::size_t>(op.new_count++)] = c;
+        }
+    }
+    apply(op);
+    movable_[static_cast<std::size_t>(v)] = 0;
+    vert_tet_[static_cast<std::size_t>(v)] = kNone;
+    removed_.push_back(v);
+    return true;
+}
+
+// Removes the short interior edge (a, b) of tet t by the edge removal flip (its ring
+// retriangulated) when no new tet falls below min(the ring's worst, floor_) and no new edge is
+// longer than sqrt(2) of the target: the way to shorten nothing, but lose an edge between two
+// fixed points.
+bool Optimiser::try_size_removal(int t, int a, int b) {
+    const Tet& c = tets_[static_cast<std::size_t>(t)];
+    for (int e = 0; e < 6; ++e) {
+        const int x = c[static_cast<std::size_t>(kEdges[e][0])];
+        const int y = c[static_cast<std::size_t>(kEdges[e][1])];
+        if (!((x == a && y == b) || (x == b && y == a))) {
+            continue;
+        }
+        Operation best;
+        consider_edge_removal(t, e, best, floor_);
+        if (best.kind == Operation::Kind::none) {
+            return false;
+        }
+        for (int k = 0; k < best.new_count; ++k) {
+            const Tet& n = best.new_tets[static_cast<std::size_t>(k)];
+            for (const int* ed : kEdges) {
+                const int p = n[static_cast<std::size_t>(ed[0])];
+                const int q = n[static_cast<std::size_t>(ed[1])];
+                if (p != a && p != b && q != a && q != b &&
+                    relative_length(p, q) > std::numbers::sqrt2) {
+                    return false;
+                }
+            }
+        }
+        best.kind = Operation::Kind::size_removal;
+        apply(best);
+        return true;
+    }
+    return false;
+}
+
+// One round over the edges of `tets`: the long ones split, longest first, then the short ones
+// collapsed, shortest first (ties by their points' indices: deterministic). Returns the number
+// of changes.
+std::size_t Optimiser::size_pass(const std::vector<int>& tets) {
+    struct Candidate {
+        double r;  // length / target
+        int a, b, t;
+    };
+    // The edges out of the band that an operation could change, once each (the first tet
+    // holding them).
+    std::vector<Candidate> longer, shorter;
+    for (const int ti : tets) {
+        const auto t = static_cast<std::size_t>(ti);
+        if (dead_[t]) {
+            continue;
+        }
+        for (const int* ed : kEdges) {
+            int a = tets_[t][static_cast<std::size_t>(ed[0])];
+            int b = tets_[t][static_cast<std::size_t>(ed[1])];
+            if (a > b) {
+                std::swap(a, b);
+            }
+            const double r = relative_length(a, b);
+            if (r > std::numbers::sqrt2) {
+                longer.push_back({r, a, b, ti});
+            } else if (r < 0.5 * std::numbers::sqrt2) {
+                shorter.push_back({r, a, b, ti});
+            }
+        }
+    }
+    auto by_points = [](const Candidate& x, const Candidate& y) {
+        return x.a != y.a ? x.a < y.a : (x.b != y.b ? x.b < y.b : x.t < y.t);
+    };
+    auto same_edge = [](const Candidate& x, const Candidate& y) {
+        return x.a == y.a && x.b == y.b;
+    };
+    for (std::vector<Candidate>* list : {&longer, &shorter}) {
+        std::sort(list->begin(), list->end(), by_points);
+        list->erase(std::unique(list->begin(), list->end(), same_edge), list->end());
+    }
+    auto by_length = [](const Candidate& x, const Candidate& y) {
+        return x.r != y.r ? x.r < y.r : (x.a != y.a ? x.a < y.a : x.b < y.b);
+    };
+    std::sort(longer.begin(), longer.end(),
+              [&](const Candidate& x, const Candidate& y) { return by_length(y, x); });
+    std::sort(shorter.begin(), shorter.end(), by_length);
+    std::size_t done = 0;
+    for (const Candidate& c : longer) {
+        if (alive(c.t) && index_in(c.t, c.a) != kNone && index_in(c.t, c.b) != kNone &&
+            try_size_split(c.t, c.a, c.b)) {
+            ++done;
+        }
+    }
+    for (const Candidate& c : shorter) {
+        if (vert_tet_[static_cast<std::size_t>(c.a)] == kNone ||
+            vert_tet_[static_cast<std::size_t>(c.b)] == kNone) {
+            continue;
+        }
+        if (try_collapse(c.a, c.b) ||
+            (alive(c.t) && index_in(c.t, c.a) != kNone && index_in(c.t, c.b) != kNone &&
+             try_size_removal(c.t, c.a, c.b))) {
+            ++done;
+        }
+    }
+    return done;
+}
+
+// Moves the free point v towards where its edges have the target length (each link point y
+// pulls it to the point at the target distance from y, in its present direction: a spring
+// relaxation), at the first of a full, a half and a quarter step that lowers the sum of the
+// squared relative errors of its edges without taking an edge out of the band and keeps the
+// ball positive and not below min(its worst tet, floor).
+bool Optimiser::size_smooth_point(int v) {
+    collect_ball(v);
+    const auto vs = static_cast<std::size_t>(v);
+    const Vec3 x = pts_[vs];
+    auto energy = [&](const Vec3& y, int& outside) {
+        double e = 0.0;
+        outside = 0;
+        for (int w : link_) {
+            const double r = (y - pts_[static_cast<std::size_t>(w)]).norm() / spacing(v, w);
+            e += (r - 1.0) * (r - 1.0);
+            outside += r < 0.5 * std::numbers::sqrt2 || r > std::numbers::sqrt2 ? 1 : 0;
+        }
+        return e;
+    };
+    int out0 = 0;
+    const double e0 = energy(x, out0);
+    if (out0 == 0) {
+        return false;
+    }
+    Vec3 goal(0.0, 0.0, 0.0);
+    for (int w : link_) {
+        const Vec3& y = pts_[static_cast<std::size_t>(w)];
+        const Vec3 d = x - y;
+        const double l = d.norm();
+        if (!(l > 0.0)) {
+            return false;
+        }
+        goal += y + (spacing(v, w) / l) * d;
+    }
+    goal /= static_cast<double>(link_.size());
+    double old_min = kInf;
+    for (const auto& tv : ball_) {
+        old_min = std::min(old_min, q_[static_cast<std::size_t>(tv.first)]);
+    }
+    const double lowest = std::min(old_min, floor_);
+    for (const double step : {1.0, 0.5, 0.25}) {
+        const Vec3 y = x + step * (goal - x);
+        int out = 0;
+        if (!(energy(y, out) < e0) || out > out0) {
+            continue;
+        }
+        if (!(ball_min_moved(y, lowest) >= lowest)) {
+            continue;
+        }
+        pts_[vs] = y;
+        for (const auto& tv : ball_) {
+            const auto ts = static_cast<std::size_t>(tv.first);
+            q_[ts] = quality(tets_[ts]);
+            if (track_) {
+                touched_.push_back(tv.first);  // its edges changed length
+            }
+        }
+        return true;
+    }
+    return false;
+}
+
+// One round of size smoothing over the free points with an edge out of the band in one of
+// `tets` (or of the tets made since they were listed), in index order.
+std::size_t Optimiser::size_smooth_pass(const std::vector<int>& tets) {
+    std::vector<std::uint8_t> wanted(pts_.size(), 0);
+    for (const std::vector<int>* list : {&tets, static_cast<const std::vector<int>*>(&touched_)}) {
+        for (const int ti : *list) {
+            const auto t = static_cast<std::size_t>(ti);
+            if (dead_[t]) {
+                continue;
+            }
+            for (const int* ed : kEdges) {
+                const int a = tets_[t][static_cast<std::size_t>(ed[0])];
+                const int b = tets_[t][static_cast<std::size_t>(ed[1])];
+                const auto as = static_cast<std::size_t>(a);
+                const auto bs = static_cast<std::size_t>(b);
+                if ((movable_[as] && !wanted[as]) || (movable_[bs] && !wanted[bs])) {
+                    const double r = relative_length(a, b);
+                    if (r < 0.5 * std::numbers::sqrt2 || r > std::numbers::sqrt2) {
+                        wanted[as] = movable_[as];
+                        wanted[bs] = movable_[bs];
+                    }
+                }
+            }
+        }
+    }
+    std::size_t moved = 0;
+    for (std::size_t v = 0; v < pts_.size(); ++v) {
+        if (wanted[v] && size_smooth_point(static_cast<int>(v))) {
+            ++moved;
+        }
+    }
+    return moved;
+}
+
+// The share of the mesh's edges within [1/sqrt(2), sqrt(2)] of the target.
+double Optimiser::in_band() const {
+    // Each edge once: bucketed by its smaller point (counting sort), deduplicated per bucket.
+    const std::size_t np = pts_.size();
+    std::vector<std::size_t> start(np + 1, 0);
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        if (!dead_[t]) {
+            for (const int* ed : kEdges) {
+                ++start[static_cast<std::size_t>(
+                            std::min(tets_[t][static_cast<std::size_t>(ed[0])],
+                                     tets_[t][static_cast<std::size_t>(ed[1])])) +
+                        1];
+            }
+        }
+    }
+    for (std::size_t v = 0; v < np; ++v) {
+        start[v + 1] += start[v];
+    }
+    std::vector<int> other(start[np]);
+    std::vector<std::size_t> cursor(start.begin(), start.end() - 1);
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        if (!dead_[t]) {
+            for (const int* ed : kEdges) {
+                const int a = tets_[t][static_cast<std::size_t>(ed[0])];
+                const int b = tets_[t][static_cast<std::size_t>(ed[1])];
+                other[cursor[static_cast<std::size_t>(std::min(a, b))]++] = std::max(a, b);
+            }
+        }
+    }
+    std::size_t edges = 0, inside = 0;
+    for (std::size_t v = 0; v < np; ++v) {
+        const auto first = other.begin() + static_cast<std::ptrdiff_t>(start[v]);
+        const auto last = other.begin() + static_cast<std::ptrdiff_t>(start[v + 1]);
+        std::sort(first, last);
+        for (auto it = std::unique(first, last), b = first; b != it; ++b) {
+            const double r = relative_length(static_cast<int>(v), *b);
+            inside += r >= 0.5 * std::numbers::sqrt2 && r <= std::numbers::sqrt2 ? 1 : 0;
+            ++edges;
+        }
+    }
+    return edges == 0 ? 1.0 : static_cast<double>(inside) / static_cast<double>(edges);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Results
 
 void Optimiser::check_result() const {
@@ -1248,6 +1720,38 @@ void Optimiser::compact(VolumeMesh& vm) {
     }
     vm.tets = std::move(tets);
     vm.tet_region = std::move(region);
+    if (removed_.empty()) {
+        return;
+    }
+    // Points removed by collapses leave; the later ones move down.
+    std::vector<int> index(pts_.size(), 0);
+    for (int v : removed_) {
+        index[static_cast<std::size_t>(v)] = kNone;
+    }
+    std::size_t kept = 0;
+    for (std::size_t v = 0; v < pts_.size(); ++v) {
+        if (index[v] == kNone) {
+            continue;
+        }
+        index[v] = static_cast<int>(kept);
+        pts_[kept] = pts_[v];
+        if (target_) {
+            (*target_)[kept] = (*target_)[v];
+        }
+        ++kept;
+    }
+    pts_.resize(kept);
+    if (target_) {
+        target_->resize(kept);
+    }
+    for (Tet& c : vm.tets) {
+        for (int& v : c) {
+            v = index[static_cast<std::size_t>(v)];
+            if (v == kNone) {
+                throw InvariantViolation("optimise_tets: a tet uses a removed point");
+            }
+        }
+    }
 }
 
 std::size_t Optimiser::sweeps() {
@@ -1268,8 +1772,52 @@ std::size_t Optimiser::sweeps() {
     return total;
 }
 
-TetOptimiseReport Optimiser::run() {
-    measure(report_.min_dihedral_before, report_.below_target_before);
+// Keeps the live tets of the list, each once, in the order of their first appearance.
+void Optimiser::live_once(std::vector<int>& tets) {
+    if (++seen_round_ == 0) {
+        std::fill(seen_.begin(), seen_.end(), 0);
+        seen_round_ = 1;
+    }
+    seen_.resize(tets_.size(), 0);
+    std::size_t kept = 0;
+    for (const int t : tets) {
+        const auto ts = static_cast<std::size_t>(t);
+        if (!dead_[ts] && seen_[ts] != seen_round_) {
+            seen_[ts] = seen_round_;
+            tets[kept++] = t;
+        }
+    }
+    tets.resize(kept);
+}
+
+// Rounds of splits, collapses, edge removals and size smoothing: the first over every tet, each
+// further one over the tets the last one made or changed (no other edge has changed since).
+void Optimiser::adapt_sizes(double floor) {
+    floor_ = floor;
+    track_ = true;
+    touched_.clear();
+    std::vector<int> active(tets_.size());
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        active[t] = static_cast<int>(t);
+    }
+    live_once(active);
+    for (int round = 0; round < params_.size_passes && !active.empty(); ++round) {
+        std::size_t changes = size_pass(active);
+        if (params_.smoothing) {
+            changes += size_smooth_pass(active);
+        }
+        if (changes == 0) {
+            break;
+        }
+        active.swap(touched_);
+        touched_.clear();
+        live_once(active);
+    }
+    track_ = false;
+    touched_.clear();
+}
+
+void Optimiser::remove_slivers() {
     sweeps();
     if (params_.insertion && params_.passes > 0) {
         for (int round = 0; round < kInsertionRounds; ++round) {
@@ -1279,8 +1827,29 @@ TetOptimiseReport Optimiser::run() {
             sweeps();
         }
     }
+}
+
+TetOptimiseReport Optimiser::run() {
+    measure(report_.min_dihedral_before, report_.below_target_before);
+    const bool sizing = target_ && params_.sizing;
+    if (target_) {
+        report_.in_band_before = in_band();
+    }
+    // Sizes first, down to the floor; then the slivers; then sizes again, where that makes no
+    // tet newly worse than the sliver target.
+    if (sizing) {
+        adapt_sizes(params_.size_floor_deg);
+    }
+    remove_slivers();
+    if (sizing) {
+        adapt_sizes(std::max(params_.size_floor_deg, params_.target_dihedral_deg));
+        remove_slivers();
+    }
     check_result();
     measure(report_.min_dihedral_after, report_.below_target_after);
+    if (target_) {
+        report_.in_band_after = in_band();
+    }
     return report_;
 }
 
@@ -1303,6 +1872,13 @@ const std::vector<ParamField<TetOptimiseParams>>& tet_optimise_fields() {
          ">= 0"},
         {"insertion", &TetOptimiseParams::insertion,
          "split interior edges of the remaining bad tets at new free points"},
+        {"sizing", &TetOptimiseParams::sizing,
+         "with a target spacing: split long interior edges, collapse short ones"},
+        {"size_passes", &TetOptimiseParams::size_passes,
+         "rounds of splits and collapses at most, >= 0"},
+        {"size_floor_deg", &TetOptimiseParams::size_floor_deg,
+         "a split or collapse keeps its worst new tet above min(the worst it replaces, this) "
+         "[deg], [0, 60]"},
     };
     return kFields;
 }
@@ -1323,6 +1899,13 @@ void validate(const TetOptimiseParams& p) {
         throw InvalidInput("max_edge_ring must be in [3, " + std::to_string(kMaxRing) + "], not " +
                            std::to_string(p.max_edge_ring));
     }
+    if (p.size_passes < 0 || p.size_passes > 100) {
+        throw InvalidInput("size_passes must be in [0, 100], not " + std::to_string(p.size_passes));
+    }
+    if (!(p.size_floor_deg >= 0.0 && p.size_floor_deg <= 60.0)) {
+        throw InvalidInput("size_floor_deg must be in [0, 60], not " +
+                           std::to_string(p.size_floor_deg));
+    }
     if (!(p.min_gain_deg >= 0.0 && p.min_gain_deg <= 10.0)) {
         throw InvalidInput("min_gain_deg must be in [0, 10], not " +
                            std::to_string(p.min_gain_deg));
@@ -1332,9 +1915,10 @@ void validate(const TetOptimiseParams& p) {
 TetOptimiseReport optimise_tets(VolumeMesh& vm,
                                 const std::vector<std::array<int, 3>>& fixed_faces,
                                 const TetOptimiseParams& params,
-                                const std::vector<int>& fixed_points) {
+                                const std::vector<int>& fixed_points,
+                                std::vector<double>* target_spacing) {
     validate(params);
-    Optimiser opt(vm, params);
+    Optimiser opt(vm, params, target_spacing);
     opt.setup(vm, fixed_faces, fixed_points);
     const TetOptimiseReport report = opt.run();
     opt.compact(vm);

@@ -111,6 +111,9 @@ const std::vector<ParamField<TetParams>>& tet_fields() {
          "interior points, never touching the surface"},
         {"optimise_passes", &TetParams::optimise_passes,
          "sweeps of the sliver removal (flips, smoothing, insertion), 1..100"},
+        {"adapt_sizes", &TetParams::adapt_sizes,
+         "with sizing, after the engine: split interior edges longer than sqrt(2) of the "
+         "spacing and collapse interior points along edges shorter than 1/sqrt(2) of it"},
         {"check_input", &TetParams::check_input,
          "check the surface (closed regions, self-intersections) before meshing"},
         {"warn_angle_deg", &TetParams::warn_angle_deg,
@@ -499,6 +502,11 @@ nlohmann::json to_json(const TetReport& r) {
                                       {"flips_other", r.optimise.flips_other},
                                       {"moves", r.optimise.moves},
                                       {"insertions", r.optimise.insertions},
+                                      {"splits", r.optimise.splits},
+                                      {"collapses", r.optimise.collapses},
+                                      {"removals", r.optimise.removals},
+                                      {"edges_in_band_before", r.optimise.in_band_before},
+                                      {"edges_in_band_after", r.optimise.in_band_after},
                                       {"min_dihedral_before_deg", r.optimise.min_dihedral_before},
                                       {"min_dihedral_after_deg", r.optimise.min_dihedral_after},
                                       {"below_30_before", r.optimise.below_target_before},
@@ -567,23 +575,35 @@ TetReport tetrahedralize(Model& model,
         plc.triangle_marker.push_back(t.surface);
     }
     if (run_params.sizing) {
-        // Surface nodes: the mean length of their edges.
-        std::vector<double> sum(plc.points.size(), 0.0);
+        // Surface nodes: the mean length of their edges; or the volume spacing when every edge
+        // of the node is within [1/sqrt(2), sqrt(2)] of it (a surface remeshed at that spacing,
+        // whose edges scatter around it: their mean would make the volume finer than asked).
+        std::vector<double> sum(plc.points.size(), 0.0), shortest(plc.points.size(), kInf),
+            longest(plc.points.size(), 0.0);
         std::vector<int> count(plc.points.size(), 0);
         for (const FlatTriangle& t : tris) {
             for (int k = 0; k < 3; ++k) {
                 const auto a = static_cast<std::size_t>(t.v[static_cast<std::size_t>(k)]);
                 const auto b = static_cast<std::size_t>(t.v[static_cast<std::size_t>((k + 1) % 3)]);
                 const double l = (plc.points[a] - plc.points[b]).norm();
-                sum[a] += l;
-                sum[b] += l;
-                ++count[a];
-                ++count[b];
+                for (const std::size_t v : {a, b}) {
+                    sum[v] += l;
+                    ++count[v];
+                    shortest[v] = std::min(shortest[v], l);
+                    longest[v] = std::max(longest[v], l);
+                }
             }
         }
         plc.point_spacing.resize(plc.points.size());
         for (std::size_t i = 0; i < sum.size(); ++i) {
             plc.point_spacing[i] = count[i] ? sum[i] / count[i] : kInf;
+            if (sizing && count[i]) {
+                const double h = sizing->volume_at(plc.points[i]);
+                if (shortest[i] >= h / std::numbers::sqrt2 &&
+                    longest[i] <= h * std::numbers::sqrt2) {
+                    plc.point_spacing[i] = h;
+                }
+            }
         }
         if (sizing) {
             plc.volume_spacing = [sizing](const Vec3& p) { return sizing->volume_at(p); };
@@ -852,54 +872,28 @@ TetReport tetrahedralize(Model& model,
     if (params.optimise) {
         say("removing slivers");
         const auto t3 = Clock::now();
-        const std::size_t before = vm.points.size();
         TetOptimiseParams op;
         op.passes = params.optimise_passes;
         // Next to near-degenerate surface triangles, inserting points does not end well either
         // (as the engine's refinement): flips and smoothing only.
         op.insertion = run_params.radius_edge > 0.0 || params.radius_edge == 0.0;
-        rep.optimise = optimise_tets(vm, plc.triangles, op);
-        rep.optimised = true;
-        rep.seconds_optimise = seconds_since(t3);
-        if (!target.empty() && vm.points.size() > before) {
-            // New points take the mean target of the points they are joined to.
-            std::vector<double> sum(vm.points.size(), 0.0);
-            std::vector<int> count(vm.points.size(), 0);
-            for (const auto& c : vm.tets) {
-                for (int a : c) {
-                    if (static_cast<std::size_t>(a) < before) continue;
-                    for (int b : c) {
-                        if (static_cast<std::size_t>(b) >= before) continue;
-                        sum[static_cast<std::size_t>(a)] += target[static_cast<std::size_t>(b)];
-                        ++count[static_cast<std::size_t>(a)];
-                    }
-                }
+        op.sizing = params.adapt_sizes && run_params.sizing;
+        // New points get the mean target of their edge's ends; removed ones take theirs along.
+        const bool have_target = target.size() == vm.points.size();
+        if (have_target) {
+            // A point the grading did not reach (none in a connected mesh) takes the largest
+            // target.
+            double largest = 0.0;
+            for (double h : target) {
+                if (std::isfinite(h)) largest = std::max(largest, h);
             }
-            target.resize(vm.points.size(), 0.0);
-            for (std::size_t i = before; i < vm.points.size(); ++i) {
-                target[i] = count[i] ? sum[i] / count[i] : 0.0;
-            }
-            // A new point joined only to new points: from its neighbours with a target.
-            for (int pass = 0; pass < 8; ++pass) {
-                bool missing = false;
-                for (const auto& c : vm.tets) {
-                    for (int a : c) {
-                        if (target[static_cast<std::size_t>(a)] > 0.0) continue;
-                        double s = 0.0;
-                        int k = 0;
-                        for (int b : c) {
-                            if (target[static_cast<std::size_t>(b)] > 0.0) {
-                                s += target[static_cast<std::size_t>(b)];
-                                ++k;
-                            }
-                        }
-                        if (k) target[static_cast<std::size_t>(a)] = s / k;
-                        missing = missing || !k;
-                    }
-                }
-                if (!missing) break;
+            for (double& h : target) {
+                if (!(h > 0.0 && std::isfinite(h))) h = largest > 0.0 ? largest : 1.0;
             }
         }
+        rep.optimise = optimise_tets(vm, plc.triangles, op, {}, have_target ? &target : nullptr);
+        rep.optimised = true;
+        rep.seconds_optimise = seconds_since(t3);
     }
     rep.points = vm.points.size();
     rep.tets = vm.tets.size();

@@ -80,6 +80,11 @@ public:
     EngineResult run(const PlcInput& in, const TetParams& params) const override {
         const bool sized = params.sizing && (!in.point_spacing.empty() || in.volume_spacing);
         const std::string final_switches = switches(params, true, sized);
+        // TetGen's metric refinement leaves edges of about 1.2 times the metric on average
+        // (measured on RING A1 at 300 m: 1.20, the demo box at 150 m: 1.17). When gm-tet's size
+        // adaptation follows, TetGen is asked for 1/1.2 of the target, so that the adaptation
+        // has the spread to correct, not the mean: a third of the splits and collapses.
+        const double scale = params.optimise && params.adapt_sizes ? 0.83 : 1.0;
         auto job = [&](std::FILE* out) -> int {
             tetgenio plc, pass1, result;
             fill_plc(plc, in);
@@ -96,7 +101,7 @@ public:
                 plc.numberofpointmtrs = 1;
                 plc.pointmtrlist = new REAL[in.points.size()];
                 for (std::size_t i = 0; i < h.size(); ++i) {
-                    pass1.pointmtrlist[i] = h[i];
+                    pass1.pointmtrlist[i] = scale * h[i];
                     if (i < in.points.size()) plc.pointmtrlist[i] = pass1.pointmtrlist[i];
                 }
                 bgm = &pass1;
@@ -107,6 +112,9 @@ public:
             const std::uint64_t nt = static_cast<std::uint64_t>(result.numberoftetrahedra);
             const std::uint64_t nm = result.numberofpointmtrs == 1 && result.pointmtrlist ? np : 0;
             const std::uint64_t nn = result.neighborlist ? nt : 0;
+            for (std::uint64_t i = 0; i < nm; ++i) {
+                result.pointmtrlist[i] /= scale;  // back to the target itself
+            }
             if (result.numberofcorners != 4) {
                 std::fprintf(stderr, "unexpected %d corners\n", result.numberofcorners);
                 return 101;
