@@ -12,6 +12,9 @@ echo
 echo "## Volume meshing (bench/tet.sh)"
 bash "$here/tet.sh" "$build"
 echo
+echo "## Volume meshes that follow the spacing (bench/tet_band.sh)"
+bash "$here/tet_band.sh" "$build"
+echo
 echo "## Surface intersection (bench/intersect.sh)"
 bash "$here/intersect.sh" "$build"
 echo

@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# Volume meshes that follow the spacing (issue 18): gm-tet --spacing H on surfaces remeshed at H,
+# with its size adaptation (the default) and without it (--no-adapt-sizes), on the layered
+# example intersected in a box at 60 m (the issue's faulted layer cake), the demo box at 150 m
+# and RING A1, A2, A4 at 300 m. Every figure but the seconds is measured here from the written
+# .vtu by numpy (meshio reads it): edge lengths against the uniform H, dihedral angles. The
+# seconds are gm-tet's own report (engine: TetGen; optimise: sliver removal and size adaptation).
+# Usage: bench/tet_band.sh BUILD_DIR   (Markdown on stdout)
+# Environment: GEOMESH_SHARED_DATA (default ../shared/data), CASES (default "cake box A1 A2 A4").
+set -euo pipefail
+build=${1:-build}
+here=$(cd "$(dirname "$0")" && pwd)
+bin=$(cd "$build/bin" && pwd)
+data=${GEOMESH_SHARED_DATA:-$here/../../shared/data}
+cases=${CASES:-cake box A1 A2 A4}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+measure() {  # measure VTU H REPORT: one Markdown row's figures
+  /usr/bin/python3 - "$@" << 'EOF'
+import json, sys
+import meshio, numpy as np
+m = meshio.read(sys.argv[1]); h = float(sys.argv[2]); rep = json.load(open(sys.argv[3]))
+P = m.points
+T = np.vstack([c.data for c in m.cells if c.type == "tetra"])
+E = np.sort(np.vstack([T[:, [i, j]] for i in range(4) for j in range(i + 1, 4)]), axis=1)
+E = np.unique(E, axis=0)
+L = np.linalg.norm(P[E[:, 0]] - P[E[:, 1]], axis=1) / h
+band = ((L >= 2 ** -0.5) & (L <= 2 ** 0.5)).mean()
+X = [P[T[:, i]] for i in range(4)]
+N = []
+for k, (a, b, c) in enumerate([(1, 2, 3), (0, 2, 3), (0, 1, 3), (0, 1, 2)]):
+    v = np.cross(X[b] - X[a], X[c] - X[a]); v /= np.linalg.norm(v, axis=1)[:, None]
+    N.append(v * np.sign(np.einsum("ij,ij->i", v, X[a] - X[k]))[:, None])
+ang = np.array([np.degrees(np.arccos(np.clip(-np.einsum("ij,ij->i", N[i], N[j]), -1, 1)))
+                for i in range(4) for j in range(i + 1, 4)]).min(0)
+s = rep["tet"]["seconds"]
+print("| %d | %.1f%% | %.2f | %.2f | %.2f | %.2f | %d | %.2f%% | %.1f | %.1f | %.2f |" % (
+    len(T), 100 * band, L.mean(), L.min(), L.max(), ang.min(), (ang < 10).sum(),
+    100 * (ang < 30).mean(), s["engine"], s["optimise"], (s["engine"] + s["optimise"]) / s["engine"]))
+EOF
+}
+
+surface() {  # surface CASE -> prints "INP H"
+  case $1 in
+    cake)
+      "$bin/gm-intersect" "$here/../examples/layered/horizons.ts" "$here/../examples/layered/fault.ts" \
+        --box 100,100,-1900,3900,2900,-600 --spacing 60 -o "$tmp/cake.inp" -q
+      "$bin/gm-remesh" "$tmp/cake.inp" --spacing 60 -o "$tmp/cake_60.inp" -q
+      echo "$tmp/cake_60.inp 60" ;;
+    box)
+      "$bin/gm-remesh" "$here/../examples/box/layers.inp" --spacing 150 -o "$tmp/box_150.inp" -q
+      echo "$tmp/box_150.inp 150" ;;
+    A*)
+      local model=$data/ringmesh-models/model$1.ml
+      if [[ ! -f $model ]]; then
+        echo "tet_band.sh: $model is absent" >&2
+        return 1
+      fi
+      "$bin/gm-remesh" "$model" --spacing 300 -o "$tmp/$1_300.inp" -q
+      echo "$tmp/$1_300.inp 300" ;;
+  esac
+}
+
+echo "Machine: $(nproc) cores, $(uname -m). Edge lengths over H from the written .vtu (numpy)."
+echo
+echo "| surface | gm-tet | tets | edges in band | mean | min | max | min dihedral | below 10 | below 30 | engine s | optimise s | (engine + optimise) / engine |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+for c in $cases; do
+  read -r inp h <<< "$(surface "$c")"
+  tris=$(/usr/bin/python3 -c "import meshio,sys; m=meshio.read(sys.argv[1],file_format='abaqus'); print(sum(len(b.data) for b in m.cells if b.type=='triangle'))" "$inp" 2> /dev/null || echo "?")
+  for mode in "" "--no-adapt-sizes"; do
+    # shellcheck disable=SC2086
+    "$bin/gm-tet" "$inp" --spacing "$h" $mode -o "$tmp/out.vtu" --report "$tmp/rep.json" -q
+    echo "| $c @ $h m ($tris tri) | \`--spacing $h ${mode}\` $(measure "$tmp/out.vtu" "$h" "$tmp/rep.json")"
+  done
+done
