@@ -339,6 +339,12 @@ TEST(TetOptimiseTest, params_defaults_validate_and_round_trip) {
 
 TEST(TetOptimiseTest, validate_rejects_out_of_range_params) {
     TetOptimiseParams p;
+    p.size_floor_deg = 61.0;
+    EXPECT_THROW(validate(p), InvalidInput);
+    p = {};
+    p.size_passes = -1;
+    EXPECT_THROW(validate(p), InvalidInput);
+    p = {};
     p.target_dihedral_deg = 0.0;
     EXPECT_THROW(validate(p), InvalidInput);
     p = {};
@@ -806,12 +812,6 @@ TEST(TetOptimiseTest, size_adaptation_rejects_a_bad_target) {
     }
     EXPECT_EQ(vm.points, cube.vm.points);
     EXPECT_EQ(vm.tets, cube.vm.tets);
-    TetOptimiseParams p;
-    p.size_floor_deg = 61.0;
-    EXPECT_THROW(validate(p), InvalidInput);
-    p = {};
-    p.size_passes = -1;
-    EXPECT_THROW(validate(p), InvalidInput);
 }
 
 TEST(TetOptimiseTest, size_adaptation_keeps_the_indices_of_fixed_face_points) {

@@ -33,6 +33,9 @@ constexpr int kSplitSmoothCalls = 4;       // smoothing rounds that place a new 
 // which the next round's splits bring back, as the short edge it removes outweighs them.
 constexpr double kCollapseMaxLength = 1.6;
 
+// Whether an edge of length r (relative to its target) is outside [1/sqrt(2), sqrt(2)].
+bool out_of_band(double r) { return r < 0.5 * std::numbers::sqrt2 || r > std::numbers::sqrt2; }
+
 // (v[o[0]], v[o[1]], v[o[2]], v[i]) is an even permutation of a tet's corners, so the face
 // opposite corner i, taken in this order, sees corner i on its normal's side.
 constexpr int kFaceOrder[4][3] = {{1, 3, 2}, {0, 2, 3}, {0, 3, 1}, {0, 1, 2}};
@@ -220,10 +223,11 @@ private:
         return (pts_[static_cast<std::size_t>(a)] - pts_[static_cast<std::size_t>(b)]).norm() /
                spacing(a, b);
     }
-    bool try_size_split(int t, int a, int b);
-    double collapse_quality(int v, int w, double& old_min);
+    int tet_edge(int t, int a, int b) const;
+    bool try_size_split(int t, int e);
+    double collapse_quality(int v, int w);
     bool try_collapse(int a, int b);
-    bool try_size_removal(int t, int a, int b);
+    bool try_size_removal(int t, int e);
     std::size_t size_pass(const std::vector<int>& tets);
     bool size_smooth_point(int v);
     std::size_t size_smooth_pass(const std::vector<int>& tets);
@@ -1291,21 +1295,30 @@ std::size_t Optimiser::insertion_pass() {
 // ---------------------------------------------------------------------------------------------
 // Size adaptation
 
-// Splits the edge (a, b) of tet t at its midpoint when the edge can be split (edge_ring) and no
-// new tet would be inverted or below min(the ring's worst, size_floor_deg).
-bool Optimiser::try_size_split(int t, int a, int b) {
-    const Tet c = tets_[static_cast<std::size_t>(t)];
-    int e = 0;
-    while (e < 6 && !((c[static_cast<std::size_t>(kEdges[e][0])] == a &&
-                       c[static_cast<std::size_t>(kEdges[e][1])] == b) ||
-                      (c[static_cast<std::size_t>(kEdges[e][0])] == b &&
-                       c[static_cast<std::size_t>(kEdges[e][1])] == a))) {
-        ++e;
+// The index (into kEdges) of the edge (a, b) in the live tet t, or kNone when t has no such edge.
+int Optimiser::tet_edge(int t, int a, int b) const {
+    if (!alive(t)) {
+        return kNone;
     }
+    const Tet& c = tets_[static_cast<std::size_t>(t)];
+    for (int e = 0; e < 6; ++e) {
+        const int x = c[static_cast<std::size_t>(kEdges[e][0])];
+        const int y = c[static_cast<std::size_t>(kEdges[e][1])];
+        if ((x == a && y == b) || (x == b && y == a)) {
+            return e;
+        }
+    }
+    return kNone;
+}
+
+// Splits edge e of tet t at its midpoint when the edge can be split (edge_ring) and no new tet
+// would be inverted or below min(the ring's worst, size_floor_deg).
+bool Optimiser::try_size_split(int t, int e) {
+    const Tet c = tets_[static_cast<std::size_t>(t)];
     std::array<int, kMaxRing> ring{};
     int n = 0;
     double old_min = kInf;
-    if (e == 6 || !edge_ring(t, e, ring, n, old_min)) {
+    if (!edge_ring(t, e, ring, n, old_min)) {
         return false;
     }
     const int ea = c[static_cast<std::size_t>(kEdges[e][0])];
@@ -1329,15 +1342,15 @@ bool Optimiser::try_size_split(int t, int a, int b) {
 // leaves: the tets around v without w, with v moved to w; -inf when the collapse is not allowed:
 // one of them inverted (which also keeps the mesh conforming: the cone from w over the ball's
 // boundary fills the ball exactly when all its tets are positive), below min(the ball's worst,
-// size_floor_deg), or with a new edge longer than sqrt(2) of the target. Leaves the ball of v
-// in ball_.
-double Optimiser::collapse_quality(int v, int w, double& old_min) {
+// size_floor_deg), or with a new edge longer than kCollapseMaxLength of the target. Leaves the
+// ball of v in ball_.
+double Optimiser::collapse_quality(int v, int w) {
     collect_ball(v);
     if (ball_.size() > static_cast<std::size_t>(kMaxOpTets) ||
         std::find(link_.begin(), link_.end(), w) == link_.end()) {
         return -kInf;
     }
-    old_min = kInf;
+    double old_min = kInf;
     for (const auto& tv : ball_) {
         old_min = std::min(old_min, q_[static_cast<std::size_t>(tv.first)]);
     }
@@ -1375,12 +1388,11 @@ bool Optimiser::try_collapse(int a, int b) {
     double best_q = -kInf;
     int v = kNone;
     int last = kNone;  // whose ball ball_ holds
-    double old_min = kInf;
     for (const auto& [from, to] : {std::pair{a, b}, std::pair{b, a}}) {
         if (!movable_[static_cast<std::size_t>(from)] || from <= pinned_) {
             continue;
         }
-        const double q = collapse_quality(from, to, old_min);
+        const double q = collapse_quality(from, to);
         last = from;
         if (q > best_q) {
             best_q = q;
@@ -1391,7 +1403,7 @@ bool Optimiser::try_collapse(int a, int b) {
         return false;
     }
     const int w = v == a ? b : a;
-    if (last != v && collapse_quality(v, w, old_min) != best_q) {
+    if (last != v && collapse_quality(v, w) != best_q) {
         throw InvariantViolation("collapse of point " + std::to_string(v) + " is not repeatable");
     }
     Operation op;
@@ -1415,35 +1427,29 @@ bool Optimiser::try_collapse(int a, int b) {
 // retriangulated) when no new tet falls below min(the ring's worst, floor_) and no new edge is
 // longer than sqrt(2) of the target: the way to shorten nothing, but lose an edge between two
 // fixed points.
-bool Optimiser::try_size_removal(int t, int a, int b) {
+bool Optimiser::try_size_removal(int t, int e) {
     const Tet& c = tets_[static_cast<std::size_t>(t)];
-    for (int e = 0; e < 6; ++e) {
-        const int x = c[static_cast<std::size_t>(kEdges[e][0])];
-        const int y = c[static_cast<std::size_t>(kEdges[e][1])];
-        if (!((x == a && y == b) || (x == b && y == a))) {
-            continue;
-        }
-        Operation best;
-        consider_edge_removal(t, e, best, floor_);
-        if (best.kind == Operation::Kind::none) {
-            return false;
-        }
-        for (int k = 0; k < best.new_count; ++k) {
-            const Tet& n = best.new_tets[static_cast<std::size_t>(k)];
-            for (const int* ed : kEdges) {
-                const int p = n[static_cast<std::size_t>(ed[0])];
-                const int q = n[static_cast<std::size_t>(ed[1])];
-                if (p != a && p != b && q != a && q != b &&
-                    relative_length(p, q) > std::numbers::sqrt2) {
-                    return false;
-                }
+    const int a = c[static_cast<std::size_t>(kEdges[e][0])];
+    const int b = c[static_cast<std::size_t>(kEdges[e][1])];
+    Operation best;
+    consider_edge_removal(t, e, best, floor_);
+    if (best.kind == Operation::Kind::none) {
+        return false;
+    }
+    for (int k = 0; k < best.new_count; ++k) {
+        const Tet& n = best.new_tets[static_cast<std::size_t>(k)];
+        for (const int* ed : kEdges) {
+            const int p = n[static_cast<std::size_t>(ed[0])];
+            const int q = n[static_cast<std::size_t>(ed[1])];
+            if (p != a && p != b && q != a && q != b &&
+                relative_length(p, q) > std::numbers::sqrt2) {
+                return false;
             }
         }
-        best.kind = Operation::Kind::size_removal;
-        apply(best);
-        return true;
     }
-    return false;
+    best.kind = Operation::Kind::size_removal;
+    apply(best);
+    return true;
 }
 
 // One round over the edges of `tets`: the long ones split, longest first, then the short ones
@@ -1494,8 +1500,8 @@ std::size_t Optimiser::size_pass(const std::vector<int>& tets) {
     std::sort(shorter.begin(), shorter.end(), by_length);
     std::size_t done = 0;
     for (const Candidate& c : longer) {
-        if (alive(c.t) && index_in(c.t, c.a) != kNone && index_in(c.t, c.b) != kNone &&
-            try_size_split(c.t, c.a, c.b)) {
+        const int e = tet_edge(c.t, c.a, c.b);
+        if (e != kNone && try_size_split(c.t, e)) {
             ++done;
         }
     }
@@ -1504,9 +1510,12 @@ std::size_t Optimiser::size_pass(const std::vector<int>& tets) {
             vert_tet_[static_cast<std::size_t>(c.b)] == kNone) {
             continue;
         }
-        if (try_collapse(c.a, c.b) ||
-            (alive(c.t) && index_in(c.t, c.a) != kNone && index_in(c.t, c.b) != kNone &&
-             try_size_removal(c.t, c.a, c.b))) {
+        if (try_collapse(c.a, c.b)) {
+            ++done;
+            continue;
+        }
+        const int e = tet_edge(c.t, c.a, c.b);
+        if (e != kNone && try_size_removal(c.t, e)) {
             ++done;
         }
     }
@@ -1528,7 +1537,7 @@ bool Optimiser::size_smooth_point(int v) {
         for (int w : link_) {
             const double r = (y - pts_[static_cast<std::size_t>(w)]).norm() / spacing(v, w);
             e += (r - 1.0) * (r - 1.0);
-            outside += r < 0.5 * std::numbers::sqrt2 || r > std::numbers::sqrt2 ? 1 : 0;
+            outside += out_of_band(r) ? 1 : 0;
         }
         return e;
     };
@@ -1592,7 +1601,7 @@ std::size_t Optimiser::size_smooth_pass(const std::vector<int>& tets) {
                 const auto bs = static_cast<std::size_t>(b);
                 if ((movable_[as] && !wanted[as]) || (movable_[bs] && !wanted[bs])) {
                     const double r = relative_length(a, b);
-                    if (r < 0.5 * std::numbers::sqrt2 || r > std::numbers::sqrt2) {
+                    if (out_of_band(r)) {
                         wanted[as] = movable_[as];
                         wanted[bs] = movable_[bs];
                     }
@@ -1645,7 +1654,7 @@ double Optimiser::in_band() const {
         std::sort(first, last);
         for (auto it = std::unique(first, last), b = first; b != it; ++b) {
             const double r = relative_length(static_cast<int>(v), *b);
-            inside += r >= 0.5 * std::numbers::sqrt2 && r <= std::numbers::sqrt2 ? 1 : 0;
+            inside += out_of_band(r) ? 0 : 1;
             ++edges;
         }
     }
