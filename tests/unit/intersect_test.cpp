@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <sstream>
 
 #include "geomesh/core/assemble.h"
@@ -269,6 +270,77 @@ TEST(IntersectTest, region_names_from_the_config) {
     }());
     p.region_names = {{"no_such_region", "x"}};
     EXPECT_THROW(intersect(m2, p), InvalidInput);
+}
+
+// A fault that crosses itself (a nodal cubic, extruded: a loop with two free tails) and a
+// horizon through the crossing line. Resolved as a whole the fault would touch itself along
+// that line, which corefinement does not allow as input (CGAL 5.5 read out of bounds on it,
+// under ASan, on the CFM): it is corefined as pieces free of self-intersections instead, with
+// CGAL's own check of that precondition on.
+TEST(IntersectTest, repaired_self_crossing_meets_the_others) {
+    RawModel raw;
+    // Both tails leave the box; t = +-1 meet near (0.5, 0.5), between grid nodes; no row of
+    // nodes on the horizon or a box face.
+    const auto loop = [](double u, double v) {
+        const double t = -1.7 + 3.45 * u;
+        return Vec3(0.5 + 0.3 * (t * t - 1.0), 0.5 + 0.25 * t * (t * t - 1.0), -0.13 + 1.24 * v);
+    };
+    add_sheet(raw, "loop", SurfaceKind::fault, 24, loop);
+    add_sheet(raw, "h", SurfaceKind::horizon, 9, horizontal(-0.1, 1.1, -0.1, 1.1, 0.47));
+    Model m = build(std::move(raw));
+    IntersectParams p = unit_box();
+    EXPECT_THROW(intersect(m, p), InvalidInput);  // refused without the repair
+    p.repair_self_intersections = true;
+    const IntersectReport r = intersect(m, p);
+    expect_conforming(m, r);
+    // Above and below the horizon: inside the loop, between the tails and the wall x = 1 they
+    // leave by, and the rest.
+    EXPECT_EQ(regions_without_universe(m), 6);
+    EXPECT_GE(r.pairs_intersecting, 2u);  // the fault with the horizon and with the box
+    EXPECT_EQ(r.repaired_surfaces, 1u);
+    EXPECT_GE(r.repaired_pieces, 2u);
+    // The fault's own crossing line is a curve of the output: its nodes are held twice by the
+    // fault, once by each sheet through it.
+    std::map<std::array<double, 3>, int> count;
+    for (const Surface& s : m.surfaces) {
+        if (s.name != "loop") continue;
+        for (auto v : s.mesh.vertices()) {
+            const Vec3 q = s.mesh.point(v);
+            ++count[{q[0], q[1], q[2]}];
+        }
+    }
+    int on_crossing = 0;
+    for (const auto& [q, n] : count) {
+        if (n >= 2 && std::abs(q[0] - 0.5) < 0.02 && std::abs(q[1] - 0.5) < 0.02) ++on_crossing;
+    }
+    EXPECT_GE(on_crossing, 3);  // the line from the bottom to the top, through the horizon
+    // Deterministic: the same model again gives the same surfaces.
+    RawModel raw2;
+    add_sheet(raw2, "loop", SurfaceKind::fault, 24, loop);
+    add_sheet(raw2, "h", SurfaceKind::horizon, 9, horizontal(-0.1, 1.1, -0.1, 1.1, 0.47));
+    Model m2 = build(std::move(raw2));
+    intersect(m2, p);
+    ASSERT_EQ(m2.surfaces.size(), m.surfaces.size());
+    for (std::size_t k = 0; k < m.surfaces.size(); ++k) {
+        EXPECT_EQ(m2.surfaces[k].mesh.n_faces(), m.surfaces[k].mesh.n_faces());
+        EXPECT_EQ(m2.surfaces[k].mesh.n_vertices(), m.surfaces[k].mesh.n_vertices());
+    }
+}
+
+// A horizon folded back onto itself in its own plane: with the repair, the overlap is kept once.
+TEST(IntersectTest, repaired_fold_keeps_one_copy) {
+    RawModel raw;
+    add_sheet(raw, "folded", SurfaceKind::horizon, 8, [](double u, double v) {
+        const double x = u <= 0.5 ? -0.1 + 2.4 * u : 1.1 - 1.2 * (u - 0.5);
+        return Vec3(x, -0.1 + 1.2 * v, 0.53);
+    });
+    Model m = build(std::move(raw));
+    IntersectParams p = unit_box();
+    p.repair_self_intersections = true;
+    const IntersectReport r = intersect(m, p);
+    expect_conforming(m, r);
+    EXPECT_GT(r.covered_triangles, 0u);
+    EXPECT_EQ(regions_without_universe(m), 2);
 }
 
 TEST(IntersectTest, bad_input_is_refused_by_name) {

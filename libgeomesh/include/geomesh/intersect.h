@@ -182,9 +182,12 @@ struct IntersectReport {
     double snap_tolerance = 0.0;        ///< used [model units]
     std::size_t snapped_vertices = 0;   ///< vertices made common to two surfaces by snapping
     std::size_t covered_triangles = 0;  ///< dropped: lying exactly on an earlier surface
-    std::size_t removed_outside = 0;    ///< triangles outside the domain, removed
-    std::size_t curves = 0;             ///< curves of the link layer (between branch points)
-    std::size_t curve_edges = 0;        ///< shared edges
+    /// Surfaces whose own crossings were resolved (repair_self_intersections), and the pieces
+    /// free of self-intersections they were corefined as.
+    std::size_t repaired_surfaces = 0, repaired_pieces = 0;
+    std::size_t removed_outside = 0;  ///< triangles outside the domain, removed
+    std::size_t curves = 0;           ///< curves of the link layer (between branch points)
+    std::size_t curve_edges = 0;      ///< shared edges
     std::size_t non_manifold_edges = 0;
     std::size_t open_edges = 0;  ///< edges with one face left in the domain (fault tips)
     std::size_t self_intersecting_pairs = 0;  ///< of the result (exact; 0 expected)

@@ -19,7 +19,7 @@ struct SoupSurface {
     std::string name;  ///< for messages
     std::vector<Vec3> points;
     std::vector<std::array<int, 3>> triangles;
-    bool autorefine = false;  ///< resolve the surface's own self-intersections first
+    bool autorefine = false;  ///< resolve the surface's own self-intersections too
 };
 
 struct CorefineStats {
@@ -27,7 +27,8 @@ struct CorefineStats {
     std::size_t pairs_intersecting = 0;  ///< pairs that had at least one new intersection edge
     std::size_t covered_triangles = 0;   ///< triangles dropped where a later surface lies exactly
                                          ///< on an earlier one (coplanar overlap)
-    std::size_t autorefined_surfaces = 0;
+    std::size_t self_intersecting_surfaces = 0;  ///< surfaces split to resolve their crossings
+    std::size_t self_intersecting_pieces = 0;    ///< the pieces they were split into
     double seconds = 0.0;
 };
 
@@ -36,7 +37,9 @@ struct CorefineStats {
 /// surfaces meet only along common edges and at common vertices. Where a later surface lies
 /// exactly on an earlier one, its coinciding triangles are dropped (the earlier surface keeps
 /// the overlap). Points are rounded to doubles by a function of their exact value alone: the same
-/// value for the same point in every surface. \throws InvalidInput naming the surfaces when CGAL
+/// value for the same point in every surface. A surface marked `autorefine` is first split into
+/// pieces free of self-intersections, which are corefined with each other like separate
+/// surfaces and joined again in the output. \throws InvalidInput naming the surfaces when CGAL
 /// finds a self-intersection or fails.
 void corefine_all(std::vector<SoupSurface>& surfaces,
                   CorefineStats* stats,

@@ -810,6 +810,8 @@ IntersectReport intersect(Model& input,
     report.pairs_overlapping = stats.pairs_overlapping;
     report.pairs_intersecting = stats.pairs_intersecting;
     report.covered_triangles = stats.covered_triangles;
+    report.repaired_surfaces = stats.self_intersecting_surfaces;
+    report.repaired_pieces = stats.self_intersecting_pieces;
     report.seconds_corefine = stats.seconds;
 
     // Weld: one node per distinct point, in every surface that holds it.
@@ -1037,6 +1039,8 @@ nlohmann::ordered_json to_json(const IntersectReport& r, const Model& model) {
     j["snap_tolerance"] = r.snap_tolerance;
     j["snapped_vertices"] = r.snapped_vertices;
     j["covered_triangles"] = r.covered_triangles;
+    j["repaired_surfaces"] = r.repaired_surfaces;
+    j["repaired_pieces"] = r.repaired_pieces;
     j["removed_outside_triangles"] = r.removed_outside;
     j["dropped_surfaces"] = r.dropped_surfaces;
     j["curves"] = r.curves;
