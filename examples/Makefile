@@ -6,7 +6,7 @@ INPUTS := layered/horizons.ts layered/fault.ts
 
 all: $(OUT)/.dir $(OUT)/layered.inp $(OUT)/layered.vtu $(OUT)/layered.msh $(OUT)/layered_quality.json \
      $(OUT)/layered_150m.vtu $(OUT)/layered_150m_quality.json \
-     $(OUT)/box_tet.inp $(OUT)/box_tet.vtu $(OUT)/box_tet.msh \
+     $(OUT)/box_tet.inp $(OUT)/box_tet.vtu $(OUT)/box_tet.msh $(OUT)/box_tet.exo \
      $(OUT)/layered_tet.vtu pictures extract claudius
 
 # 1. Separate surfaces -> one model file (names, kinds, ids kept; repairs reported).
@@ -35,7 +35,8 @@ $(OUT)/box_150m.inp: box/layers.inp | $(OUT)/.dir
 	$(BIN)/gm-remesh $< --spacing 150 -o $@ --report $(OUT)/box_150m_remesh.json -q
 $(OUT)/box_tet.inp: $(OUT)/box_150m.inp box/materials.json
 	$(BIN)/gm-tet $< --materials box/materials.json -o $@ --report $(OUT)/box_tet.json -q
-$(OUT)/box_tet.vtu $(OUT)/box_tet.msh: $(OUT)/box_150m.inp
+# The same mesh for ParaView, Gmsh and Exodus readers (PyLith, MOOSE).
+$(OUT)/box_tet.vtu $(OUT)/box_tet.msh $(OUT)/box_tet.exo: $(OUT)/box_150m.inp
 	$(BIN)/gm-tet $< -o $@ -q
 
 # 6. The whole chain from the separate surfaces: intersect them inside a box (curves shared,

@@ -8,5 +8,5 @@ set(GM_READER_SOURCES
   ${GM_SRC}/core/checks.cpp ${GM_SRC}/core/spatial_index.cpp ${GM_SRC}/core/predicates.cpp
   ${GM_SRC}/io/text_reader.cpp ${GM_SRC}/io/io.cpp ${GM_SRC}/io/inp.cpp ${GM_SRC}/io/obj.cpp
   ${GM_SRC}/io/off_stl_ply.cpp ${GM_SRC}/io/gocad.cpp ${GM_SRC}/io/irap.cpp
-  ${GM_SRC}/io/vtu_msh.cpp ${GM_SRC}/io/cube.cpp
+  ${GM_SRC}/io/vtu_msh.cpp ${GM_SRC}/io/exodus.cpp ${GM_SRC}/io/cube.cpp
   ${GM_SRC}/triangulate/picks.cpp ${GM_SRC}/intersect/polygon.cpp)

@@ -16,6 +16,7 @@ add_library(geomesh
   src/io/gocad.cpp
   src/io/irap.cpp
   src/io/vtu_msh.cpp
+  src/io/exodus.cpp
   src/io/cube.cpp
   src/quality/quality.cpp
   src/quality/self_intersection.cpp
@@ -63,6 +64,9 @@ target_include_directories(geomesh SYSTEM PRIVATE ${TETGEN_INCLUDE_DIR})
 target_include_directories(geomesh SYSTEM PRIVATE ${SEGYIO_INCLUDE_DIR})
 target_link_libraries(geomesh PRIVATE ${SEGYIO_LIBRARY})
 target_link_libraries(geomesh PRIVATE ${TETGEN_LIBRARY})
+# Exodus II (BSD-3-Clause) over netCDF: src/io/exodus.cpp only.
+target_include_directories(geomesh SYSTEM PRIVATE ${EXODUS_INCLUDE_DIR})
+target_link_libraries(geomesh PRIVATE ${EXODUS_LIBRARY} ${NETCDF_LIBRARY})
 # Gmsh (GPL-2.0+) for the hxt engine: its C header only; the library is dlopen()ed by the engine
 # process (src/tet/hxt_engine.cpp says why).
 target_include_directories(geomesh SYSTEM PRIVATE ${GMSH_INCLUDE_DIR})

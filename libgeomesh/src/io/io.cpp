@@ -13,6 +13,7 @@
 #include <limits>
 
 #include "geomesh/core/error.h"
+#include "geomesh/io/exodus.h"
 
 namespace geomesh {
 
@@ -24,7 +25,7 @@ struct FormatName {
 constexpr FormatName kFormats[] = {{Format::inp, "inp"}, {Format::obj, "obj"}, {Format::off, "off"},
                                    {Format::stl, "stl"}, {Format::ply, "ply"}, {Format::ts, "ts"},
                                    {Format::ml, "ml"},   {Format::gri, "gri"}, {Format::vtu, "vtu"},
-                                   {Format::msh, "msh"}};
+                                   {Format::msh, "msh"}, {Format::exo, "exo"}};
 }  // namespace
 
 std::string_view to_string(Format format) {
@@ -60,11 +61,11 @@ Format format_from_path(std::string_view path) {
         return parse_format(ext.substr(1));
     } catch (const InvalidInput&) {
         throw InvalidInput("unknown file extension '" + ext + "' of '" + std::string(path) +
-                           "' (known: .inp .obj .off .stl .ply .ts .ml .gri .vtu .msh)");
+                           "' (known: .inp .obj .off .stl .ply .ts .ml .gri .vtu .msh .exo)");
     }
 }
 
-bool can_read(Format f) { return f != Format::vtu && f != Format::msh; }
+bool can_read(Format f) { return f != Format::vtu && f != Format::msh && f != Format::exo; }
 bool can_write(Format f) { return f != Format::gri; }
 
 namespace {
@@ -95,6 +96,7 @@ RawModel parse_stream(std::istream& in, Format format, const std::string& source
             break;
         case Format::vtu:
         case Format::msh:
+        case Format::exo:
             throw InvalidInput("geomesh writes ." + std::string(to_string(format)) +
                                " but does not read it; use .inp, .obj or .ts");
     }
@@ -260,6 +262,8 @@ void write_model(const Model& model,
         case Format::msh:
             write_msh(model, out);
             break;
+        case Format::exo:
+            throw InvalidInput("Exodus II (.exo) is a netCDF file: give a file name, not stdout");
     }
 }
 
@@ -312,6 +316,10 @@ void write_model(const Model& model, const std::string& path, const WriteOptions
         return;
     }
     const Format format = options.format ? *options.format : format_from_path(path);
+    if (format == Format::exo) {
+        write_exodus(model, path);  // netCDF writes a file by name: its own temporary file
+        return;
+    }
     write_file_atomically(path,
                           [&](std::ostream& out) { write_model(model, out, format, options); });
 }

@@ -2,8 +2,9 @@
 /// \file io.h
 /// Reading and writing models in the formats geologists bring: Abaqus .inp (the exchange format
 /// between tools), .obj, .off, .stl (ASCII and binary), .ply, GOCAD TSurf .ts and Model3d .ml,
-/// VTK .vtu (write) and Gmsh .msh 4.1 (write). `-` is stdin/stdout; the format then has to be
-/// given. Readers fill a RawModel and share assemble() for welding and repair.
+/// VTK .vtu (write), Gmsh .msh 4.1 (write) and Exodus II .exo (write; io/exodus.h). `-` is
+/// stdin/stdout; the format then has to be given. Readers fill a RawModel and share assemble() for
+/// welding and repair.
 
 #include <functional>
 #include <iosfwd>
@@ -17,7 +18,7 @@
 
 namespace geomesh {
 
-enum class Format { inp, obj, off, stl, ply, ts, ml, gri, vtu, msh };
+enum class Format { inp, obj, off, stl, ply, ts, ml, gri, vtu, msh, exo };
 
 std::string_view to_string(Format format);
 /// Parses "inp", "obj", ...; \throws InvalidInput for an unknown name.

@@ -1,0 +1,244 @@
+#!/usr/bin/env python3
+"""Simulator-ready output (issue 19): the Exodus II file gm-tet writes, read two ways that owe
+nothing to geomesh: netCDF4 following the Exodus II specification (Sandia's data model: coordx,
+connect<k>, eb_prop1, elem_ss<k>/side_ss<k>, node_ns<k>, the *_names and info_records
+variables; TETRA sides 1 = nodes 1 2 4, 2 = 2 3 4, 3 = 1 4 3, 4 = 1 3 2), and meshio's Exodus
+reader. Checked against the .vtu of the same run: points, positive tets, one block per region,
+every surface triangle in the side set of each side that has a tet, on the side its name says,
+node sets, info records; a fault tip's edge node set; determinism; bad requests.
+
+Run by CTest with Debian's /usr/bin/python3 (numpy, meshio and netCDF4 are Debian packages)."""
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--bin", required=True)
+ap.add_argument("--source", required=True)
+ap.add_argument("--keep", action="store_true")
+args = ap.parse_args()
+BIN = args.bin
+tmp = tempfile.mkdtemp(prefix="geomesh_simulators_")
+passed = failed = 0
+
+try:
+    import meshio
+    import netCDF4
+except ImportError as e:  # bootstrap installs python3-meshio and python3-netcdf4
+    print(f"FAIL imports: {e}")
+    sys.exit(1)
+
+
+def run(tool, *argv, timeout=900):
+    p = subprocess.run([os.path.join(BIN, tool), *argv], capture_output=True, timeout=timeout)
+    return p.returncode, p.stdout.decode(errors="replace"), p.stderr.decode(errors="replace")
+
+
+def check(name, cond, detail=""):
+    global passed, failed
+    if cond:
+        passed += 1
+    else:
+        failed += 1
+        print(f"FAIL {name}: {detail}")
+
+
+def path(name):
+    return os.path.join(tmp, name)
+
+
+def no_output(p):
+    d, base = os.path.split(p)
+    return not os.path.exists(p) and not [f for f in os.listdir(d) if f.startswith("." + base + ".tmp")]
+
+
+def chars(v):
+    """An Exodus name variable (num x len_name chars) as Python strings."""
+    return [b"".join(row.compressed() if np.ma.isMaskedArray(row) else row).decode().rstrip("\0").strip()
+            for row in v[:]]
+
+
+SIDES = [(0, 1, 3), (1, 2, 3), (0, 3, 2), (0, 2, 1)]  # the specification's TETRA sides, 0-based
+
+
+def read_exodus(fn):
+    """The Exodus data model, from the netCDF variables the specification names."""
+    nc = netCDF4.Dataset(fn)
+    nc.set_auto_mask(False)
+    e = {"nodes": len(nc.dimensions["num_nodes"]), "elems": len(nc.dimensions["num_elem"])}
+    e["P"] = np.column_stack([nc.variables[c][:] for c in ("coordx", "coordy", "coordz")])
+    nb = len(nc.dimensions["num_el_blk"])
+    e["block_ids"] = list(nc.variables["eb_prop1"][:])
+    e["block_names"] = chars(nc.variables["eb_names"])
+    e["blocks"] = []
+    for k in range(1, nb + 1):
+        v = nc.variables[f"connect{k}"]
+        e["blocks"].append((v.getncattr("elem_type"), np.asarray(v[:], dtype=np.int64) - 1))
+    e["side_sets"] = {}
+    if "num_side_sets" in nc.dimensions:
+        names = chars(nc.variables["ss_names"])
+        for k, name in enumerate(names, 1):
+            e["side_sets"][name] = (np.asarray(nc.variables[f"elem_ss{k}"][:]) - 1,
+                                    np.asarray(nc.variables[f"side_ss{k}"][:]) - 1)
+    e["node_sets"] = {}
+    if "num_node_sets" in nc.dimensions:
+        names = chars(nc.variables["ns_names"])
+        for k, name in enumerate(names, 1):
+            e["node_sets"][name] = np.asarray(nc.variables[f"node_ns{k}"][:]) - 1
+    e["info"] = chars(nc.variables["info_records"]) if "info_records" in nc.variables else []
+    nc.close()
+    return e
+
+
+def surfaces_of_vtu(fn):
+    """Triangles by surface name and tets by region name from the .vtu of the same run."""
+    m = meshio.read(fn)
+    text = open(fn).read()
+    sname = {int(i): n for i, n in re.findall(r"<!-- geomesh surface id=(\d+) kind=\S+ name=(.*?) -->", text)}
+    rname = {int(i): n for i, n in re.findall(r"<!-- geomesh region id=(\d+) name=(.*?)[ ]?(?:unit=.*)?-->", text)}
+    tris, tets, regions = {}, [], []
+    for block, sid, reg in zip(m.cells, m.cell_data["surface_id"], m.cell_data["region"]):
+        if block.type == "triangle":
+            for t, s in zip(block.data, sid):
+                tris.setdefault(sname.get(int(s), str(s)), []).append(t)
+        elif block.type == "tetra":
+            tets.append(block.data)
+            regions.append(reg)
+    return m.points, {k: np.array(v) for k, v in tris.items()}, np.vstack(tets), np.concatenate(regions), rname
+
+
+def check_exodus(label, exo, vtu):
+    e = read_exodus(exo)
+    P, tris, T, reg, rname = surfaces_of_vtu(vtu)
+    check(f"{label}: the points of the .vtu", e["nodes"] == len(P) and np.array_equal(e["P"], P),
+          (e["nodes"], len(P)))
+    check(f"{label}: every tet", e["elems"] == len(T), (e["elems"], len(T)))
+    conn = np.vstack([c for _, c in e["blocks"]])
+    check(f"{label}: blocks are TETRA", all(t.upper().startswith("TETRA") for t, _ in e["blocks"]),
+          [t for t, _ in e["blocks"]])
+    X = e["P"][conn]
+    vol = np.einsum("ij,ij->i", X[:, 1] - X[:, 0], np.cross(X[:, 2] - X[:, 0], X[:, 3] - X[:, 0]))
+    check(f"{label}: every tet positively oriented", (vol > 0).all(), int((vol <= 0).sum()))
+    # One block per region, named after it, holding its tets.
+    regions = sorted(set(int(r) for r in reg))
+    offset = max(0, 1 - regions[0])  # positive block ids: the info records say the shift
+    check(f"{label}: one block per region, id = region id (+ {offset})",
+          e["block_ids"] == [r + offset for r in regions], (e["block_ids"], regions))
+    check(f"{label}: the shift stated", any(i.startswith("element block id = region id" +
+                                                          (f" + {offset}" if offset else ""))
+                                            for i in e["info"]), e["info"])
+    check(f"{label}: blocks named after the regions",
+          all(rname.get(i - offset, "") == n for i, n in zip(e["block_ids"], e["block_names"])),
+          (e["block_names"], rname))
+    for (_, c), i in zip(e["blocks"], e["block_ids"]):
+        mine = {tuple(sorted(t)) for t in T[reg == i - offset]}
+        check(f"{label}: block {i} holds region {i}'s tets", len(c) == len(mine) and
+              all(tuple(sorted(t)) in mine for t in c), (len(c), len(mine)))
+    # Side sets: each (element, side) is a triangle of its surface, on the side its name says.
+    seen = {}
+    for name, (el, sd) in e["side_sets"].items():
+        surf = name[:-6] if name.endswith("_front") else name[:-5] if name.endswith("_back") else name
+        check(f"{label}: side set {name} is of a surface", surf in tris, name)
+        if surf not in tris:
+            continue
+        tri = tris[surf]
+        key = {tuple(sorted(t)): t for t in tri}
+        faces = np.array([conn[a][list(SIDES[s])] for a, s in zip(el, sd)])
+        ok = all(tuple(sorted(f)) in key for f in faces)
+        check(f"{label}: side set {name}: every side is a triangle of '{surf}'", ok, name)
+        if not ok:
+            continue
+        # The side's outward normal (the specification orders its nodes so) against the
+        # surface's normal: the tet is on the front when they are opposite.
+        A = e["P"][faces]
+        out = np.cross(A[:, 1] - A[:, 0], A[:, 2] - A[:, 0])
+        S = e["P"][np.array([key[tuple(sorted(f))] for f in faces])]
+        nrm = np.cross(S[:, 1] - S[:, 0], S[:, 2] - S[:, 0])
+        dots = np.einsum("ij,ij->i", out, nrm)
+        if name.endswith("_back"):
+            check(f"{label}: side set {name}: the tets behind the surface", (dots > 0).all(), int((dots <= 0).sum()))
+        else:
+            # a one-sided set is either side; _front must be the normal's side
+            if name.endswith("_front"):
+                check(f"{label}: side set {name}: the tets in front of the surface", (dots < 0).all(),
+                      int((dots >= 0).sum()))
+            else:
+                check(f"{label}: side set {name}: one side throughout", (dots < 0).all() or (dots > 0).all())
+        for f in faces:
+            seen[(surf, tuple(sorted(f)))] = seen.get((surf, tuple(sorted(f))), 0) + 1
+    # Every triangle once per side that has a tet: twice inside, once on the domain's faces.
+    tet_faces = {}
+    for t in T:
+        for s in SIDES:
+            k = tuple(sorted(t[list(s)]))
+            tet_faces[k] = tet_faces.get(k, 0) + 1
+    missing = [(s, tuple(sorted(t))) for s, tri in tris.items() for t in tri
+               if seen.get((s, tuple(sorted(t))), 0) != tet_faces.get(tuple(sorted(t)), 0)]
+    check(f"{label}: every surface triangle in a side set for each of its tets", not missing, missing[:3])
+    # Node sets: the nodes of each surface's triangles.
+    for s, tri in tris.items():
+        ns = e["node_sets"].get(s)
+        check(f"{label}: node set {s} = the surface's nodes",
+              ns is not None and np.array_equal(np.sort(ns), np.unique(tri)), s)
+    check(f"{label}: info records state the unit and the coordinate system",
+          any("length unit: m" in i for i in e["info"]) and any("coordinate system" in i for i in e["info"]),
+          e["info"])
+    return e
+
+
+# The demo box: three layers in a box.
+box = os.path.join(args.source, "examples", "box", "layers.inp")
+rc, _, err = run("gm-remesh", box, "--spacing", "200", "-o", path("box_200.inp"), "-q")
+check("box remeshed", rc == 0, err[-300:])
+for ext in ("exo", "vtu"):
+    rc, _, err = run("gm-tet", path("box_200.inp"), "--spacing", "200", "-o", path(f"box.{ext}"), "-q")
+    check(f"box: gm-tet -o box.{ext}", rc == 0, err[-300:])
+e = check_exodus("box", path("box.exo"), path("box.vtu"))
+check("box: side sets on both sides of the horizons, one on the domain's faces",
+      {"h1_front", "h1_back", "h2_front", "h2_back", "top", "bottom"} <= set(e["side_sets"]),
+      sorted(e["side_sets"]))
+m = meshio.read(path("box.exo"))
+check("box: meshio reads the Exodus file (points, tets)",
+      len(m.points) == e["nodes"] and sum(len(c.data) for c in m.cells if c.type == "tetra") == e["elems"],
+      [(c.type, len(c.data)) for c in m.cells])
+rc, _, _ = run("gm-tet", path("box_200.inp"), "--spacing", "200", "-o", path("box2.exo"), "-q")
+check("box: the Exodus file is deterministic",
+      rc == 0 and open(path("box.exo"), "rb").read() == open(path("box2.exo"), "rb").read())
+rc, _, err = run("gm-convert", path("box.vtu") if False else path("box_200.inp"), "-o", path("surf.exo"))
+check("a surface model to Exodus: exit 3, no tet named, nothing written",
+      rc == 3 and "no tetrahedron" in err and no_output(path("surf.exo")), (rc, err[-300:]))
+rc, _, err = run("gm-tet", path("box_200.inp"), "--spacing", "200", "-o", "-", "--format", "exo")
+check("Exodus to stdout: refused with the reason", rc != 0 and "not stdout" in err, (rc, err[-300:]))
+
+# The layered example's horizons and a fault that ends inside the box: its tip is a node set.
+lay = os.path.join(args.source, "examples", "layered")
+with open(path("tip.obj"), "w") as f:
+    f.write("# geomesh surface id=0 kind=fault name=tip\ng tip\n"
+            "v 2000 0 -2000\nv 2300 1500 -2000\nv 2300 1500 -500\nv 2000 0 -500\nf 1 2 3\nf 1 3 4\n")
+rc, _, err = run("gm-intersect", os.path.join(lay, "horizons.ts"), path("tip.obj"),
+                 "--box", "100,100,-1900,3900,2900,-600", "--spacing", "400", "-o", path("lay.inp"), "-q")
+check("layered: intersected", rc == 0, err[-300:])
+rc, _, err = run("gm-remesh", path("lay.inp"), "--spacing", "400", "-o", path("lay_400.inp"), "-q")
+check("layered: remeshed", rc == 0, err[-300:])
+for ext in ("exo", "vtu"):
+    rc, _, err = run("gm-tet", path("lay_400.inp"), "--spacing", "400", "-o", path(f"lay.{ext}"), "-q")
+    check(f"layered: gm-tet -o lay.{ext}", rc == 0, err[-300:])
+e = check_exodus("layered", path("lay.exo"), path("lay.vtu"))
+edges = [n for n in e["node_sets"] if n.endswith("_edge")]
+check("layered: the fault's tip is a node set, and only it", edges == ["tip_edge"], sorted(e["node_sets"]))
+check("layered: the fault has tets on both sides", {"tip_front", "tip_back"} <= set(e["side_sets"]),
+      sorted(e["side_sets"]))
+for n in edges:
+    base = e["node_sets"].get(n[:-5])
+    check(f"layered: {n} lies on its surface", base is not None and np.isin(e["node_sets"][n], base).all(), n)
+
+print(f"{passed} passed, {failed} failed")
+if not args.keep:
+    shutil.rmtree(tmp, ignore_errors=True)
+sys.exit(1 if failed else 0)
