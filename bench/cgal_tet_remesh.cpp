@@ -37,7 +37,7 @@ using Patch = Remeshing::Cell::Surface_patch_index;
 
 struct Medit {
     std::vector<Point> points;
-    std::vector<std::array<int, 5>> tets;            // 0-based corners, region (>= 1)
+    std::vector<std::array<int, 5>> tets;           // 0-based corners, region (>= 1)
     std::map<std::array<int, 3>, Patch> triangles;  // 0-based, smallest corner first
 };
 
@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
         Remeshing tr;
         std::vector<Remeshing::Vertex_handle> handles;
         if (!CGAL::build_triangulation<Remeshing, true>(tr, m.points, m.tets, m.triangles,
-                                                         handles)) {
+                                                        handles)) {
             throw std::runtime_error(input + ": CGAL could not build a triangulation of it");
         }
         const std::size_t tets_in = m.tets.size();

@@ -9,6 +9,7 @@ node sets, info records; a fault tip's edge node set; determinism; bad requests.
 
 Run by CTest with Debian's /usr/bin/python3 (numpy, meshio and netCDF4 are Debian packages)."""
 import argparse
+import json
 import os
 import re
 import shutil
@@ -215,6 +216,34 @@ check("a surface model to Exodus: exit 3, no tet named, nothing written",
       rc == 3 and "no tetrahedron" in err and no_output(path("surf.exo")), (rc, err[-300:]))
 rc, _, err = run("gm-tet", path("box_200.inp"), "--spacing", "200", "-o", "-", "--format", "exo")
 check("Exodus to stdout: refused with the reason", rc != 0 and "not stdout" in err, (rc, err[-300:]))
+
+# The validation report (gm-tet's report and gm-quality on the tet .inp) against numpy.
+rc, _, err = run("gm-tet", path("box_200.inp"), "--spacing", "200", "-o", path("box_tet.inp"),
+                 "--report", path("box_tet.json"), "-q")
+check("box: gm-tet -o .inp with a report", rc == 0, err[-300:])
+val = json.load(open(path("box_tet.json")))["tet"]["quality"]["validation"]
+rc, qout, err = run("gm-quality", path("box_tet.inp"))
+qval = json.loads(qout)["volume"]["validation"] if rc == 0 else {}
+P, _, T, _, _ = surfaces_of_vtu(path("box.vtu"))
+X = [P[T[:, i]] for i in range(4)]
+u, v, w = X[1] - X[0], X[2] - X[0], X[3] - X[0]
+v6 = np.abs(np.einsum("ij,ij->i", u, np.cross(v, w)))
+area = 0.5 * sum(np.linalg.norm(np.cross(a, b), axis=1) for a, b in ((u, v), (u, w), (v, w), (X[2] - X[1], X[3] - X[1])))
+r_in = 0.5 * v6 / area
+# The circumcentre solves 2 [u v w]^T c = [|u|^2 |v|^2 |w|^2]^T.
+A = 2 * np.stack([u, v, w], axis=1)
+c = np.linalg.solve(A, np.stack([(u * u).sum(1), (v * v).sum(1), (w * w).sum(1)], axis=1)[:, :, None])[:, :, 0]
+ar = np.linalg.norm(c, axis=1) / (3 * r_in)
+check("validation: the box passes", val.get("ok") is True and val.get("untagged_boundary_faces") == 0, val)
+check("validation: aspect ratios as numpy finds them (max, above 2, above 4)",
+      abs(val["aspect_ratio"]["max"] - ar.max()) < 1e-6 * ar.max() and
+      val["aspect_ratio_above_2"] == int((ar > 2).sum()) and val["aspect_ratio_above_4"] == int((ar > 4).sum()),
+      (val["aspect_ratio"]["max"], ar.max(), val["aspect_ratio_above_2"], int((ar > 2).sum())))
+check("validation: the smallest inradius as numpy finds it", abs(val["min_inradius"] - r_in.min()) < 1e-6 * r_in.min(),
+      (val["min_inradius"], r_in.min()))
+check("validation: gm-quality on the tet .inp says the same",
+      qval.get("ok") == val["ok"] and qval.get("aspect_ratio_above_4") == val["aspect_ratio_above_4"] and
+      qval.get("tets_on_one_fault") == 0 and qval.get("units") == "m", qval)
 
 # The layered example's horizons and a fault that ends inside the box: its tip is a node set.
 lay = os.path.join(args.source, "examples", "layered")

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <set>
@@ -328,4 +329,55 @@ TEST(VolumeInp, writes_sets_surfaces_and_materials_and_reads_back) {
     std::istringstream in(text);
     const Model back = read_model(in, Format::inp, "volume.inp");
     EXPECT_EQ(back.volume.tets.size(), model.volume.tets.size());
+}
+
+// The simulator checks (issue 19): a tet with its four corners on a kinked fault is named (PyLith
+// refuses such a cell), its two faces that are on no surface count as untagged boundary, and the
+// aspect ratio is 1 for the regular tet.
+TEST(TetTest, validation_names_a_tet_on_one_fault) {
+    for (const SurfaceKind kind : {SurfaceKind::fault, SurfaceKind::horizon}) {
+        RawModel raw;
+        raw.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0.3, 0.3, 0.8)};
+        RawSurface s;
+        s.name = "kinked";
+        s.kind = kind;
+        s.triangles = {{0, 1, 2}, {1, 3, 2}};
+        s.triangle_patch = {-1, -1};
+        raw.surfaces.push_back(s);
+        AssembleOptions opt;
+        opt.weld = false;
+        Model m = assemble(std::move(raw), opt);
+        m.volume.points = number_nodes(m).points;
+        ASSERT_EQ(m.volume.points.size(), 4u);
+        m.volume.surface_points = 4;
+        m.volume.tets = {{0, 1, 2, 3}};
+        m.volume.tet_region = {7};
+        Region r;
+        r.id = 7;
+        r.name = "r";
+        m.regions.push_back(r);
+        const VolumeValidation v = validate_volume(m, 0);
+        EXPECT_EQ(v.on_one_fault, kind == SurfaceKind::fault ? 1u : 0u);
+        EXPECT_EQ(v.untagged_boundary_faces, 2);
+        EXPECT_EQ(v.overshared_faces, 0u);
+        EXPECT_EQ(v.tets_without_region, 0u);
+        EXPECT_FALSE(v.ok);
+        if (kind == SurfaceKind::fault) {
+            ASSERT_EQ(v.on_one_fault_examples.size(), 1u);
+            EXPECT_NE(v.on_one_fault_examples[0].find("'kinked'"), std::string::npos);
+        }
+    }
+    // The regular tet: aspect ratio 1; a region id the model does not have is counted.
+    Model m;
+    const double h = std::sqrt(2.0 / 3.0);
+    m.volume.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, std::sqrt(3.0) / 2, 0),
+                       Vec3(0.5, std::sqrt(3.0) / 6, h)};
+    m.volume.tets = {{0, 1, 2, 3}};
+    m.volume.tet_region = {3};
+    const VolumeValidation v = validate_volume(m, 0);
+    EXPECT_NEAR(v.aspect_ratio.max, 1.0, 1e-12);
+    EXPECT_NEAR(v.min_inradius, 1.0 / std::sqrt(24.0), 1e-12);
+    EXPECT_EQ(v.tets_without_region, 1u);
+    EXPECT_EQ(v.untagged_boundary_faces, -1);  // no surface numbering shared: not checked
+    EXPECT_FALSE(v.ok);
 }

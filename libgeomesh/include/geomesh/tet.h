@@ -78,6 +78,30 @@ struct RegionVolume {
     double volume = 0.0;           ///< sum of the region's tetrahedra
     double surface_volume = -1.0;  ///< enclosed by the region's patch sides; < 0 when unknown
 };
+/// The checks a simulator makes before it runs (issue 19): what PyLith, SeisSol, GEOS and others
+/// refuse or solve badly.
+struct VolumeValidation {
+    /// Aspect ratio R / (3 r) (circumradius over three times the inradius: 1 for the regular
+    /// tet). PyLith asks below 4 for quasi-static and below 2 for dynamic runs.
+    Distribution aspect_ratio;
+    std::size_t aspect_above_2 = 0, aspect_above_4 = 0;
+    double min_inradius = 0.0;
+    /// Tets with all four corners on one fault (PyLith: "ambiguous fault surface"), and where.
+    std::size_t on_one_fault = 0;
+    std::vector<std::string> on_one_fault_examples;
+    /// Tet faces with no tet on the other side that are no surface triangle (an unlabelled
+    /// boundary), and faces held by more than two tets (not a conforming mesh). -1: not checked
+    /// (the volume does not share the surface's numbering).
+    long long untagged_boundary_faces = -1;
+    std::size_t overshared_faces = 0;
+    std::size_t tets_without_region = 0;  ///< region id that no region of the model has
+    std::string units, crs;               ///< as the model states them ("" = not stated)
+    bool z_positive_down = false;
+    /// No inverted tet, no tet on one fault, every face with a neighbour or a surface, every
+    /// face in at most two tets, every tet in a known region.
+    bool ok = false;
+};
+
 struct VolumeQuality {
     std::size_t points = 0, tets = 0;
     std::size_t inverted = 0;       ///< tets with non-positive orientation (exact)
@@ -91,11 +115,15 @@ struct VolumeQuality {
     std::vector<RegionVolume> regions;
     double volume = 0.0;           ///< all tets
     double surface_volume = -1.0;  ///< sum of the regions' enclosed volumes; < 0 when unknown
+    VolumeValidation validation;
 };
 /// Measures `model.volume`; `target` (one spacing per volume point, may be empty) normalises the
 /// edge lengths.
 VolumeQuality measure_volume(const Model& model, const std::vector<double>& target = {});
 nlohmann::json to_json(const VolumeQuality& q);
+/// The simulator checks of `model.volume` (measure_volume calls it); `inverted` as counted there.
+VolumeValidation validate_volume(const Model& model, std::size_t inverted);
+nlohmann::json to_json(const VolumeValidation& v);
 
 /// What the engine is given: the surface triangles over the model's numbered nodes.
 struct PlcInput {

@@ -5,6 +5,8 @@
 // on it included) and one per free edge of a surface (a fault's tip, PyLith's "edge" group).
 // The only file that includes exodusII.h.
 
+#include "geomesh/io/exodus.h"
+
 #include <exodusII.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -21,7 +23,6 @@
 
 #include "geomesh/core/error.h"
 #include "geomesh/core/predicates.h"
-#include "geomesh/io/exodus.h"
 
 namespace geomesh {
 
@@ -38,7 +39,8 @@ std::uint64_t face_key(int a, int b, int c) {
     // 21 bits each would cap the mesh at 2M points: use a 64-bit mix of the sorted triple
     // and check the corners on every hit.
     std::uint64_t h = 1469598103934665603ull;
-    for (int x : v) h = (h ^ static_cast<std::uint64_t>(static_cast<std::uint32_t>(x))) * 1099511628211ull;
+    for (int x : v)
+        h = (h ^ static_cast<std::uint64_t>(static_cast<std::uint32_t>(x))) * 1099511628211ull;
     return h;
 }
 
@@ -53,8 +55,9 @@ bool same_corners(std::array<int, 3> a, std::array<int, 3> b) {
 ExodusLayout exodus_layout(const Model& model) {
     const VolumeMesh& vol = model.volume;
     if (vol.tets.empty()) {
-        throw InvalidInput("Exodus II holds a volume mesh and the model has no tetrahedron (run "
-                           "gm-tet first)");
+        throw InvalidInput(
+            "Exodus II holds a volume mesh and the model has no tetrahedron (run "
+            "gm-tet first)");
     }
     ExodusLayout L;
     // Element blocks: one per region, by region id.
@@ -70,8 +73,9 @@ ExodusLayout exodus_layout(const Model& model) {
         ExodusLayout::Block b;
         b.id = region + L.block_id_offset;
         const auto it = region_name.find(region);
-        b.name = it != region_name.end() && !it->second.empty() ? it->second
-                                                               : "region_" + std::to_string(region);
+        b.name = it != region_name.end() && !it->second.empty()
+                     ? it->second
+                     : "region_" + std::to_string(region);
         b.tets = tets;
         for (std::size_t t : tets) element_of[t] = next++;
         L.blocks.push_back(std::move(b));
@@ -176,8 +180,8 @@ ExodusLayout exodus_layout(const Model& model) {
             if (!s.mesh.is_boundary(e)) continue;
             const auto h = s.mesh.halfedge_handle(e, 0);
             const VertexHandle a = s.mesh.from_vertex_handle(h), b = s.mesh.to_vertex_handle(h);
-            const NodePair np = NodePair::make(s.mesh.property(s.prop.node, a),
-                                               s.mesh.property(s.prop.node, b));
+            const NodePair np =
+                NodePair::make(s.mesh.property(s.prop.node, a), s.mesh.property(s.prop.node, b));
             if (model.links.fan_size(model, np) != 1) continue;
             edge_nodes.push_back(volume_index(si, a) + 1);
             edge_nodes.push_back(volume_index(si, b) + 1);
@@ -261,8 +265,8 @@ void write_exodus(const Model& model, const std::string& path) {
         check(ex_put_coord_names(exoid, axis_p.data()), path, "coordinate names");
         std::vector<std::string> names;
         for (const auto& b : L.blocks) {
-            check(ex_put_block(exoid, EX_ELEM_BLOCK, b.id, "TETRA", static_cast<int64_t>(b.tets.size()),
-                               4, 0, 0, 0),
+            check(ex_put_block(exoid, EX_ELEM_BLOCK, b.id, "TETRA",
+                               static_cast<int64_t>(b.tets.size()), 4, 0, 0, 0),
                   path, "element block");
             std::vector<int> conn;
             conn.reserve(4 * b.tets.size());
@@ -279,7 +283,8 @@ void write_exodus(const Model& model, const std::string& path) {
         for (std::size_t i = 0; i < L.side_sets.size(); ++i) {
             const auto& s = L.side_sets[i];
             const ex_entity_id id = static_cast<ex_entity_id>(i + 1);
-            check(ex_put_set_param(exoid, EX_SIDE_SET, id, static_cast<int64_t>(s.elements.size()), 0),
+            check(ex_put_set_param(exoid, EX_SIDE_SET, id, static_cast<int64_t>(s.elements.size()),
+                                   0),
                   path, "side set");
             check(ex_put_set(exoid, EX_SIDE_SET, id, s.elements.data(), s.sides.data()), path,
                   "side set");
@@ -306,10 +311,10 @@ void write_exodus(const Model& model, const std::string& path) {
         std::vector<std::string> info = {
             "written by geomesh",
             "length unit: " + model.meta.units,
-            "coordinate system: " + (model.meta.crs.empty() ? std::string("not stated")
-                                                            : model.meta.crs),
-            std::string("z axis: ") + (model.meta.z_positive_down ? "positive down (depth)"
-                                                                  : "positive up (elevation)"),
+            "coordinate system: " +
+                (model.meta.crs.empty() ? std::string("not stated") : model.meta.crs),
+            std::string("z axis: ") +
+                (model.meta.z_positive_down ? "positive down (depth)" : "positive up (elevation)"),
             "element block id = region id" +
                 (L.block_id_offset ? " + " + std::to_string(L.block_id_offset) : std::string()),
             "tetrahedra positively oriented; side sets: <surface>_front on the side the "

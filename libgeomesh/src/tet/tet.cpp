@@ -327,6 +327,145 @@ SurfaceCheck check_surface_for_volume(const Model& model, const TetParams& param
 // ---------------------------------------------------------------------------------------------
 // Volume quality
 
+namespace {
+
+/// Circumradius over three times the inradius of a tet (1 when regular; +inf when flat).
+double aspect_ratio(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, double* inradius) {
+    const Vec3 u = b - a, v = c - a, w = d - a;
+    const double v6 = std::abs(OpenMesh::dot(u, OpenMesh::cross(v, w)));
+    const double area = 0.5 * (OpenMesh::cross(u, v).norm() + OpenMesh::cross(u, w).norm() +
+                               OpenMesh::cross(v, w).norm() + OpenMesh::cross(c - b, d - b).norm());
+    const double r = area > 0.0 ? 0.5 * v6 / area : 0.0;  // 3 V / A, V = v6 / 6
+    *inradius = r;
+    if (v6 <= 0.0) return std::numeric_limits<double>::infinity();
+    // Circumcentre relative to a: (|u|^2 (v x w) + |v|^2 (w x u) + |w|^2 (u x v)) / (2 u.(v x w)).
+    const Vec3 num = u.sqrnorm() * OpenMesh::cross(v, w) + v.sqrnorm() * OpenMesh::cross(w, u) +
+                     w.sqrnorm() * OpenMesh::cross(u, v);
+    const double R = num.norm() / (2.0 * v6);
+    return R / (3.0 * r);
+}
+
+}  // namespace
+
+VolumeValidation validate_volume(const Model& model, std::size_t inverted) {
+    VolumeValidation val;
+    const VolumeMesh& vm = model.volume;
+    val.units = model.meta.units;
+    val.crs = model.meta.crs;
+    val.z_positive_down = model.meta.z_positive_down;
+    DistributionBuilder ar(1.0, 4.0, 1.0, 5.0, 16);
+    val.min_inradius = vm.tets.empty() ? 0.0 : std::numeric_limits<double>::infinity();
+    for (const auto& c : vm.tets) {
+        double r = 0.0;
+        const double x = aspect_ratio(vm.points[static_cast<std::size_t>(c[0])],
+                                      vm.points[static_cast<std::size_t>(c[1])],
+                                      vm.points[static_cast<std::size_t>(c[2])],
+                                      vm.points[static_cast<std::size_t>(c[3])], &r);
+        ar.add(x);
+        val.aspect_above_2 += x > 2.0 ? 1 : 0;
+        val.aspect_above_4 += x > 4.0 ? 1 : 0;
+        val.min_inradius = std::min(val.min_inradius, r);
+    }
+    val.aspect_ratio = ar.finish();
+    std::set<int> known;
+    for (const Region& r : model.regions) known.insert(r.id);
+    for (std::size_t t = 0; t < vm.tets.size(); ++t) {
+        const int r = t < vm.tet_region.size() ? vm.tet_region[t] : kNoRegion;
+        if (!known.count(r)) ++val.tets_without_region;
+    }
+    // Faces: sorted corner triples, each with its count.
+    std::vector<std::array<int, 3>> faces;
+    faces.reserve(4 * vm.tets.size());
+    for (const auto& c : vm.tets) {
+        for (int k = 0; k < 4; ++k) {
+            std::array<int, 3> f{c[static_cast<std::size_t>((k + 1) % 4)],
+                                 c[static_cast<std::size_t>((k + 2) % 4)],
+                                 c[static_cast<std::size_t>((k + 3) % 4)]};
+            std::sort(f.begin(), f.end());
+            faces.push_back(f);
+        }
+    }
+    std::sort(faces.begin(), faces.end());
+    const bool shared = vm.surface_points > 0;
+    std::unordered_set<TriKey, TriKeyHash> surface;
+    std::vector<std::vector<int>> faults_at;  // by surface point: the fault surfaces through it
+    if (shared) {
+        const NodeNumbering nodes = number_nodes(model);
+        for (const FlatTriangle& t : flatten(model, nodes))
+            surface.insert(TriKey(t.v[0], t.v[1], t.v[2]));
+        faults_at.resize(vm.surface_points);
+        for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+            const Surface& s = model.surfaces[si];
+            if (s.kind != SurfaceKind::fault) continue;
+            for (auto v : s.mesh.vertices()) {
+                const int i = nodes.index(model, static_cast<int>(si), v);
+                if (i < 0 || static_cast<std::size_t>(i) >= faults_at.size()) continue;
+                auto& list = faults_at[static_cast<std::size_t>(i)];
+                if (std::find(list.begin(), list.end(), int(si)) == list.end())
+                    list.push_back(int(si));
+            }
+        }
+        val.untagged_boundary_faces = 0;
+    }
+    for (std::size_t i = 0; i < faces.size();) {
+        std::size_t j = i + 1;
+        while (j < faces.size() && faces[j] == faces[i]) ++j;
+        if (j - i > 2) ++val.overshared_faces;
+        if (j - i == 1 && shared && !surface.count(TriKey(faces[i][0], faces[i][1], faces[i][2])))
+            ++val.untagged_boundary_faces;
+        i = j;
+    }
+    if (shared) {
+        for (std::size_t t = 0; t < vm.tets.size(); ++t) {
+            const auto& c = vm.tets[t];
+            if (std::any_of(c.begin(), c.end(),
+                            [&](int k) { return static_cast<std::size_t>(k) >= faults_at.size(); }))
+                continue;
+            for (int f : faults_at[static_cast<std::size_t>(c[0])]) {
+                bool all = true;
+                for (int k = 1; k < 4 && all; ++k) {
+                    const auto& l =
+                        faults_at[static_cast<std::size_t>(c[static_cast<std::size_t>(k)])];
+                    all = std::find(l.begin(), l.end(), f) != l.end();
+                }
+                if (!all) continue;
+                if (val.on_one_fault++ < 5) {
+                    Vec3 centre(0.0);
+                    for (int k : c) centre += vm.points[static_cast<std::size_t>(k)] / 4.0;
+                    val.on_one_fault_examples.push_back(
+                        "tet " + std::to_string(t) + " on fault '" +
+                        model.surfaces[static_cast<std::size_t>(f)].name + "' at " +
+                        format_point(centre));
+                }
+                break;
+            }
+        }
+    }
+    val.ok = inverted == 0 && val.on_one_fault == 0 && val.untagged_boundary_faces <= 0 &&
+             val.overshared_faces == 0 && val.tets_without_region == 0;
+    return val;
+}
+
+nlohmann::json to_json(const VolumeValidation& v) {
+    nlohmann::json j = {
+        {"ok", v.ok},
+        {"aspect_ratio", to_json(v.aspect_ratio)},
+        {"aspect_ratio_above_2", v.aspect_above_2},
+        {"aspect_ratio_above_4", v.aspect_above_4},
+        {"min_inradius", v.min_inradius},
+        {"tets_on_one_fault", v.on_one_fault},
+        {"tets_on_one_fault_examples", v.on_one_fault_examples},
+        {"overshared_faces", v.overshared_faces},
+        {"tets_without_region", v.tets_without_region},
+        {"units", v.units},
+        {"crs", v.crs.empty() ? nlohmann::json(nullptr) : nlohmann::json(v.crs)},
+        {"z", v.z_positive_down ? "depth (positive down)" : "elevation (positive up)"}};
+    j["untagged_boundary_faces"] = v.untagged_boundary_faces < 0
+                                       ? nlohmann::json(nullptr)
+                                       : nlohmann::json(v.untagged_boundary_faces);
+    return j;
+}
+
 VolumeQuality measure_volume(const Model& model, const std::vector<double>& target) {
     VolumeQuality q;
     const VolumeMesh& vm = model.volume;
@@ -446,6 +585,7 @@ VolumeQuality measure_volume(const Model& model, const std::vector<double>& targ
         q.regions.push_back(rv);
     }
     q.surface_volume = all_known ? total_enclosed : -1.0;
+    q.validation = validate_volume(model, q.inverted);
     return q;
 }
 
@@ -471,6 +611,7 @@ nlohmann::json to_json(const VolumeQuality& q) {
                         {"volume", q.volume},
                         {"regions", regions}};
     if (q.surface_volume >= 0.0) j["surface_volume"] = q.surface_volume;
+    j["validation"] = to_json(q.validation);
     return j;
 }
 
