@@ -27,55 +27,64 @@ target_compile_definitions(geomesh_tests PRIVATE GEOMESH_SOURCE_DIR="${PROJECT_S
 gtest_discover_tests(geomesh_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # Tool tests: exit codes, messages, no partial output, real clients (meshio, gmsh).
+# Under sanitizers (make asan) every tool runs 2-4 times slower: the time limits scale with it.
+if(GEOMESH_SANITIZE)
+  set(GM_TIMEOUT_SCALE 3)
+else()
+  set(GM_TIMEOUT_SCALE 1)
+endif()
+math(EXPR GM_T600 "600 * ${GM_TIMEOUT_SCALE}")
+math(EXPR GM_T900 "900 * ${GM_TIMEOUT_SCALE}")
+math(EXPR GM_T1200 "1200 * ${GM_TIMEOUT_SCALE}")
 find_program(DEBIAN_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 add_test(NAME cli_tools
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_tools.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli_tools PROPERTIES LABELS cli TIMEOUT 900)
+set_tests_properties(cli_tools PROPERTIES LABELS cli TIMEOUT ${GM_T900})
 add_test(NAME volume_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_volume.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(volume_pipeline PROPERTIES LABELS cli TIMEOUT 1200)
+set_tests_properties(volume_pipeline PROPERTIES LABELS cli TIMEOUT ${GM_T1200})
 add_test(NAME intersect_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_intersect.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(intersect_pipeline PROPERTIES LABELS cli TIMEOUT 900)
+set_tests_properties(intersect_pipeline PROPERTIES LABELS cli TIMEOUT ${GM_T900})
 add_test(NAME extract_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_extract.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(extract_pipeline PROPERTIES LABELS cli TIMEOUT 900)
+set_tests_properties(extract_pipeline PROPERTIES LABELS cli TIMEOUT ${GM_T900})
 add_test(NAME triangulate_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_triangulate.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(triangulate_pipeline PROPERTIES LABELS cli TIMEOUT 900)
+set_tests_properties(triangulate_pipeline PROPERTIES LABELS cli TIMEOUT ${GM_T900})
 add_test(NAME determinism
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_determinism.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(determinism PROPERTIES LABELS cli TIMEOUT 900)
+set_tests_properties(determinism PROPERTIES LABELS cli TIMEOUT ${GM_T900})
 add_test(NAME interface
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_interface.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(interface PROPERTIES LABELS cli TIMEOUT 900)
+set_tests_properties(interface PROPERTIES LABELS cli TIMEOUT ${GM_T900})
 add_test(NAME extend_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_extend.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(extend_pipeline PROPERTIES LABELS cli TIMEOUT 900)
+set_tests_properties(extend_pipeline PROPERTIES LABELS cli TIMEOUT ${GM_T900})
 add_test(NAME stratigraphy_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_stratigraphy.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(stratigraphy_pipeline PROPERTIES LABELS cli TIMEOUT 900)
+set_tests_properties(stratigraphy_pipeline PROPERTIES LABELS cli TIMEOUT ${GM_T900})
 add_test(NAME claudius_pipeline
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_claudius.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(claudius_pipeline PROPERTIES LABELS cli TIMEOUT 900)
+set_tests_properties(claudius_pipeline PROPERTIES LABELS cli TIMEOUT ${GM_T900})
 add_test(NAME simulators
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_simulators.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(simulators PROPERTIES LABELS cli TIMEOUT 900)
+set_tests_properties(simulators PROPERTIES LABELS cli TIMEOUT ${GM_T900})
 add_test(NAME view
   COMMAND ${DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_view.py
           --bin ${CMAKE_BINARY_DIR}/bin --source ${PROJECT_SOURCE_DIR})
-set_tests_properties(view PROPERTIES LABELS cli TIMEOUT 600)
+set_tests_properties(view PROPERTIES LABELS cli TIMEOUT ${GM_T600})
 
 # Every input a fuzz target ever failed on (tests/fuzz/<target>/, kept by `make fuzz`), replayed
 # through the same harness and the readers built again with AddressSanitizer and UBSan, so that
