@@ -245,6 +245,31 @@ check("validation: gm-quality on the tet .inp says the same",
       qval.get("ok") == val["ok"] and qval.get("aspect_ratio_above_4") == val["aspect_ratio_above_4"] and
       qval.get("tets_on_one_fault") == 0 and qval.get("units") == "m", qval)
 
+# Gmsh 2.2 (SeisSol's PUMGen, PyLith's reader): read by meshio and by gmsh itself.
+rc, _, err = run("gm-tet", path("box_200.inp"), "--spacing", "200", "--output-format", "msh22",
+                 "-o", path("box22.msh"), "-q")
+check("box: gm-tet --output-format msh22", rc == 0, err[-300:])
+text = open(path("box22.msh")).read() if rc == 0 else ""
+check("box: the file says 2.2", text.startswith("$MeshFormat\n2.2 0 8\n"), text[:40])
+m22 = meshio.read(path("box22.msh"), file_format="gmsh")
+P, tris, T, reg, rname = surfaces_of_vtu(path("box.vtu"))
+tet_tags = np.concatenate([t for c, t in zip(m22.cells, m22.cell_data["gmsh:physical"]) if c.type == "tetra"])
+tets22 = np.vstack([c.data for c in m22.cells if c.type == "tetra"])
+shift = max(0, 1 - int(reg.min()))
+check("box: msh 2.2 holds every tet with its region's tag",
+      len(tets22) == len(T) and np.array_equal(np.sort(tet_tags), np.sort(reg + shift)), (len(tets22), len(T)))
+names = {v[0]: k for k, v in m22.field_data.items() if v[1] == 3}
+check("box: msh 2.2 names the regions", all(names.get(int(r) + shift) == rname[int(r)] for r in set(reg.tolist())),
+      (names, rname))
+tri22 = sum(len(c.data) for c in m22.cells if c.type == "triangle")
+check("box: msh 2.2 holds every surface triangle", tri22 == sum(len(t) for t in tris.values()), tri22)
+if shutil.which("gmsh"):
+    p = subprocess.run(["gmsh", path("box22.msh"), "-0", "-format", "msh41", "-o", path("gmsh22_out.msh")],
+                       capture_output=True, timeout=300)
+    out = open(path("gmsh22_out.msh")).read() if os.path.exists(path("gmsh22_out.msh")) else ""
+    check("box: gmsh reads the 2.2 file and keeps the names", p.returncode == 0 and '"layer_1"' in out and
+          "$Elements" in out, p.stdout.decode()[-300:])
+
 # The layered example's horizons and a fault that ends inside the box: its tip is a node set.
 lay = os.path.join(args.source, "examples", "layered")
 with open(path("tip.obj"), "w") as f:
@@ -266,6 +291,19 @@ check("layered: the fault has tets on both sides", {"tip_front", "tip_back"} <= 
 for n in edges:
     base = e["node_sets"].get(n[:-5])
     check(f"layered: {n} lies on its surface", base is not None and np.isin(e["node_sets"][n], base).all(), n)
+p = subprocess.run([os.path.join(BIN, "gm-tet"), path("lay_400.inp"), "--spacing", "400", "-o", "-",
+                    "--format", "msh22", "-q"], capture_output=True, timeout=600)
+check("layered: gm-tet writes msh 2.2 to stdout", p.returncode == 0, p.stderr.decode()[-300:])
+with open(path("lay22.msh"), "wb") as f:
+    f.write(p.stdout)
+m = meshio.read(path("lay22.msh"), file_format="gmsh")
+lines = [(c, t) for c, t in zip(m.cells, m.cell_data["gmsh:physical"]) if c.type == "line"]
+edge_tag = {k: v[0] for k, v in m.field_data.items() if v[1] == 1}
+check("layered: msh 2.2 has the fault's tip as a line group", list(edge_tag) == ["tip_edge"] and lines and
+      all((t == edge_tag["tip_edge"]).all() for _, t in lines), (edge_tag, len(lines)))
+tip_nodes = np.unique(np.vstack([c.data for c, _ in lines])) if lines else np.array([])
+check("layered: the tip's lines are the Exodus tip node set",
+      np.array_equal(np.sort(tip_nodes), np.sort(e["node_sets"]["tip_edge"])), (len(tip_nodes),))
 
 print(f"{passed} passed, {failed} failed")
 if not args.keep:

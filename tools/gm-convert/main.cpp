@@ -14,7 +14,7 @@ using namespace geomesh::tools;
 int main(int argc, char** argv) {
     CLI::App app{
         "gm-convert: convert a surface model between formats "
-        "(inp obj off stl ply ts ml -> inp obj off stl ply ts ml vtu msh)",
+        "(inp obj off stl ply ts ml -> inp obj off stl ply ts ml vtu msh msh22 exo)",
         "gm-convert"};
     CommonOptions common;
     std::vector<std::string> inputs;

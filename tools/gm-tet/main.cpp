@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
     CommonOptions common;
     common.json_only_keys = {"sources", "materials"};
     std::vector<std::string> inputs;
-    std::string output, format, materials_file;
+    std::string output, format, output_format, materials_file;
     bool strict = false;
     TetParams params;
     SizingParams sizing;
@@ -113,6 +113,8 @@ int main(int argc, char** argv) {
     app.add_option("-o,--output", output, "output file ('-' = stdout): .inp, .vtu, .msh, ...")
         ->required();
     app.add_option("--format", format, "format of '-' (stdin and/or stdout)");
+    app.add_option("--output-format", output_format,
+                   "output format, overriding the extension (e.g. msh22: Gmsh 2.2 in a .msh)");
     add_switch(app, "strict", strict, "refuse defective input; exit 5 when warnings are raised");
     app.add_option("--spacing", sizing.spacing,
                    "largest spacing in the volume [model units]; 0 = from the surface alone")
@@ -151,9 +153,14 @@ int main(int argc, char** argv) {
                 sizing_from_json(sizing, {{"sources", common.json_only["sources"]}});
             }
             const std::string in_fmt = inputs.size() == 1 && inputs[0] == "-" ? format : "";
-            const std::string out_fmt = output == "-" ? format : "";
+            const std::string out_fmt =
+                !output_format.empty() ? output_format : (output == "-" ? format : "");
             try {
-                if (output != "-") format_from_path(output);
+                if (!out_fmt.empty()) {
+                    parse_format(out_fmt);
+                } else if (output != "-") {
+                    format_from_path(output);
+                }
             } catch (const InvalidInput& e) {
                 throw UsageError(e.what());
             }

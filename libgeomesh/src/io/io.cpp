@@ -22,10 +22,10 @@ struct FormatName {
     Format format;
     const char* name;
 };
-constexpr FormatName kFormats[] = {{Format::inp, "inp"}, {Format::obj, "obj"}, {Format::off, "off"},
-                                   {Format::stl, "stl"}, {Format::ply, "ply"}, {Format::ts, "ts"},
-                                   {Format::ml, "ml"},   {Format::gri, "gri"}, {Format::vtu, "vtu"},
-                                   {Format::msh, "msh"}, {Format::exo, "exo"}};
+constexpr FormatName kFormats[] = {
+    {Format::inp, "inp"}, {Format::obj, "obj"}, {Format::off, "off"},     {Format::stl, "stl"},
+    {Format::ply, "ply"}, {Format::ts, "ts"},   {Format::ml, "ml"},       {Format::gri, "gri"},
+    {Format::vtu, "vtu"}, {Format::msh, "msh"}, {Format::msh22, "msh22"}, {Format::exo, "exo"}};
 }  // namespace
 
 std::string_view to_string(Format format) {
@@ -65,7 +65,9 @@ Format format_from_path(std::string_view path) {
     }
 }
 
-bool can_read(Format f) { return f != Format::vtu && f != Format::msh && f != Format::exo; }
+bool can_read(Format f) {
+    return f != Format::vtu && f != Format::msh && f != Format::msh22 && f != Format::exo;
+}
 bool can_write(Format f) { return f != Format::gri; }
 
 namespace {
@@ -96,6 +98,7 @@ RawModel parse_stream(std::istream& in, Format format, const std::string& source
             break;
         case Format::vtu:
         case Format::msh:
+        case Format::msh22:
         case Format::exo:
             throw InvalidInput("geomesh writes ." + std::string(to_string(format)) +
                                " but does not read it; use .inp, .obj or .ts");
@@ -261,6 +264,9 @@ void write_model(const Model& model,
             break;
         case Format::msh:
             write_msh(model, out);
+            break;
+        case Format::msh22:
+            write_msh22(model, out);
             break;
         case Format::exo:
             throw InvalidInput("Exodus II (.exo) is a netCDF file: give a file name, not stdout");

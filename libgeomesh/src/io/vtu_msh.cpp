@@ -256,4 +256,103 @@ void write_msh(const Model& model, std::ostream& out) {
     out.write(b.data(), static_cast<std::streamsize>(b.size()));
 }
 
+/// Gmsh's legacy ASCII format, 2.2, which SeisSol's PUMGen, PyLith's and many other readers
+/// still want: one physical group per region (dim 3, tag = region id, shifted positive as in
+/// 4.1), per surface (dim 2, tag = id + 1) and per surface's free edges (dim 1, `<surface>_edge`:
+/// a fault's tip, as line elements), each element tagged with its group as physical and
+/// elementary entity.
+void write_msh22(const Model& model, std::ostream& out) {
+    const NodeNumbering nodes = number_nodes(model);
+    const bool shared =
+        model.volume.surface_points > 0 && model.volume.surface_points == nodes.points.size();
+    const std::size_t vbase = shared ? 0 : nodes.points.size();
+    std::set<int> tet_regions(model.volume.tet_region.begin(), model.volume.tet_region.end());
+    const int shift =
+        tet_regions.empty() || *tet_regions.begin() >= 1 ? 0 : 1 - *tet_regions.begin();
+    // Free edges of each surface: on it alone (fan of one face in the whole model).
+    std::vector<std::pair<std::size_t, std::vector<std::array<int, 2>>>> tips;
+    for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+        const Surface& s = model.surfaces[si];
+        std::vector<std::array<int, 2>> lines;
+        for (auto e : s.mesh.edges()) {
+            if (!s.mesh.is_boundary(e)) continue;
+            const auto h = s.mesh.halfedge_handle(e, 0);
+            const auto a = s.mesh.from_vertex_handle(h), c = s.mesh.to_vertex_handle(h);
+            const NodePair np =
+                NodePair::make(s.mesh.property(s.prop.node, a), s.mesh.property(s.prop.node, c));
+            if (model.links.fan_size(model, np) != 1) continue;
+            lines.push_back({nodes.index(model, static_cast<int>(si), a) + 1,
+                             nodes.index(model, static_cast<int>(si), c) + 1});
+        }
+        if (!lines.empty()) tips.emplace_back(si, std::move(lines));
+    }
+    std::string b = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n";
+    std::string phys;
+    std::size_t n_phys = 0;
+    for (std::size_t k = 0; k < tips.size(); ++k) {
+        ++n_phys;
+        phys +=
+            "1 " + std::to_string(k + 1) + " \"" + model.surfaces[tips[k].first].name + "_edge\"\n";
+    }
+    for (const Surface& s : model.surfaces) {
+        if (s.mesh.n_faces() == 0) continue;
+        ++n_phys;
+        phys += "2 " + std::to_string(s.id + 1) + " \"" + s.name + "\"\n";
+    }
+    for (int r : tet_regions) {
+        std::string name = "region_" + std::to_string(r);
+        for (const Region& reg : model.regions) {
+            if (reg.id == r) name = reg.name;
+        }
+        ++n_phys;
+        phys += "3 " + std::to_string(r + shift) + " \"" + name + "\"\n";
+    }
+    b += "$PhysicalNames\n" + std::to_string(n_phys) + "\n" + phys + "$EndPhysicalNames\n";
+    const std::size_t n_nodes =
+        shared ? model.volume.points.size() : nodes.points.size() + model.volume.points.size();
+    b += "$Nodes\n" + std::to_string(n_nodes) + "\n";
+    std::size_t id = 0;
+    auto node = [&](const Vec3& p) {
+        b += std::to_string(++id) + ' ';
+        detail::append_point(b, p);
+        b += '\n';
+    };
+    if (!shared) {
+        for (const Vec3& p : nodes.points) node(p);
+    }
+    for (const Vec3& p : model.volume.points) node(p);
+    b += "$EndNodes\n";
+    std::size_t n_lines = 0;
+    for (const auto& [si, lines] : tips) n_lines += lines.size();
+    const std::size_t n_elem = n_lines + model.face_count() + model.volume.tets.size();
+    b += "$Elements\n" + std::to_string(n_elem) + "\n";
+    std::size_t eid = 0;
+    for (std::size_t k = 0; k < tips.size(); ++k) {
+        const std::string tag = std::to_string(k + 1);
+        for (const auto& l : tips[k].second) {
+            b += std::to_string(++eid) + " 1 2 " + tag + ' ' + tag + ' ' + std::to_string(l[0]) +
+                 ' ' + std::to_string(l[1]) + '\n';
+        }
+    }
+    for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+        const Surface& s = model.surfaces[si];
+        const std::string tag = std::to_string(s.id + 1);
+        for (auto f : s.mesh.faces()) {
+            b += std::to_string(++eid) + " 2 2 " + tag + ' ' + tag;
+            for (auto v : s.mesh.fv_range(f))
+                b += ' ' + std::to_string(nodes.index(model, static_cast<int>(si), v) + 1);
+            b += '\n';
+        }
+    }
+    for (std::size_t t = 0; t < model.volume.tets.size(); ++t) {
+        const std::string tag = std::to_string(model.volume.tet_region[t] + shift);
+        b += std::to_string(++eid) + " 4 2 " + tag + ' ' + tag;
+        for (int k : model.volume.tets[t])
+            b += ' ' + std::to_string(vbase + static_cast<std::size_t>(k) + 1);
+        b += '\n';
+    }
+    b += "$EndElements\n";
+    out.write(b.data(), static_cast<std::streamsize>(b.size()));
+}
+
 }  // namespace geomesh

@@ -18,7 +18,8 @@
 
 namespace geomesh {
 
-enum class Format { inp, obj, off, stl, ply, ts, ml, gri, vtu, msh, exo };
+/// `msh` is Gmsh 4.1 (the `.msh` extension); `msh22`, Gmsh 2.2, is asked for by name only.
+enum class Format { inp, obj, off, stl, ply, ts, ml, gri, vtu, msh, msh22, exo };
 
 std::string_view to_string(Format format);
 /// Parses "inp", "obj", ...; \throws InvalidInput for an unknown name.
@@ -99,5 +100,6 @@ void write_ts(const Model& model, std::ostream& out);
 void write_ml(const Model& model, std::ostream& out);
 void write_vtu(const Model& model, std::ostream& out);
 void write_msh(const Model& model, std::ostream& out);
+void write_msh22(const Model& model, std::ostream& out);
 
 }  // namespace geomesh
