@@ -5,7 +5,9 @@ connect<k>, eb_prop1, elem_ss<k>/side_ss<k>, node_ns<k>, the *_names and info_re
 variables; TETRA sides 1 = nodes 1 2 4, 2 = 2 3 4, 3 = 1 4 3, 4 = 1 3 2), and meshio's Exodus
 reader. Checked against the .vtu of the same run: points, positive tets, one block per region,
 every surface triangle in the side set of each side that has a tet, on the side its name says,
-node sets, info records; a fault tip's edge node set; determinism; bad requests.
+node sets, info records; a fault tip's edge node set; determinism; bad requests. Also the
+Gmsh 2.2 file (meshio and gmsh read it; its tip lines are the Exodus tip node set) and the
+validation block of gm-tet's report and gm-quality (aspect ratios and inradius against numpy).
 
 Run by CTest with Debian's /usr/bin/python3 (numpy, meshio and netCDF4 are Debian packages)."""
 import argparse
