@@ -10,25 +10,19 @@ Gmsh 2.2 file (meshio and gmsh read it; its tip lines are the Exodus tip node se
 validation block of gm-tet's report and gm-quality (aspect ratios and inradius against numpy).
 
 Run by CTest with Debian's /usr/bin/python3 (numpy, meshio and netCDF4 are Debian packages)."""
-import argparse
 import json
 import os
 import re
 import shutil
 import subprocess
 import sys
-import tempfile
 
 import numpy as np
 
-ap = argparse.ArgumentParser()
-ap.add_argument("--bin", required=True)
-ap.add_argument("--source", required=True)
-ap.add_argument("--keep", action="store_true")
-args = ap.parse_args()
-BIN = args.bin
-tmp = tempfile.mkdtemp(prefix="geomesh_simulators_")
-passed = failed = 0
+from harness import Harness
+
+H = Harness("simulators")
+args, BIN, run, check, path = H.args, H.bin, H.run, H.check, H.path
 
 try:
     import meshio
@@ -36,24 +30,6 @@ try:
 except ImportError as e:  # bootstrap installs python3-meshio and python3-netcdf4
     print(f"FAIL imports: {e}")
     sys.exit(1)
-
-
-def run(tool, *argv, timeout=900):
-    p = subprocess.run([os.path.join(BIN, tool), *argv], capture_output=True, timeout=timeout)
-    return p.returncode, p.stdout.decode(errors="replace"), p.stderr.decode(errors="replace")
-
-
-def check(name, cond, detail=""):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {name}: {detail}")
-
-
-def path(name):
-    return os.path.join(tmp, name)
 
 
 def no_output(p):
@@ -307,7 +283,4 @@ tip_nodes = np.unique(np.vstack([c.data for c, _ in lines])) if lines else np.ar
 check("layered: the tip's lines are the Exodus tip node set",
       np.array_equal(np.sort(tip_nodes), np.sort(e["node_sets"]["tip_edge"])), (len(tip_nodes),))
 
-print(f"{passed} passed, {failed} failed")
-if not args.keep:
-    shutil.rmtree(tmp, ignore_errors=True)
-sys.exit(1 if failed else 0)
+H.finish()

@@ -8,21 +8,17 @@
 #include "geomesh/io/exodus.h"
 
 #include <exodusII.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
-#include <filesystem>
 #include <map>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
+#include "format_util.h"
 #include "geomesh/core/error.h"
 #include "geomesh/core/predicates.h"
+#include "geomesh/io/io.h"
 
 namespace geomesh {
 
@@ -176,13 +172,7 @@ ExodusLayout exodus_layout(const Model& model) {
         L.node_sets.push_back({s.name, static_cast<int>(si), std::move(set_nodes)});
         // The surface's free edges (on it alone: a fault's tip inside the volume).
         std::vector<int> edge_nodes;
-        for (auto e : s.mesh.edges()) {
-            if (!s.mesh.is_boundary(e)) continue;
-            const auto h = s.mesh.halfedge_handle(e, 0);
-            const VertexHandle a = s.mesh.from_vertex_handle(h), b = s.mesh.to_vertex_handle(h);
-            const NodePair np =
-                NodePair::make(s.mesh.property(s.prop.node, a), s.mesh.property(s.prop.node, b));
-            if (model.links.fan_size(model, np) != 1) continue;
+        for (const auto& [a, b] : detail::free_edges(model, si)) {
             edge_nodes.push_back(volume_index(si, a) + 1);
             edge_nodes.push_back(volume_index(si, b) + 1);
         }
@@ -220,120 +210,112 @@ void write_exodus(const Model& model, const std::string& path) {
     }
     const ExodusLayout L = exodus_layout(model);
     const VolumeMesh& vol = model.volume;
-    const std::filesystem::path target(path);
-    std::string tmpl =
-        (target.has_parent_path() ? target.parent_path().string() + "/" : std::string()) + "." +
-        target.filename().string() + ".tmp.XXXXXX";
-    std::vector<char> name(tmpl.begin(), tmpl.end());
-    name.push_back('\0');
-    const int fd = ::mkstemp(name.data());
-    if (fd < 0) throw IoError("cannot write '" + path + "': " + std::strerror(errno));
-    ::close(fd);
-    const std::string tmp(name.data());
-    int exoid = -1;
-    try {
-        ex_opts(0);  // errors come back as status codes, not as messages or an abort
-        int cpu_ws = 8, io_ws = 8;
-        exoid = ex_create(tmp.c_str(), EX_CLOBBER, &cpu_ws, &io_ws);
-        if (exoid < 0) throw IoError("cannot write '" + path + "': Exodus II could not create it");
-        std::size_t longest = 32;
-        for (const auto& b : L.blocks) longest = std::max(longest, b.name.size());
-        for (const auto& s : L.side_sets) longest = std::max(longest, s.name.size());
-        for (const auto& s : L.node_sets) longest = std::max(longest, s.name.size());
-        check(ex_set_max_name_length(exoid, static_cast<int>(std::min<std::size_t>(longest, 255))),
-              path, "name length");
-        const std::string title = model.meta.name.substr(0, MAX_LINE_LENGTH);
-        check(ex_put_init(exoid, title.c_str(), 3, static_cast<int64_t>(vol.points.size()),
-                          static_cast<int64_t>(vol.tets.size()),
-                          static_cast<int64_t>(L.blocks.size()),
-                          static_cast<int64_t>(L.node_sets.size()),
-                          static_cast<int64_t>(L.side_sets.size())),
-              path, "header");
-        std::vector<double> x, y, z;
-        x.reserve(vol.points.size());
-        y.reserve(vol.points.size());
-        z.reserve(vol.points.size());
-        for (const Vec3& p : vol.points) {
-            x.push_back(p[0]);
-            y.push_back(p[1]);
-            z.push_back(p[2]);
-        }
-        check(ex_put_coord(exoid, x.data(), y.data(), z.data()), path, "coordinates");
-        std::vector<std::string> axes = model.meta.axis_names;
-        axes.resize(3);
-        std::vector<char*> axis_p = c_strings(axes);
-        check(ex_put_coord_names(exoid, axis_p.data()), path, "coordinate names");
-        std::vector<std::string> names;
-        for (const auto& b : L.blocks) {
-            check(ex_put_block(exoid, EX_ELEM_BLOCK, b.id, "TETRA",
-                               static_cast<int64_t>(b.tets.size()), 4, 0, 0, 0),
-                  path, "element block");
-            std::vector<int> conn;
-            conn.reserve(4 * b.tets.size());
-            for (std::size_t t : b.tets) {
-                for (int k : vol.tets[t]) conn.push_back(k + 1);
+    write_path_atomically(path, [&](const std::string& tmp) {
+        int exoid = -1;
+        try {
+            ex_opts(0);  // errors come back as status codes, not as messages or an abort
+            int cpu_ws = 8, io_ws = 8;
+            exoid = ex_create(tmp.c_str(), EX_CLOBBER, &cpu_ws, &io_ws);
+            if (exoid < 0)
+                throw IoError("cannot write '" + path + "': Exodus II could not create it");
+            std::size_t longest = 32;
+            for (const auto& b : L.blocks) longest = std::max(longest, b.name.size());
+            for (const auto& s : L.side_sets) longest = std::max(longest, s.name.size());
+            for (const auto& s : L.node_sets) longest = std::max(longest, s.name.size());
+            check(ex_set_max_name_length(exoid,
+                                         static_cast<int>(std::min<std::size_t>(longest, 255))),
+                  path, "name length");
+            const std::string title = model.meta.name.substr(0, MAX_LINE_LENGTH);
+            check(ex_put_init(exoid, title.c_str(), 3, static_cast<int64_t>(vol.points.size()),
+                              static_cast<int64_t>(vol.tets.size()),
+                              static_cast<int64_t>(L.blocks.size()),
+                              static_cast<int64_t>(L.node_sets.size()),
+                              static_cast<int64_t>(L.side_sets.size())),
+                  path, "header");
+            std::vector<double> x, y, z;
+            x.reserve(vol.points.size());
+            y.reserve(vol.points.size());
+            z.reserve(vol.points.size());
+            for (const Vec3& p : vol.points) {
+                x.push_back(p[0]);
+                y.push_back(p[1]);
+                z.push_back(p[2]);
             }
-            check(ex_put_conn(exoid, EX_ELEM_BLOCK, b.id, conn.data(), nullptr, nullptr), path,
-                  "connectivity");
-            names.push_back(b.name);
+            check(ex_put_coord(exoid, x.data(), y.data(), z.data()), path, "coordinates");
+            std::vector<std::string> axes = model.meta.axis_names;
+            axes.resize(3);
+            std::vector<char*> axis_p = c_strings(axes);
+            check(ex_put_coord_names(exoid, axis_p.data()), path, "coordinate names");
+            std::vector<std::string> names;
+            for (const auto& b : L.blocks) {
+                check(ex_put_block(exoid, EX_ELEM_BLOCK, b.id, "TETRA",
+                                   static_cast<int64_t>(b.tets.size()), 4, 0, 0, 0),
+                      path, "element block");
+                std::vector<int> conn;
+                conn.reserve(4 * b.tets.size());
+                for (std::size_t t : b.tets) {
+                    for (int k : vol.tets[t]) conn.push_back(k + 1);
+                }
+                check(ex_put_conn(exoid, EX_ELEM_BLOCK, b.id, conn.data(), nullptr, nullptr), path,
+                      "connectivity");
+                names.push_back(b.name);
+            }
+            std::vector<char*> p = c_strings(names);
+            check(ex_put_names(exoid, EX_ELEM_BLOCK, p.data()), path, "block names");
+            names.clear();
+            for (std::size_t i = 0; i < L.side_sets.size(); ++i) {
+                const auto& s = L.side_sets[i];
+                const ex_entity_id id = static_cast<ex_entity_id>(i + 1);
+                check(ex_put_set_param(exoid, EX_SIDE_SET, id,
+                                       static_cast<int64_t>(s.elements.size()), 0),
+                      path, "side set");
+                check(ex_put_set(exoid, EX_SIDE_SET, id, s.elements.data(), s.sides.data()), path,
+                      "side set");
+                names.push_back(s.name);
+            }
+            if (!names.empty()) {
+                p = c_strings(names);
+                check(ex_put_names(exoid, EX_SIDE_SET, p.data()), path, "side set names");
+            }
+            names.clear();
+            for (std::size_t i = 0; i < L.node_sets.size(); ++i) {
+                const auto& s = L.node_sets[i];
+                const ex_entity_id id = static_cast<ex_entity_id>(i + 1);
+                check(ex_put_set_param(exoid, EX_NODE_SET, id, static_cast<int64_t>(s.nodes.size()),
+                                       0),
+                      path, "node set");
+                check(ex_put_set(exoid, EX_NODE_SET, id, s.nodes.data(), nullptr), path,
+                      "node set");
+                names.push_back(s.name);
+            }
+            if (!names.empty()) {
+                p = c_strings(names);
+                check(ex_put_names(exoid, EX_NODE_SET, p.data()), path, "node set names");
+            }
+            // What a reader needs to know that the format does not say: units and coordinates.
+            std::vector<std::string> info = {
+                "written by geomesh",
+                "length unit: " + model.meta.units,
+                "coordinate system: " +
+                    (model.meta.crs.empty() ? std::string("not stated") : model.meta.crs),
+                std::string("z axis: ") + (model.meta.z_positive_down ? "positive down (depth)"
+                                                                      : "positive up (elevation)"),
+                "element block id = region id" +
+                    (L.block_id_offset ? " + " + std::to_string(L.block_id_offset) : std::string()),
+                "tetrahedra positively oriented; side sets: <surface>_front on the side the "
+                "surface's normal points to, <surface>_back on the other"};
+            for (std::string& line : info) line = line.substr(0, MAX_LINE_LENGTH);
+            p = c_strings(info);
+            check(ex_put_info(exoid, static_cast<int>(info.size()), p.data()), path,
+                  "info records");
+            const int closed = ex_close(exoid);
+            exoid = -1;
+            check(closed, path, "close");
+        } catch (...) {
+            if (exoid >= 0) ex_close(exoid);
+            throw;
         }
-        std::vector<char*> p = c_strings(names);
-        check(ex_put_names(exoid, EX_ELEM_BLOCK, p.data()), path, "block names");
-        names.clear();
-        for (std::size_t i = 0; i < L.side_sets.size(); ++i) {
-            const auto& s = L.side_sets[i];
-            const ex_entity_id id = static_cast<ex_entity_id>(i + 1);
-            check(ex_put_set_param(exoid, EX_SIDE_SET, id, static_cast<int64_t>(s.elements.size()),
-                                   0),
-                  path, "side set");
-            check(ex_put_set(exoid, EX_SIDE_SET, id, s.elements.data(), s.sides.data()), path,
-                  "side set");
-            names.push_back(s.name);
-        }
-        if (!names.empty()) {
-            p = c_strings(names);
-            check(ex_put_names(exoid, EX_SIDE_SET, p.data()), path, "side set names");
-        }
-        names.clear();
-        for (std::size_t i = 0; i < L.node_sets.size(); ++i) {
-            const auto& s = L.node_sets[i];
-            const ex_entity_id id = static_cast<ex_entity_id>(i + 1);
-            check(ex_put_set_param(exoid, EX_NODE_SET, id, static_cast<int64_t>(s.nodes.size()), 0),
-                  path, "node set");
-            check(ex_put_set(exoid, EX_NODE_SET, id, s.nodes.data(), nullptr), path, "node set");
-            names.push_back(s.name);
-        }
-        if (!names.empty()) {
-            p = c_strings(names);
-            check(ex_put_names(exoid, EX_NODE_SET, p.data()), path, "node set names");
-        }
-        // What a reader needs to know that the format does not say: units and coordinates.
-        std::vector<std::string> info = {
-            "written by geomesh",
-            "length unit: " + model.meta.units,
-            "coordinate system: " +
-                (model.meta.crs.empty() ? std::string("not stated") : model.meta.crs),
-            std::string("z axis: ") +
-                (model.meta.z_positive_down ? "positive down (depth)" : "positive up (elevation)"),
-            "element block id = region id" +
-                (L.block_id_offset ? " + " + std::to_string(L.block_id_offset) : std::string()),
-            "tetrahedra positively oriented; side sets: <surface>_front on the side the "
-            "surface's normal points to, <surface>_back on the other"};
-        for (std::string& line : info) line = line.substr(0, MAX_LINE_LENGTH);
-        p = c_strings(info);
-        check(ex_put_info(exoid, static_cast<int>(info.size()), p.data()), path, "info records");
-        const int closed = ex_close(exoid);
-        exoid = -1;
-        check(closed, path, "close");
-        ::chmod(tmp.c_str(), 0644);
-        if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-            throw IoError("cannot write '" + path + "': " + std::strerror(errno));
-        }
-    } catch (...) {
-        if (exoid >= 0) ex_close(exoid);
-        std::remove(tmp.c_str());
-        throw;
-    }
+    });
 }
 
 }  // namespace geomesh

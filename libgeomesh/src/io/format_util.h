@@ -2,15 +2,33 @@
 // Small helpers shared by the writers: exact, shortest round-trip number formatting and
 // name sanitising for formats with restricted identifiers.
 
+#include <array>
 #include <charconv>
 #include <map>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "geomesh/core/model.h"
 #include "text_reader.h"
 
 namespace geomesh::detail {
+
+/// The boundary edges of surface `si` that no other surface shares (a fan of one face in the
+/// whole model: a fault's tip inside the model), as vertex pairs of that surface.
+inline std::vector<std::array<VertexHandle, 2>> free_edges(const Model& model, std::size_t si) {
+    const Surface& s = model.surfaces[si];
+    std::vector<std::array<VertexHandle, 2>> edges;
+    for (auto e : s.mesh.edges()) {
+        if (!s.mesh.is_boundary(e)) continue;
+        const auto h = s.mesh.halfedge_handle(e, 0);
+        const VertexHandle a = s.mesh.from_vertex_handle(h), b = s.mesh.to_vertex_handle(h);
+        const NodePair np =
+            NodePair::make(s.mesh.property(s.prop.node, a), s.mesh.property(s.prop.node, b));
+        if (model.links.fan_size(model, np) == 1) edges.push_back({a, b});
+    }
+    return edges;
+}
 
 /// Shortest text that reads back to exactly `v` (std::to_chars round trip).
 inline void append_double(std::string& out, double v) {

@@ -273,8 +273,8 @@ void write_model(const Model& model,
     }
 }
 
-void write_file_atomically(const std::string& path,
-                           const std::function<void(std::ostream&)>& write) {
+void write_path_atomically(const std::string& path,
+                           const std::function<void(const std::string&)>& write) {
     const std::filesystem::path target(path);
     std::string tmpl =
         (target.has_parent_path() ? target.parent_path().string() + "/" : std::string()) + "." +
@@ -288,17 +288,7 @@ void write_file_atomically(const std::string& path,
     ::close(fd);
     const std::string tmp(name.data());
     try {
-        {
-            std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-            if (!out) {
-                throw IoError("cannot write '" + path + "': " + std::strerror(errno));
-            }
-            write(out);
-            out.flush();
-            if (!out) {
-                throw IoError("cannot write '" + path + "': write failed (disk full?)");
-            }
-        }
+        write(tmp);
         ::chmod(tmp.c_str(), 0644);
         if (std::rename(tmp.c_str(), path.c_str()) != 0) {
             throw IoError("cannot write '" + path + "': " + std::strerror(errno));
@@ -307,6 +297,21 @@ void write_file_atomically(const std::string& path,
         std::remove(tmp.c_str());
         throw;
     }
+}
+
+void write_file_atomically(const std::string& path,
+                           const std::function<void(std::ostream&)>& write) {
+    write_path_atomically(path, [&](const std::string& tmp) {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        if (!out) {
+            throw IoError("cannot write '" + path + "': " + std::strerror(errno));
+        }
+        write(out);
+        out.flush();
+        if (!out) {
+            throw IoError("cannot write '" + path + "': write failed (disk full?)");
+        }
+    });
 }
 
 void write_model(const Model& model, const std::string& path, const WriteOptions& options) {

@@ -105,31 +105,49 @@ void write_vtu(const Model& model, std::ostream& out) {
     out.write(b.data(), static_cast<std::streamsize>(b.size()));
 }
 
-void write_msh(const Model& model, std::ostream& out) {
-    const NodeNumbering nodes = number_nodes(model);
-    std::string b = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n";
-    // Physical groups: surfaces (dim 2, tag id+1), regions with tets (dim 3, tag = the region's
-    // id, as in every other format and report: geomesh's regions with tets count from 1, the
-    // universe being 0; a model whose ids start lower is shifted so that tags are positive).
-    std::set<int> tet_regions(model.volume.tet_region.begin(), model.volume.tet_region.end());
-    const int shift =
-        tet_regions.empty() || *tet_regions.begin() >= 1 ? 0 : 1 - *tet_regions.begin();
-    std::size_t n_phys = 0;
-    std::string phys;
+namespace {
+
+/// Gmsh's physical groups of a model, in both versions: surfaces (dim 2, tag id+1) and regions
+/// with tets (dim 3, tag = the region's id, as in every other format and report: geomesh's
+/// regions with tets count from 1, the universe being 0; a model whose ids start lower is
+/// shifted so that tags are positive).
+struct MshGroups {
+    std::set<int> tet_regions;
+    int shift = 0;
+    std::size_t count = 0;  ///< lines in `names`
+    std::string names;      ///< the $PhysicalNames lines
+};
+
+MshGroups msh_groups(const Model& model) {
+    MshGroups g;
+    g.tet_regions.insert(model.volume.tet_region.begin(), model.volume.tet_region.end());
+    g.shift = g.tet_regions.empty() || *g.tet_regions.begin() >= 1 ? 0 : 1 - *g.tet_regions.begin();
     for (const Surface& s : model.surfaces) {
         if (s.mesh.n_faces() == 0) continue;
-        ++n_phys;
-        phys += "2 " + std::to_string(s.id + 1) + " \"" + s.name + "\"\n";
+        ++g.count;
+        g.names += "2 " + std::to_string(s.id + 1) + " \"" + s.name + "\"\n";
     }
-    for (int r : tet_regions) {
+    for (int r : g.tet_regions) {
         std::string name = "region_" + std::to_string(r);
         for (const Region& reg : model.regions) {
             if (reg.id == r) name = reg.name;
         }
-        ++n_phys;
-        phys += "3 " + std::to_string(r + shift) + " \"" + name + "\"\n";
+        ++g.count;
+        g.names += "3 " + std::to_string(r + g.shift) + " \"" + name + "\"\n";
     }
-    b += "$PhysicalNames\n" + std::to_string(n_phys) + "\n" + phys + "$EndPhysicalNames\n";
+    return g;
+}
+
+}  // namespace
+
+void write_msh(const Model& model, std::ostream& out) {
+    const NodeNumbering nodes = number_nodes(model);
+    std::string b = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n";
+    const MshGroups groups = msh_groups(model);
+    const std::set<int>& tet_regions = groups.tet_regions;
+    const int shift = groups.shift;
+    b += "$PhysicalNames\n" + std::to_string(groups.count) + "\n" + groups.names +
+         "$EndPhysicalNames\n";
 
     // Entities with bounding boxes.
     auto box_text = [](const Box3& bx) {
@@ -266,21 +284,12 @@ void write_msh22(const Model& model, std::ostream& out) {
     const bool shared =
         model.volume.surface_points > 0 && model.volume.surface_points == nodes.points.size();
     const std::size_t vbase = shared ? 0 : nodes.points.size();
-    std::set<int> tet_regions(model.volume.tet_region.begin(), model.volume.tet_region.end());
-    const int shift =
-        tet_regions.empty() || *tet_regions.begin() >= 1 ? 0 : 1 - *tet_regions.begin();
+    const MshGroups groups = msh_groups(model);
     // Free edges of each surface: on it alone (fan of one face in the whole model).
     std::vector<std::pair<std::size_t, std::vector<std::array<int, 2>>>> tips;
     for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
-        const Surface& s = model.surfaces[si];
         std::vector<std::array<int, 2>> lines;
-        for (auto e : s.mesh.edges()) {
-            if (!s.mesh.is_boundary(e)) continue;
-            const auto h = s.mesh.halfedge_handle(e, 0);
-            const auto a = s.mesh.from_vertex_handle(h), c = s.mesh.to_vertex_handle(h);
-            const NodePair np =
-                NodePair::make(s.mesh.property(s.prop.node, a), s.mesh.property(s.prop.node, c));
-            if (model.links.fan_size(model, np) != 1) continue;
+        for (const auto& [a, c] : detail::free_edges(model, si)) {
             lines.push_back({nodes.index(model, static_cast<int>(si), a) + 1,
                              nodes.index(model, static_cast<int>(si), c) + 1});
         }
@@ -294,20 +303,8 @@ void write_msh22(const Model& model, std::ostream& out) {
         phys +=
             "1 " + std::to_string(k + 1) + " \"" + model.surfaces[tips[k].first].name + "_edge\"\n";
     }
-    for (const Surface& s : model.surfaces) {
-        if (s.mesh.n_faces() == 0) continue;
-        ++n_phys;
-        phys += "2 " + std::to_string(s.id + 1) + " \"" + s.name + "\"\n";
-    }
-    for (int r : tet_regions) {
-        std::string name = "region_" + std::to_string(r);
-        for (const Region& reg : model.regions) {
-            if (reg.id == r) name = reg.name;
-        }
-        ++n_phys;
-        phys += "3 " + std::to_string(r + shift) + " \"" + name + "\"\n";
-    }
-    b += "$PhysicalNames\n" + std::to_string(n_phys) + "\n" + phys + "$EndPhysicalNames\n";
+    b += "$PhysicalNames\n" + std::to_string(n_phys + groups.count) + "\n" + phys + groups.names +
+         "$EndPhysicalNames\n";
     const std::size_t n_nodes =
         shared ? model.volume.points.size() : nodes.points.size() + model.volume.points.size();
     b += "$Nodes\n" + std::to_string(n_nodes) + "\n";
@@ -345,7 +342,7 @@ void write_msh22(const Model& model, std::ostream& out) {
         }
     }
     for (std::size_t t = 0; t < model.volume.tets.size(); ++t) {
-        const std::string tag = std::to_string(model.volume.tet_region[t] + shift);
+        const std::string tag = std::to_string(model.volume.tet_region[t] + groups.shift);
         b += std::to_string(++eid) + " 4 2 " + tag + ' ' + tag;
         for (int k : model.volume.tets[t])
             b += ' ' + std::to_string(vbase + static_cast<std::size_t>(k) + 1);

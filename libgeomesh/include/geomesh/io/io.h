@@ -74,6 +74,10 @@ void write_model(const Model& model, const std::string& path, const WriteOptions
 /// target). \throws IoError; whatever `write` throws leaves no file behind.
 void write_file_atomically(const std::string& path,
                            const std::function<void(std::ostream&)>& write);
+/// The same for writers that open the file by name themselves (netCDF for Exodus): `write` is
+/// given the temporary file's path, created empty next to `path`.
+void write_path_atomically(const std::string& path,
+                           const std::function<void(const std::string&)>& write);
 
 /// Writes to a stream.
 void write_model(const Model& model,
