@@ -21,6 +21,7 @@ add_library(geomesh
   src/io/simulators.cpp
   src/io/puml.cpp
   src/io/cube.cpp
+  src/quality/hausdorff.cpp
   src/quality/quality.cpp
   src/quality/self_intersection.cpp
   src/quality/svg.cpp

@@ -284,6 +284,26 @@ rc0, out0, _ = run("gm-quality", plate, "--reference", notch, "--no-self-interse
 d, d0 = (json.loads(out)["hausdorff"] if rc == 0 else -1), (json.loads(out0)["hausdorff"] if rc0 == 0 else -1)
 check("gm-quality --reference samples faces and edges: the notch's 0.9487 within 2% (0 at nodes and centroids)",
       abs(d - want) <= 0.02 * want and 0.0 <= d0 <= 1e-12, (d, d0))
+# The refinement bounds it: the largest distance lies in [hausdorff, hausdorff_upper], within 1%,
+# even when the grid is too coarse to see the notch (density 1: a step of the median edge).
+for density in ("4", "1"):
+    rc, out, err = run("gm-quality", plate, "--reference", notch, "--no-self-intersections",
+                       "--sample-density", density)
+    q = json.loads(out) if rc == 0 else {}
+    lo, hi = q.get("hausdorff", -1), q.get("hausdorff_upper") or -1
+    per = q.get("surfaces", [{}])[0].get("hausdorff_upper")
+    check(f"gm-quality --reference --sample-density {density}: 0.9487 certified in [hausdorff, hausdorff_upper], within 1%",
+          rc == 0 and lo <= want + 1e-12 <= hi + 2e-12 and hi <= 1.01 * lo + 1e-9 and per is not None and per >= lo,
+          (lo, hi, per, err))
+check("gm-quality --reference --sample-density 0: sampled, no bound (hausdorff_upper null)",
+      rc0 == 0 and json.loads(out0).get("hausdorff_upper", 0) is None, out0[:200])
+# Coplanar surfaces (the plate against itself cut along the other diagonal): the distance is 0
+# everywhere and no relative tolerance can be met; the work stays bounded, the bound small.
+plate2 = write("plate2.obj", "v 0 0 0\nv 10 0 0\nv 10 10 0\nv 0 10 0\nf 1 2 4\nf 2 3 4\n")
+rc, out, err = run("gm-quality", plate, "--reference", plate2, "--no-self-intersections")
+q = json.loads(out) if rc == 0 else {}
+check("gm-quality --reference on coplanar surfaces: 0, bounded by a small upper bound",
+      rc == 0 and q["hausdorff"] <= 1e-12 and 0 <= (q["hausdorff_upper"] or 1) <= 0.05, (q.get("hausdorff"), q.get("hausdorff_upper")))
 
 shutil.rmtree(tmp, ignore_errors=True)
 print(f"{passed} passed, {failed} failed, {skipped} skipped")

@@ -2,6 +2,7 @@
 // optionally the histograms as SVG figures.
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 
 #include "../common/cli.h"
@@ -38,6 +39,11 @@ int main(int argc, char** argv) {
                    "with --reference: each face and edge sampled on a grid of step median edge / "
                    "this (0 = nodes and face centroids only)")
         ->capture_default_str();
+    double bound_tol = 0.01;
+    app.add_option("--bound-tolerance", bound_tol,
+                   "with --reference and a density: faces refined until the largest distance is "
+                   "bounded within this share of it (hausdorff_upper; 0 = sampled only)")
+        ->capture_default_str();
     add_switch(app, "self-intersections", self, "search for self-intersecting triangle pairs");
     add_switch(app, "strict", strict, "refuse defective input instead of repairing it");
     add_common_options(app, common);
@@ -46,6 +52,8 @@ int main(int argc, char** argv) {
         p.spacing = spacing;
         validate(p);
         if (density < 0 || density > 64) throw InvalidInput("sample_density must be in 0..64");
+        if (!(bound_tol >= 0.0 && bound_tol <= 1.0))
+            throw InvalidInput("bound_tolerance must be in 0..1");
     };
     if (int rc = parse(app, common, argc, argv); rc >= 0) {
         return rc;
@@ -89,15 +97,23 @@ int main(int argc, char** argv) {
             }
             if (!reference.empty()) {
                 const Model ref = read_input({reference}, "", false, common);
-                const HausdorffSample h = hausdorff_sample(model, ref, density);
+                const HausdorffSample h = hausdorff_sample(model, ref, density, bound_tol);
+                auto finite = [](double x) {
+                    return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json();
+                };
                 j["hausdorff"] = h.distance;
+                j["hausdorff_upper"] = finite(h.upper);
                 j["hausdorff_at"] = {{"point", {h.at[0], h.at[1], h.at[2]}},
                                      {"surface", h.surface},
                                      {"on", h.from_first ? "input" : "reference"}};
-                const std::vector<double> per = hausdorff_by_surface(model, ref, density);
+                const std::vector<HausdorffSample> per =
+                    hausdorff_by_surface(model, ref, density, bound_tol);
                 for (std::size_t i = 0; i < per.size() && i < j["surfaces"].size(); ++i) {
+                    const bool none = per[i].distance < 0.0;
                     j["surfaces"][i]["hausdorff"] =
-                        per[i] < 0.0 ? nlohmann::json() : nlohmann::json(per[i]);
+                        none ? nlohmann::json() : nlohmann::json(per[i].distance);
+                    j["surfaces"][i]["hausdorff_upper"] =
+                        none ? nlohmann::json() : finite(per[i].upper);
                 }
                 if (spacing > 0.0) j["hausdorff_rel"] = j["hausdorff"].get<double>() / spacing;
             }

@@ -7,6 +7,7 @@
 /// layer), so a conforming model stays conforming.
 
 #include <functional>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -92,20 +93,30 @@ RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& 
 /// Where the largest deviation between two models is: the sample point (a node or a face
 /// centroid), the surface it belongs to, and which model it is on.
 struct HausdorffSample {
-    double distance = 0.0;
+    double distance = 0.0;  ///< the largest distance found, at `at` (a lower bound)
     Vec3 at{0.0, 0.0, 0.0};
     std::string surface;
     bool from_first = true;  ///< the point is on the first model (else on the second)
+    /// No point of either model is farther than this from the other (a certified upper bound;
+    /// infinite when only sampled). Refinement aims at distance * (1 + rel_tol).
+    double upper = std::numeric_limits<double>::infinity();
 };
 /// Largest distance between the two models' surfaces, both ways, with its place: sampled at the
 /// nodes and face centroids of each (density 0), or also over every face and edge on a grid of
-/// step median edge / density.
-HausdorffSample hausdorff_sample(const Model& a, const Model& b, int density = 0);
+/// step median edge / density and then, with rel_tol > 0, faces refined (branch and bound)
+/// until the distance is bounded within rel_tol of what was found (`upper`).
+HausdorffSample hausdorff_sample(const Model& a,
+                                 const Model& b,
+                                 int density = 0,
+                                 double rel_tol = 0.0);
 /// Largest distance between the two models' surfaces, sampled at the nodes and face centroids
 /// of each, both ways [model units].
 double hausdorff_distance(const Model& a, const Model& b);
-/// The same per surface of `a`, against the surface of `b` with the same name (-1 when `b` has
-/// none).
-std::vector<double> hausdorff_by_surface(const Model& a, const Model& b, int density = 0);
+/// The same per surface of `a`, against the surface of `b` with the same name (distance -1
+/// when `b` has none).
+std::vector<HausdorffSample> hausdorff_by_surface(const Model& a,
+                                                  const Model& b,
+                                                  int density = 0,
+                                                  double rel_tol = 0.0);
 
 }  // namespace geomesh

@@ -3,9 +3,9 @@
 // The working model is changed only through topology_ops (so linked nodes and shared curves
 // change in every surface at once). A copy of the input is the reference geometry: new and
 // moved nodes are projected back onto it, interior nodes onto their surface's triangles, curve
-// nodes onto the reference polyline of their own curve. The reference's nodes and face
-// centroids are also the samples of the Hausdorff guard (keeps_close), which every operation
-// that changes the geometry must pass.
+// nodes onto the reference polyline of their own curve. The reference's nodes, face centroids
+// and points along its long edges are also the samples of the Hausdorff guard (keeps_close),
+// which every operation that changes the geometry must pass.
 
 #include "geomesh/remesh.h"
 
@@ -219,7 +219,11 @@ bool clearly_separated(const Vec3* a, int na, const Vec3* b, int nb) {
 // The input geometry, kept for projection and the Hausdorff distance.
 class Reference {
 public:
-    Reference(const Model& m, const std::map<std::uint64_t, int>& curve_of_pair) {
+    // `step(s, p)`: the largest gap between samples of surface s near p (infinite: nodes and
+    // centroids only).
+    Reference(const Model& m,
+              const std::map<std::uint64_t, int>& curve_of_pair,
+              const std::function<double(int, const Vec3&)>& step) {
         trees_.resize(m.surfaces.size());
         tris_.resize(m.surfaces.size());
         tri_corners_.resize(m.surfaces.size());
@@ -244,6 +248,17 @@ public:
             // of the quality report measures).
             for (auto v : s.mesh.vertices()) samples_.push_back({s.mesh.point(v), si});
             for (auto f : s.mesh.faces()) samples_.push_back({s.mesh.calc_face_centroid(f), si});
+            // and points along its long edges, at most `step` apart: the distance between two
+            // samples can peak in between, as along a long sliver of the input that the result
+            // cuts. (Inside a face the input is flat: its far points are at its edges.)
+            for (auto e : s.mesh.edges()) {
+                auto h = s.mesh.halfedge_handle(e, 0);
+                const Vec3 a = s.mesh.point(s.mesh.from_vertex_handle(h)),
+                           b = s.mesh.point(s.mesh.to_vertex_handle(h));
+                const double g = step(static_cast<int>(si), (a + b) * 0.5);
+                const int k = static_cast<int>(std::min(256.0, std::ceil((b - a).norm() / g)));
+                for (int i = 1; i < k; ++i) samples_.push_back({a + (b - a) * (double(i) / k), si});
+            }
             for (auto e : s.mesh.edges()) {
                 auto h = s.mesh.halfedge_handle(e, 0);
                 const int a = s.mesh.property(s.prop.node, s.mesh.from_vertex_handle(h));
@@ -311,8 +326,8 @@ public:
 
     std::size_t sample_count() const { return samples_.size(); }
 
-    // Calls f(id, point) for the samples of surface `s` (its input nodes and face centroids)
-    // inside `box`, in a fixed order.
+    // Calls f(id, point) for the samples of surface `s` (its input nodes, face centroids and
+    // points along long edges) inside `box`, in a fixed order.
     template <class F>
     void for_samples(int s, const Box3& box, F f) const {
         const auto lo = cell_of(box.lo), hi = cell_of(box.hi);
@@ -570,7 +585,12 @@ public:
                 compute_curvature(m_, static_cast<int>(si));
             }
         }
-        ref_ = std::make_unique<Reference>(m_, curve_of);
+        // The input's samples are at most this far apart: twice the deviation tolerance.
+        const auto step = [this](int s, const Vec3& q) {
+            const double g = 2.0 * deviation_tolerance(field_.at(s, q, 0.0));
+            return g > 0.0 ? g : std::numeric_limits<double>::infinity();
+        };
+        ref_ = std::make_unique<Reference>(m_, curve_of, step);
         bound_.assign(ref_->sample_count(), 0.0);  // the samples lie on the input
         refresh_spacing();
         rebuild_index();
@@ -1186,9 +1206,9 @@ private:
         return triangles_meet(t, tn, o, on);
     }
 
-    // The Hausdorff guard: every sample of the input (its nodes and face centroids) stays
-    // close to the remeshed surface of its own surface, and the new faces stay close to the
-    // input. An operation replaces the faces `replaced` (corners `old_tris`, of surfaces
+    // The Hausdorff guard: every sample of the input (its nodes, face centroids and points
+    // along long edges) stays close to the remeshed surface of its own surface, and the new
+    // faces stay close to the input (their centroids and new edges: new_edges_keep_close). An operation replaces the faces `replaced` (corners `old_tris`, of surfaces
     // `old_surface`) by `new_tris` (of `new_surface`); `tol` is its local tolerance.
     // Invariant: every sample is within tol_max_ (the largest tolerance so far) of the mesh;
     // it holds from the start (the samples are on the input). A sample the old faces kept
@@ -1216,6 +1236,10 @@ private:
                 ++rep_.refused_by_deviation;
                 return false;
             }
+        }
+        if (!new_edges_keep_close(old_tris, old_surface, new_tris, new_surface, tol)) {
+            ++rep_.refused_by_deviation;
+            return false;
         }
         tol_max_ = std::max(tol_max_, tol);
         const double held2 = tol_max_ * tol_max_, tol2 = tol * tol;
@@ -1304,6 +1328,67 @@ private:
                 ++rep_.refused_by_deviation;
                 staged_.clear();
                 return false;
+            }
+        }
+        return true;
+    }
+
+    // The new edges of an operation's new faces stay close to the input: an edge on the
+    // surface's border (held by one new face; the input may be missing beyond it, as over a
+    // notch of a jagged border) at points tol/4 apart, its ends included, each within 7/8 of
+    // tol, so that every point of it is within tol (the distance is 1-Lipschitz); an inner new
+    // edge at its mid-point. An edge of an old face is not new: it was checked when made.
+    bool new_edges_keep_close(const std::vector<std::array<Vec3, 3>>& old_tris,
+                              const std::vector<int>& old_surface,
+                              const std::vector<std::array<Vec3, 3>>& new_tris,
+                              const std::vector<int>& new_surface,
+                              double tol) {
+        using Edge = NewEdge;
+        auto& edges = edge_scratch_;
+        edges.clear();
+        auto find = [&](const Vec3& a, const Vec3& b, int sf) -> Edge* {
+            for (Edge& e : edges) {
+                if (e.surface == sf && ((e.a == a && e.b == b) || (e.a == b && e.b == a)))
+                    return &e;
+            }
+            return nullptr;
+        };
+        for (std::size_t t = 0; t < new_tris.size(); ++t) {
+            for (int k = 0; k < 3; ++k) {
+                const Vec3& a = new_tris[t][static_cast<std::size_t>(k)];
+                const Vec3& b = new_tris[t][static_cast<std::size_t>((k + 1) % 3)];
+                if (Edge* e = find(a, b, new_surface[t])) {
+                    ++e->faces;
+                } else {
+                    edges.push_back({a, b, new_surface[t], 1});
+                }
+            }
+        }
+        for (std::size_t t = 0; t < old_tris.size(); ++t) {
+            for (int k = 0; k < 3; ++k) {
+                if (Edge* e =
+                        find(old_tris[t][static_cast<std::size_t>(k)],
+                             old_tris[t][static_cast<std::size_t>((k + 1) % 3)], old_surface[t])) {
+                    e->faces = 0;  // not new
+                }
+            }
+        }
+        for (const Edge& e : edges) {
+            if (e.faces == 0) continue;
+            if (e.faces > 1) {
+                for (double t : {0.25, 0.5, 0.75}) {
+                    if (!ref_->near_surface(e.surface, e.a + (e.b - e.a) * t, tol)) return false;
+                }
+                continue;
+            }
+            const double gap = 0.25 * tol;
+            const int n =
+                static_cast<int>(std::clamp(std::ceil((e.b - e.a).norm() / gap), 1.0, 1024.0));
+            const double within = tol - 0.5 * (e.b - e.a).norm() / n;
+            for (int i = 0; i <= n; ++i) {
+                if (!ref_->near_surface(e.surface, e.a + (e.b - e.a) * (double(i) / n), within)) {
+                    return false;
+                }
             }
         }
         return true;
@@ -1704,6 +1789,11 @@ private:
     double tol_max_ = 0.0;       // largest deviation tolerance used so far
     std::vector<double> bound_;  // per input sample: upper bound of its distance to the mesh
     std::vector<std::pair<std::uint32_t, double>> staged_;  // bounds of the pending operation
+    struct NewEdge {
+        Vec3 a, b;
+        int surface, faces;
+    };
+    std::vector<NewEdge> edge_scratch_;  // new_edges_keep_close's, kept to save allocations
     std::size_t changes_at_last_rebuild_ = ~std::size_t(0);
     std::set<std::pair<int, int>> input_crossing_;  // surface pairs that cross in the input
     std::string refusal_kind_;  // what the last refused operation's new faces would meet
@@ -1720,102 +1810,6 @@ private:
 };
 
 }  // namespace
-
-namespace {
-// Largest distance from the points of `from` to the triangles of `to`, and where it is: the
-// nodes and face centroids (density 0), or every face on a barycentric grid of step the median
-// edge / density, its edges included (the largest distance can lie anywhere on a face: over a
-// notch of the other surface's border, along an edge cutting across it).
-HausdorffSample one_way_distance(const std::vector<const Surface*>& from,
-                                 const std::vector<const Surface*>& to,
-                                 int density = 0) {
-    HausdorffSample out;
-    std::vector<std::array<Vec3, 3>> tris;
-    for (const Surface* s : to) {
-        for (auto f : s->mesh.faces()) {
-            auto it = s->mesh.cfv_iter(f);
-            const Vec3 p = s->mesh.point(*it), q = s->mesh.point(*++it), r = s->mesh.point(*++it);
-            if (!collinear(p, q, r)) tris.push_back({p, q, r});
-        }
-    }
-    if (tris.empty()) return out;
-    const TriangleGrid grid(std::move(tris));
-    double d = -1.0;
-    auto sample = [&](const Surface* s, const Vec3& p) {
-        const double e = grid.closest(p).distance2;
-        if (e > d) {
-            d = e;
-            out.at = p;
-            out.surface = s->name;
-        }
-    };
-    for (const Surface* s : from) {
-        for (auto v : s->mesh.vertices()) sample(s, s->mesh.point(v));
-        for (auto f : s->mesh.faces()) sample(s, s->mesh.calc_face_centroid(f));
-    }
-    if (density > 0) {
-        std::vector<double> len;
-        for (const Surface* s : from)
-            for (auto e : s->mesh.edges()) len.push_back(s->mesh.calc_edge_length(e));
-        if (!len.empty()) {
-            std::nth_element(len.begin(), len.begin() + static_cast<std::ptrdiff_t>(len.size() / 2),
-                             len.end());
-            const double step = len[len.size() / 2] / density;
-            for (const Surface* s : from) {
-                for (auto f : s->mesh.faces()) {
-                    auto it = s->mesh.cfv_iter(f);
-                    const Vec3 a = s->mesh.point(*it), b = s->mesh.point(*++it),
-                               c = s->mesh.point(*++it);
-                    const double longest =
-                        std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
-                    const int n = std::clamp(
-                        static_cast<int>(std::ceil(longest / std::max(step, 1e-300))), 1, 256);
-                    for (int i = 0; i <= n; ++i) {
-                        for (int j = 0; i + j <= n; ++j) {
-                            sample(s, a + (b - a) * (double(i) / n) + (c - a) * (double(j) / n));
-                        }
-                    }
-                }
-            }
-        }
-    }
-    out.distance = std::sqrt(std::max(d, 0.0));
-    return out;
-}
-
-std::vector<const Surface*> all_surfaces(const Model& m) {
-    std::vector<const Surface*> out;
-    for (const Surface& s : m.surfaces) out.push_back(&s);
-    return out;
-}
-}  // namespace
-
-HausdorffSample hausdorff_sample(const Model& a, const Model& b, int density) {
-    HausdorffSample ab = one_way_distance(all_surfaces(a), all_surfaces(b), density);
-    HausdorffSample ba = one_way_distance(all_surfaces(b), all_surfaces(a), density);
-    ab.from_first = true;
-    ba.from_first = false;
-    return ba.distance > ab.distance ? ba : ab;
-}
-
-double hausdorff_distance(const Model& a, const Model& b) {
-    return hausdorff_sample(a, b).distance;
-}
-
-std::vector<double> hausdorff_by_surface(const Model& a, const Model& b, int density) {
-    std::vector<double> out;
-    for (const Surface& s : a.surfaces) {
-        const int j = b.find_surface(s.name);
-        if (j < 0) {
-            out.push_back(-1.0);
-            continue;
-        }
-        const Surface* t = &b.surfaces[static_cast<std::size_t>(j)];
-        out.push_back(std::max(one_way_distance({&s}, {t}, density).distance,
-                               one_way_distance({t}, {&s}, density).distance));
-    }
-    return out;
-}
 
 RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& progress) {
     validate(params);

@@ -104,6 +104,7 @@ public:
     /// The closest point of the triangles to p (distance2 infinite when there are none).
     Hit closest(const Vec3& p) const;
     std::size_t size() const { return tris_.size(); }
+    const std::array<Vec3, 3>& triangle(std::uint32_t i) const { return tris_[i]; }
 
 private:
     std::array<std::int64_t, 3> cell_of(const Vec3& p) const;

@@ -1,0 +1,260 @@
+// The Hausdorff distance between two surface models, as gm-quality --reference and gm-remesh's
+// report measure it.
+//
+// Sampling alone gives a lower bound: the largest distance can lie anywhere on a face (over a
+// notch of the other surface's border, along an edge cutting across it), between any two
+// samples. So with a density the faces are also refined, branch and bound, until the largest
+// distance is known within a relative tolerance: each piece of a face gets an upper bound of the
+// distance of all its points, and only pieces whose bound exceeds what has been found are
+// split. Two bounds, both exact consequences of the geometry:
+// - the distance to a set is 1-Lipschitz: d(x) <= d(m) + |x - m| for the piece's centroid m;
+// - the distance to one triangle T is a convex function, so over a piece it is at most its
+//   largest value at the piece's corners: d(x) <= dist(x, T) <= max_i dist(p_i, T), for any T
+//   (tried: the triangles nearest the corners and the centroid).
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "geomesh/core/geometry.h"
+#include "geomesh/core/predicates.h"
+#include "geomesh/core/spatial_index.h"
+#include "geomesh/remesh.h"
+
+namespace geomesh {
+namespace {
+
+using Tri = std::array<Vec3, 3>;
+
+struct OneWay {
+    double lower = -1.0;  // squared: the largest distance found, at a point
+    Vec3 at{0.0, 0.0, 0.0};
+    const Surface* surface = nullptr;
+    double upper = 0.0;  // not squared: no point of `from` is farther (when certified)
+};
+
+class Bounder {
+public:
+    Bounder(const TriangleGrid& grid, double rel_tol, double abs_tol, OneWay& out)
+        : grid_(grid), rel_tol_(rel_tol), abs_tol_(abs_tol), out_(out) {}
+
+    TriangleGrid::Hit hit(const Surface* s, const Vec3& p) {
+        TriangleGrid::Hit h = grid_.closest(p);
+        if (h.distance2 > out_.lower) {
+            out_.lower = h.distance2;
+            out_.at = p;
+            out_.surface = s;
+        }
+        return h;
+    }
+
+    // Refines face p, the piece of largest bound first, until every piece's bound is within
+    // the tolerance of the largest distance found, or `budget` pieces were looked at; the
+    // bounds of the pieces left go into out_.upper.
+    void refine_face(const Surface* s, const Tri& p, std::size_t budget) {
+        std::vector<Piece> heap;
+        auto push = [&](const Tri& q, const std::array<TriangleGrid::Hit, 3>& h) {
+            Piece piece{q, h, bound(s, q, h)};
+            if (piece.bound <= threshold()) {
+                out_.upper = std::max(out_.upper, piece.bound);
+                return;
+            }
+            heap.push_back(piece);
+            std::push_heap(heap.begin(), heap.end());
+        };
+        push(p, {hit(s, p[0]), hit(s, p[1]), hit(s, p[2])});
+        for (std::size_t looked = 1; !heap.empty(); looked += 4) {
+            std::pop_heap(heap.begin(), heap.end());
+            const Piece top = heap.back();
+            heap.pop_back();
+            if (top.bound <= threshold() || looked > budget) {
+                out_.upper = std::max(out_.upper, top.bound);  // the largest bound left
+                for (const Piece& q : heap) out_.upper = std::max(out_.upper, q.bound);
+                return;
+            }
+            const Tri& q = top.corners;
+            const auto& h = top.hits;
+            const Vec3 a = (q[0] + q[1]) * 0.5, b = (q[1] + q[2]) * 0.5, c = (q[2] + q[0]) * 0.5;
+            const TriangleGrid::Hit ha = hit(s, a), hb = hit(s, b), hc = hit(s, c);
+            push({q[0], a, c}, {h[0], ha, hc});
+            push({a, q[1], b}, {ha, h[1], hb});
+            push({c, b, q[2]}, {hc, hb, h[2]});
+            push({a, b, c}, {ha, hb, hc});
+        }
+    }
+
+private:
+    struct Piece {
+        Tri corners;
+        std::array<TriangleGrid::Hit, 3> hits;
+        double bound;
+        bool operator<(const Piece& o) const { return bound < o.bound; }
+    };
+
+    // An upper bound of the distance of every point of piece p (corner hits h).
+    double bound(const Surface* s, const Tri& p, const std::array<TriangleGrid::Hit, 3>& h) {
+        const Vec3 m = (p[0] + p[1] + p[2]) / 3.0;
+        const TriangleGrid::Hit hm = hit(s, m);
+        double r = 0.0;
+        for (const Vec3& q : p) r = std::max(r, (q - m).norm());
+        double out = std::sqrt(hm.distance2) + r;
+        const std::array<std::uint32_t, 4> near{h[0].triangle, h[1].triangle, h[2].triangle,
+                                                hm.triangle};
+        for (std::uint32_t t : near) {
+            const Tri& o = grid_.triangle(t);
+            double worst = 0.0;
+            for (const Vec3& q : p) {
+                worst =
+                    std::max(worst, (closest_on_triangle(q, o[0], o[1], o[2]).point - q).sqrnorm());
+            }
+            out = std::min(out, std::sqrt(worst));
+        }
+        return out;
+    }
+
+    double threshold() const {
+        return std::sqrt(std::max(out_.lower, 0.0)) * (1.0 + rel_tol_) + abs_tol_;
+    }
+
+    const TriangleGrid& grid_;
+    double rel_tol_, abs_tol_;
+    OneWay& out_;
+};
+
+// Largest distance from the points of `from` to the triangles of `to`, and where it is: the
+// nodes and face centroids (density 0), or also every face on a barycentric grid of step the
+// median edge / density, its edges included, and then (rel_tol > 0) refined until certified.
+OneWay one_way_distance(const std::vector<const Surface*>& from,
+                        const std::vector<const Surface*>& to,
+                        int density,
+                        double rel_tol) {
+    OneWay out;
+    std::vector<Tri> tris;
+    Box3 all;
+    for (const Surface* s : to) {
+        for (auto f : s->mesh.faces()) {
+            auto it = s->mesh.cfv_iter(f);
+            const Vec3 p = s->mesh.point(*it), q = s->mesh.point(*++it), r = s->mesh.point(*++it);
+            if (!collinear(p, q, r)) tris.push_back({p, q, r});
+            all.extend(p);
+            all.extend(q);
+            all.extend(r);
+        }
+    }
+    if (tris.empty()) {
+        out.upper = std::numeric_limits<double>::infinity();
+        return out;
+    }
+    const TriangleGrid grid(std::move(tris));
+    for (const Surface* s : from) {
+        for (auto v : s->mesh.vertices()) {
+            const Vec3 p = s->mesh.point(v);
+            all.extend(p);
+        }
+    }
+    // Distances below this are zero for the bound (the same point, up to rounding).
+    const double abs_tol = 1e-9 * std::max((all.hi - all.lo).norm(), 1e-300);
+    Bounder bounder(grid, rel_tol, abs_tol, out);
+    for (const Surface* s : from) {
+        for (auto v : s->mesh.vertices()) bounder.hit(s, s->mesh.point(v));
+        for (auto f : s->mesh.faces()) bounder.hit(s, s->mesh.calc_face_centroid(f));
+    }
+    if (density <= 0) {
+        out.upper = std::numeric_limits<double>::infinity();  // sampled, not bounded
+        return out;
+    }
+    std::vector<double> len;
+    for (const Surface* s : from)
+        for (auto e : s->mesh.edges()) len.push_back(s->mesh.calc_edge_length(e));
+    if (len.empty()) return out;
+    std::nth_element(len.begin(), len.begin() + static_cast<std::ptrdiff_t>(len.size() / 2),
+                     len.end());
+    const double step = len[len.size() / 2] / density;
+    for (const Surface* s : from) {
+        for (auto f : s->mesh.faces()) {
+            auto it = s->mesh.cfv_iter(f);
+            const Vec3 a = s->mesh.point(*it), b = s->mesh.point(*++it), c = s->mesh.point(*++it);
+            const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+            const int n =
+                std::clamp(static_cast<int>(std::ceil(longest / std::max(step, 1e-300))), 1, 256);
+            for (int i = 0; i <= n; ++i) {
+                for (int j = 0; i + j <= n; ++j) {
+                    bounder.hit(s, a + (b - a) * (double(i) / n) + (c - a) * (double(j) / n));
+                }
+            }
+        }
+    }
+    if (!(rel_tol > 0.0)) {
+        out.upper = std::numeric_limits<double>::infinity();
+        return out;
+    }
+    // Now that the grid has found nearly the largest distance, each face is refined where its
+    // bound exceeds it (the faces farthest first would not change the result, only the work).
+    for (const Surface* s : from) {
+        for (auto f : s->mesh.faces()) {
+            auto it = s->mesh.cfv_iter(f);
+            const Tri p{s->mesh.point(*it), s->mesh.point(*++it), s->mesh.point(*++it)};
+            const double longest =
+                std::max({(p[1] - p[0]).norm(), (p[2] - p[1]).norm(), (p[0] - p[2]).norm()});
+            const double n = std::clamp(std::ceil(longest / std::max(step, 1e-300)), 1.0, 128.0);
+            bounder.refine_face(s, p, static_cast<std::size_t>(256.0 * n * n));
+        }
+    }
+    out.upper = std::max(out.upper, std::sqrt(std::max(out.lower, 0.0)));
+    return out;
+}
+
+std::vector<const Surface*> all_surfaces(const Model& m) {
+    std::vector<const Surface*> out;
+    for (const Surface& s : m.surfaces) out.push_back(&s);
+    return out;
+}
+
+HausdorffSample both_ways(const std::vector<const Surface*>& a,
+                          const std::vector<const Surface*>& b,
+                          int density,
+                          double rel_tol) {
+    const OneWay ab = one_way_distance(a, b, density, rel_tol);
+    const OneWay ba = one_way_distance(b, a, density, rel_tol);
+    const bool first = !(ba.lower > ab.lower);
+    const OneWay& w = first ? ab : ba;
+    HausdorffSample out;
+    out.distance = std::sqrt(std::max(w.lower, 0.0));
+    out.at = w.at;
+    out.surface = w.surface ? w.surface->name : std::string();
+    out.from_first = first;
+    out.upper = std::max(ab.upper, ba.upper);
+    return out;
+}
+}  // namespace
+
+HausdorffSample hausdorff_sample(const Model& a, const Model& b, int density, double rel_tol) {
+    return both_ways(all_surfaces(a), all_surfaces(b), density, rel_tol);
+}
+
+double hausdorff_distance(const Model& a, const Model& b) {
+    return hausdorff_sample(a, b, 0, 0.0).distance;
+}
+
+std::vector<HausdorffSample> hausdorff_by_surface(const Model& a,
+                                                  const Model& b,
+                                                  int density,
+                                                  double rel_tol) {
+    std::vector<HausdorffSample> out;
+    for (const Surface& s : a.surfaces) {
+        const int j = b.find_surface(s.name);
+        if (j < 0) {
+            HausdorffSample none;
+            none.distance = -1.0;
+            out.push_back(none);
+            continue;
+        }
+        out.push_back(
+            both_ways({&s}, {&b.surfaces[static_cast<std::size_t>(j)]}, density, rel_tol));
+    }
+    return out;
+}
+
+}  // namespace geomesh
