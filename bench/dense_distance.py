@@ -8,9 +8,11 @@ triangles come from a k-d tree of triangle centroids; the largest distances are 
 by checking every triangle whose centroid lies within (distance + the triangle's radius), so the
 maxima printed are exact for the samples taken.
 
-Usage: bench/dense_distance.py A.inp B.inp [--points N] [--edge-points M] [--json]
+Usage: bench/dense_distance.py A.inp B.inp [--points N] [--edge-points M] [--json] [--at X,Y,Z]
   --points N       random points per surface (default 200000)
   --edge-points M  points per edge, ends included (default 8)
+  --at X,Y,Z       only the exact distance of that point to A and to B (to check a tool's
+                   reported place of the largest distance)
 Prints per surface (matched by name) max(A->B, B->A), and overall (to all surfaces of the
 other model), with the place of the largest distance.
 """
@@ -175,7 +177,14 @@ def main():
     ap.add_argument("--points", type=int, default=200000)
     ap.add_argument("--edge-points", type=int, default=8)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--at", help="X,Y,Z: only the exact distance of this point to each model")
     args = ap.parse_args()
+    if args.at:
+        p = np.array([[float(x) for x in args.at.split(",")]])
+        for label, path in (("a", args.a), ("b", args.b)):
+            t = Target(np.concatenate(list(surfaces(path).values())))
+            print("%s: %.6f" % (label, float(t.exact(p, t.upper(p))[0])))
+        return
     rng = np.random.default_rng(12345)
     A, B = surfaces(args.a), surfaces(args.b)
     pa = {n: samples(t, args.points, args.edge_points, rng) for n, t in A.items()}

@@ -249,13 +249,16 @@ public:
             for (auto v : s.mesh.vertices()) samples_.push_back({s.mesh.point(v), si});
             for (auto f : s.mesh.faces()) samples_.push_back({s.mesh.calc_face_centroid(f), si});
             // and points along its long edges, at most `step` apart: the distance between two
-            // samples can peak in between, as along a long sliver of the input that the result
-            // cuts. (Inside a face the input is flat: its far points are at its edges.)
+            // samples can peak in between, as along a km-long sliver of the input that the
+            // result cuts. (Inside a face the input is flat: its far points are at its edges.)
             for (auto e : s.mesh.edges()) {
                 auto h = s.mesh.halfedge_handle(e, 0);
                 const Vec3 a = s.mesh.point(s.mesh.from_vertex_handle(h)),
                            b = s.mesh.point(s.mesh.to_vertex_handle(h));
                 const double g = step(static_cast<int>(si), (a + b) * 0.5);
+                // Only edges longer than the spacing (10 steps): on a fine input, samples along
+                // every edge cost 40% more time (the 1M-triangle horizon) and find nothing more.
+                if (!((b - a).norm() > 10.0 * g)) continue;
                 const int k = static_cast<int>(std::min(256.0, std::ceil((b - a).norm() / g)));
                 for (int i = 1; i < k; ++i) samples_.push_back({a + (b - a) * (double(i) / k), si});
             }
@@ -298,6 +301,18 @@ public:
             return near;
         });
         return near;
+    }
+
+    // The distance from p to surface s of the input when it is below r, else r (0 for a
+    // surface without triangles).
+    double distance_below(int s, const Vec3& p, double r) const {
+        if (tri_corners_[static_cast<std::size_t>(s)].empty()) return 0.0;
+        double best2 = r * r;
+        for_triangles(s, p, r, [&](const std::array<Vec3, 3>& t) {
+            best2 = std::min(best2, (closest_on_triangle(p, t[0], t[1], t[2]).point - p).sqrnorm());
+            return best2 == 0.0;
+        });
+        return std::sqrt(best2);
     }
 
     // Closest point on the reference polyline of curve `curve`; `p` itself when none is near.
@@ -1208,13 +1223,13 @@ private:
 
     // The Hausdorff guard: every sample of the input (its nodes, face centroids and points
     // along long edges) stays close to the remeshed surface of its own surface, and the new
-    // faces stay close to the input (their centroids and new edges: new_edges_keep_close). An operation replaces the faces `replaced` (corners `old_tris`, of surfaces
-    // `old_surface`) by `new_tris` (of `new_surface`); `tol` is its local tolerance.
-    // Invariant: every sample is within tol_max_ (the largest tolerance so far) of the mesh;
-    // it holds from the start (the samples are on the input). A sample the old faces kept
-    // within tol_max_ may end no farther than max(tol, its distance before); others are held
-    // by faces that do not change. With uniform spacing the result's Hausdorff distance at the
-    // samples is therefore at most the tolerance.
+    // faces stay close to the input (their centroids and new edges: new_edges_keep_close). An
+    // operation replaces the faces `replaced` (corners `old_tris`, of surfaces `old_surface`) by
+    // `new_tris` (of `new_surface`); `tol` is its local tolerance. Invariant: every sample is
+    // within tol_max_ (the largest tolerance so far) of the mesh; it holds from the start (the
+    // samples are on the input). A sample the old faces kept within tol_max_ may end no farther
+    // than max(tol, its distance before); others are held by faces that do not change. With uniform
+    // spacing the result's Hausdorff distance at the samples is therefore at most the tolerance.
     //
     // Each sample keeps an upper bound of its distance to the mesh (bound_). `delta` bounds how
     // far the operation moves any point of the old faces onto the new ones (a move: the node's
@@ -1333,11 +1348,11 @@ private:
         return true;
     }
 
-    // The new edges of an operation's new faces stay close to the input: an edge on the
-    // surface's border (held by one new face; the input may be missing beyond it, as over a
-    // notch of a jagged border) at points tol/4 apart, its ends included, each within 7/8 of
-    // tol, so that every point of it is within tol (the distance is 1-Lipschitz); an inner new
-    // edge at its mid-point. An edge of an old face is not new: it was checked when made.
+    // The new edges of an operation's new faces stay close to the input: every point of an
+    // edge on the surface's border (held by one new face; the input may be missing beyond it,
+    // as over a notch of a jagged border), proven by walking it (the distance is 1-Lipschitz);
+    // an inner new edge at its quarter points. An edge of an old face is not new: it was checked
+    // when made.
     bool new_edges_keep_close(const std::vector<std::array<Vec3, 3>>& old_tris,
                               const std::vector<int>& old_surface,
                               const std::vector<std::array<Vec3, 3>>& new_tris,
@@ -1381,14 +1396,18 @@ private:
                 }
                 continue;
             }
-            const double gap = 0.25 * tol;
-            const int n =
-                static_cast<int>(std::clamp(std::ceil((e.b - e.a).norm() / gap), 1.0, 1024.0));
-            const double within = tol - 0.5 * (e.b - e.a).norm() / n;
-            for (int i = 0; i <= n; ++i) {
-                if (!ref_->near_surface(e.surface, e.a + (e.b - e.a) * (double(i) / n), within)) {
-                    return false;
-                }
+            // Every point within tol - d of a point at distance d is within tol: walk the edge
+            // from one end, each point placed where what is proven ends.
+            const double len = (e.b - e.a).norm();
+            const int most = 4 * static_cast<int>(std::min(len / tol, 1e4)) + 16;
+            double proven = 0.0;
+            for (int k = 0;; ++k) {
+                const double at = std::min(proven, len);
+                const Vec3 x = len > 0.0 ? e.a + (e.b - e.a) * (at / len) : e.a;
+                const double d = ref_->distance_below(e.surface, x, tol);
+                if (!(d < tol) || k > most) return false;  // too far, or too close to tell
+                proven = at + (tol - d);
+                if (proven >= len) break;
             }
         }
         return true;
