@@ -256,8 +256,9 @@ public:
                 const Vec3 a = s.mesh.point(s.mesh.from_vertex_handle(h)),
                            b = s.mesh.point(s.mesh.to_vertex_handle(h));
                 const double g = step(static_cast<int>(si), (a + b) * 0.5);
-                // Only edges longer than the spacing (10 steps): on a fine input, samples along
-                // every edge cost 40% more time (the 1M-triangle horizon) and find nothing more.
+                // Only edges longer than 10 steps (the spacing, at the default 5% tolerance): on
+                // a fine input, samples along every edge cost 40% more time (the 1M-triangle
+                // horizon) and find nothing more.
                 if (!((b - a).norm() > 10.0 * g)) continue;
                 const int k = static_cast<int>(std::min(256.0, std::ceil((b - a).norm() / g)));
                 for (int i = 1; i < k; ++i) samples_.push_back({a + (b - a) * (double(i) / k), si});
