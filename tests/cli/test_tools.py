@@ -298,12 +298,13 @@ for density in ("4", "1"):
 check("gm-quality --reference --sample-density 0: sampled, no bound (hausdorff_upper null)",
       rc0 == 0 and json.loads(out0).get("hausdorff_upper", 0) is None, out0[:200])
 # Coplanar surfaces (the plate against itself cut along the other diagonal): the distance is 0
-# everywhere and no relative tolerance can be met; the work stays bounded, the bound small.
+# everywhere and no relative tolerance can be met; refinement stops at 1% of the median edge
+# (10), so the bound is at most 0.1.
 plate2 = write("plate2.obj", "v 0 0 0\nv 10 0 0\nv 10 10 0\nv 0 10 0\nf 1 2 4\nf 2 3 4\n")
 rc, out, err = run("gm-quality", plate, "--reference", plate2, "--no-self-intersections")
 q = json.loads(out) if rc == 0 else {}
 check("gm-quality --reference on coplanar surfaces: 0, bounded by a small upper bound",
-      rc == 0 and q["hausdorff"] <= 1e-12 and 0 <= (q["hausdorff_upper"] or 1) <= 0.05, (q.get("hausdorff"), q.get("hausdorff_upper")))
+      rc == 0 and q["hausdorff"] <= 1e-12 and 0 <= (q["hausdorff_upper"] or 1) <= 0.1, (q.get("hausdorff"), q.get("hausdorff_upper")))
 
 shutil.rmtree(tmp, ignore_errors=True)
 print(f"{passed} passed, {failed} failed, {skipped} skipped")

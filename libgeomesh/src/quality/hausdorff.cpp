@@ -41,6 +41,9 @@ public:
     Bounder(const TriangleGrid& grid, double rel_tol, double abs_tol, OneWay& out)
         : grid_(grid), rel_tol_(rel_tol), abs_tol_(abs_tol), out_(out) {}
 
+    // Pieces whose bound is below `floor` are not refined further (their bound still counts).
+    void set_floor(double floor) { floor_ = floor; }
+
     TriangleGrid::Hit hit(const Surface* s, const Vec3& p) {
         TriangleGrid::Hit h = grid_.closest(p);
         if (h.distance2 > out_.lower) {
@@ -116,11 +119,12 @@ private:
     }
 
     double threshold() const {
-        return std::sqrt(std::max(out_.lower, 0.0)) * (1.0 + rel_tol_) + abs_tol_;
+        return std::max(std::sqrt(std::max(out_.lower, 0.0)) * (1.0 + rel_tol_), floor_) + abs_tol_;
     }
 
     const TriangleGrid& grid_;
     double rel_tol_, abs_tol_;
+    double floor_ = 0.0;
     OneWay& out_;
 };
 
@@ -172,7 +176,8 @@ OneWay one_way_distance(const std::vector<const Surface*>& from,
     if (len.empty()) return out;
     std::nth_element(len.begin(), len.begin() + static_cast<std::ptrdiff_t>(len.size() / 2),
                      len.end());
-    const double step = len[len.size() / 2] / density;
+    const double median = len[len.size() / 2];
+    const double step = median / density;
     for (const Surface* s : from) {
         for (auto f : s->mesh.faces()) {
             auto it = s->mesh.cfv_iter(f);
@@ -193,6 +198,11 @@ OneWay one_way_distance(const std::vector<const Surface*>& from,
     }
     // Now that the grid has found nearly the largest distance, each face is refined where its
     // bound exceeds it (the faces farthest first would not change the result, only the work).
+    // Where the distance is 0 or nearly (coplanar surfaces, a surface against itself) no
+    // relative tolerance can be met, so refinement also stops at rel_tol x the median edge: the
+    // bound is still a bound, only not within rel_tol of a zero distance (without this floor,
+    // Claudius at 100 m took 116 s, its box faces coplanar with the input's; 18 s with it).
+    bounder.set_floor(rel_tol * median);
     for (const Surface* s : from) {
         for (auto f : s->mesh.faces()) {
             auto it = s->mesh.cfv_iter(f);
