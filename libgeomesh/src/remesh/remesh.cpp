@@ -1628,9 +1628,9 @@ private:
                 Vec3 target;
                 bool feature = is_feature_vertex(s, v);
                 int c = 0;
+                std::vector<Vec3> nb;
                 if (feature) {
                     // Along the curve: halfway between the two neighbours on the same curve.
-                    std::vector<Vec3> nb;
                     for (auto h : mesh.voh_range(v)) {
                         if (is_feature_edge(s, h.edge()) && curve(s, h.edge()) > 0) {
                             if (c == 0) c = curve(s, h.edge());
@@ -1672,6 +1672,7 @@ private:
                          move_improves(nd, q, feature ? Accept::angle_or_lengths : Accept::angle);
                 }
                 if (!ok && !feature) ok = spring_move(s, v, q);
+                if (!ok && feature && c > 0) ok = curve_angle_move(nd, c, p, nb[0], nb[1], q);
                 if (!ok) continue;
                 move_node(m_, nd, q);
                 commit_bounds();
@@ -1680,6 +1681,82 @@ private:
                 audit("move", {nd});
             }
         }
+    }
+
+    // The smallest angle of each face around node nd, on every surface it belongs to, with the
+    // node at q; ascending, each at most kGoodAngle (angles above it are all good).
+    void angles_around(int nd, const Vec3& q, std::vector<double>& out) {
+        out.clear();
+        for (const NodeRef& r : m_.links.occurrences(nd)) {
+            const TriMesh& mesh = S(r.surface).mesh;
+            for (auto f : mesh.vf_range(r.vertex)) {
+                std::array<Vec3, 3> n;
+                int k = 0;
+                for (auto w : mesh.fv_range(f)) {
+                    n[static_cast<std::size_t>(k++)] = w == r.vertex ? q : mesh.point(w);
+                }
+                out.push_back(std::min(min_angle_deg(n[0], n[1], n[2]), kGoodAngle));
+            }
+        }
+        std::sort(out.begin(), out.end());
+    }
+
+    // Whether the angles `a` are better than `b` (both from angles_around, the same faces): the
+    // first that differs by more than 0.1 deg is larger.
+    static bool better_angles(const std::vector<double>& a, const std::vector<double>& b) {
+        for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
+            if (a[i] > b[i] + 0.1) return true;
+            if (a[i] < b[i] - 0.1) return false;
+        }
+        return false;
+    }
+
+    // A curve node next to a poor triangle. Where two curves run closer than the spacing (the
+    // cut-offs of a horizon on both sides of a fault of small throw), the strip between them is
+    // one row of triangles whose angles depend on where the nodes of one curve stand against
+    // those of the other: nodes face to face make a ladder of right triangles of angle
+    // atan(width / length), staggered ones isosceles triangles of twice that tangent. The
+    // midpoint of a node's curve neighbours ignores this, and no single move raises a ladder's
+    // smallest angle (the triangles of the neighbours keep it). So the node is tried at points
+    // along its curve between its neighbours (their curve edges kept within the band's range)
+    // and moved to the one whose angles around it are best, the poorest first, then the next
+    // (so a ladder can turn into staggered nodes node by node), when that passes move_improves.
+    bool curve_angle_move(int nd, int c, const Vec3& p, const Vec3& a, const Vec3& b, Vec3& q) {
+        std::vector<double>& now = angles_now_;
+        angles_around(nd, p, now);
+        if (now.empty() || now.front() >= kGoodAngle) return false;
+        const double la = (a - p).norm(), lb = (b - p).norm(), total = la + lb;
+        if (!(la > 0.0 && lb > 0.0)) return false;
+        double h = 0.0;
+        for (const NodeRef& r : m_.links.occurrences(nd)) {
+            h = std::max(h, spacing(r.surface, r.vertex));
+        }
+        if (!(h > 0.0)) return false;
+        std::vector<double>& best = angles_best_;
+        std::vector<double>& cand = angles_cand_;
+        best = now;
+        bool found = false;
+        constexpr int kSteps = 16;
+        for (int i = 1; i < kSteps; ++i) {
+            // A point at arc length share i/kSteps from a along a-p-b, onto the input curve.
+            const double t = total * i / kSteps;
+            Vec3 x = t <= la ? a + (p - a) * (t / la) : p + (b - p) * ((t - la) / lb);
+            if ((x - p).norm() < 0.01 * h) continue;
+            x = ref_->onto_curve(c, x, (x - p).norm() + 1e-12);
+            const double ea = (x - a).norm() / h, eb = (x - b).norm() / h;
+            const double pa = la / h, pb = lb / h;
+            // No curve edge pushed out of the band (or further out than it is).
+            if ((ea < kLo && ea < pa) || (eb < kLo && eb < pb) || (ea > kHi && ea > pa) ||
+                (eb > kHi && eb > pb))
+                continue;
+            angles_around(nd, x, cand);
+            if (cand.front() >= now.front() - 1e-9 && better_angles(cand, best)) {
+                best.swap(cand);
+                q = x;
+                found = true;
+            }
+        }
+        return found && (q - p).sqrnorm() > 0.0 && move_improves(nd, q, Accept::angle);
     }
 
     // A node with an edge out of the band [kLo, kHi]: springs whose rest length is the spacing
@@ -1814,6 +1891,7 @@ private:
         int surface, faces;
     };
     std::vector<NewEdge> edge_scratch_;  // new_edges_keep_close's, kept to save allocations
+    std::vector<double> angles_now_, angles_best_, angles_cand_;  // curve_angle_move's
     std::size_t changes_at_last_rebuild_ = ~std::size_t(0);
     std::set<std::pair<int, int>> input_crossing_;  // surface pairs that cross in the input
     std::string refusal_kind_;  // what the last refused operation's new faces would meet
