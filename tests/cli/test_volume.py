@@ -156,6 +156,55 @@ def check_volume(name, engine, surf, regions):
     check(f"{key} the optimiser ran and improved", r["optimise"]["below_30_after"] < r["optimise"]["below_30_before"])
 
 
+def read_inp_triangles(fname):
+    """Nodes and S3 triangles of a surface .inp (plain text, independent of geomesh)."""
+    nodes, tris, mode = {}, [], None
+    for line in open(fname):
+        if line.startswith("**"):
+            continue
+        if line.startswith("*"):
+            u = line.upper()
+            mode = "n" if u.startswith("*NODE") else ("e" if "TYPE=S3" in u else None)
+            continue
+        if mode == "n":
+            a = line.split(",")
+            nodes[int(a[0])] = [float(x) for x in a[1:4]]
+        elif mode == "e":
+            tris.append([int(x) for x in line.split(",")][1:4])
+    order = sorted(nodes)
+    ids = {k: i for i, k in enumerate(order)}
+    return np.array([nodes[k] for k in order]), np.array([[ids[k] for k in t] for t in tris])
+
+
+def check_poor_triangles(name, surf, rrep, spacing):
+    """gm-remesh's report of its triangles below 10 deg against the written file: the same count,
+    each example a triangle of the file with that angle, each reason's bound recomputed."""
+    P, T = read_inp_triangles(surf)
+    A, B, C = P[T[:, 0]], P[T[:, 1]], P[T[:, 2]]
+
+    def angle(p, q, r):
+        u, v = q - p, r - p
+        return np.degrees(np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), (u * v).sum(1)))
+    ta = np.minimum(np.minimum(angle(A, B, C), angle(B, C, A)), angle(C, A, B))
+    cen = (A + B + C) / 3
+    r = json.load(open(rrep))["remesh"]
+    why, ex = r["below_10_deg_by_reason"], r["below_10_deg_examples"]
+    check(f"{name} remesh report: triangles below 10 deg as many as in the file",
+          sum(why.values()) == int((ta < 10).sum()), f"{why} against {int((ta < 10).sum())}")
+    ok = len(ex) == min(20, int((ta < 10).sum()))
+    lo = spacing / 2 ** 0.5
+    for e in ex:
+        i = int(np.argmin(np.linalg.norm(cen - np.array(e["at"]), axis=1)))
+        ok = ok and abs(ta[i] - e["min_angle_deg"]) < 1e-6 and np.linalg.norm(cen[i] - e["at"]) < 1e-6 * spacing
+        if e["reason"] == "close_curves":  # the apex's height over a curve edge: width
+            ok = ok and np.degrees(np.arctan(2 * e["width"] / lo)) < 10 and e["width"] < 0.5 * spacing
+        elif e["reason"] == "short_curve":
+            ok = ok and np.degrees(2 * np.arcsin(e["width"] / (2 * lo))) < 10
+    check(f"{name} remesh report: its examples below 10 deg are the file's, their bounds below 10 deg", ok,
+          json.dumps(ex[:3]))
+    print(f"{name} at {spacing} m: triangles below 10 deg by reason {why}")
+
+
 # Spacings of the remeshed surfaces: 300 m for A1 and A4; 200 m for A2, whose 300 m surface keeps
 # triangles of 7.5 degrees next to which 1.3% of the tets stay below 30 degrees (0.2% at 200 m).
 MODELS = [("A1", 300, 5), ("A2", 200, 13), ("A4", 300, 9)]
@@ -165,10 +214,12 @@ for name, spacing, regions in MODELS:
     surf = path(f"{name}_surface.inp")
     vol = path(f"{name}_volume.inp")
     rep = path(f"{name}_tet.json")
-    rc, _, err = run("gm-remesh", src, "--spacing", str(spacing), "-o", surf, "-q")
+    rrep = path(f"{name}_remesh.json")
+    rc, _, err = run("gm-remesh", src, "--spacing", str(spacing), "-o", surf, "--report", rrep, "-q")
     check(f"{name} remesh", rc == 0, err[-500:])
     if rc != 0:
         continue
+    check_poor_triangles(name, surf, rrep, spacing)
     for engine in ("tetgen", "hxt"):
         check_volume(name, engine, surf, regions)
 for key, f in figures.items():

@@ -81,6 +81,15 @@ int main(int argc, char** argv) {
             if (!common.report.empty()) {
                 QualityParams qp;
                 qp.spacing = params.sizing.spacing;
+                nlohmann::json poor = nlohmann::json::array();
+                for (const auto& t : r.below_10_examples) {
+                    poor.push_back({{"surface", t.surface},
+                                    {"at", {t.at[0], t.at[1], t.at[2]}},
+                                    {"min_angle_deg", t.min_angle_deg},
+                                    {"reason", t.reason},
+                                    {"width", t.width},
+                                    {"best_angle_deg", t.best_angle_deg}});
+                }
                 nlohmann::json j = {
                     {"tool", "gm-remesh"},
                     {"version", version()},
@@ -108,6 +117,8 @@ int main(int argc, char** argv) {
                       {"curves", r.curves},
                       {"below_15_deg_at_features", r.below_15_at_features},
                       {"below_15_deg_interior", r.below_15_interior},
+                      {"below_10_deg_by_reason", r.below_10_by_reason},
+                      {"below_10_deg_examples", poor},
                       {"max_spacing_ratio", r.max_spacing_ratio},
                       {"hausdorff", r.hausdorff},
                       {"input_self_intersecting_pairs", r.input_self_intersecting_pairs},

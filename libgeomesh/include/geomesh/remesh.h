@@ -66,8 +66,28 @@ struct RemeshReport {
     std::size_t feature_edges = 0, corners = 0, curves = 0;
     std::size_t below_15_at_features = 0;  ///< triangles under 15 deg with a feature node
     std::size_t below_15_interior = 0;     ///< triangles under 15 deg away from features
-    double max_spacing_ratio = 1.0;        ///< largest spacing ratio between neighbours (gradation)
-    double hausdorff = 0.0;  ///< [model units] symmetric, sampled at nodes and centroids
+    /// A triangle of the result below 10 degrees and why it stays. Its reason is
+    /// - "close_curves": its nodes lie on two curves `width` apart, one of its edges on one of
+    ///   them: a triangle between them whose curve edge is in the band ([1/sqrt2, sqrt2] of the
+    ///   spacing) cannot have all its angles above atan(2 width / (spacing / sqrt2)), and that is
+    ///   below 10 deg (forced while the curve edges stay in the band);
+    /// - "short_curve": its shortest edge is a whole curve between two corners, `width` long,
+    ///   and an angle opposite it with both other edges in the band is at most
+    ///   2 asin(width / (2 spacing / sqrt2)), below 10 deg (forced in the same sense);
+    /// - "not_forced": neither check shows it forced.
+    struct PoorTriangle {
+        std::string surface;
+        Vec3 at{0.0, 0.0, 0.0};  ///< centroid
+        double min_angle_deg = 0.0;
+        std::string reason;
+        double width = 0.0;           ///< [model units] see the reasons
+        double best_angle_deg = 0.0;  ///< the bound of the reason's check (0 for "not_forced")
+    };
+    /// Triangles below 10 deg by reason, and the first few of them (the smallest angles first).
+    std::map<std::string, std::size_t> below_10_by_reason;
+    std::vector<PoorTriangle> below_10_examples;
+    double max_spacing_ratio = 1.0;  ///< largest spacing ratio between neighbours (gradation)
+    double hausdorff = 0.0;          ///< [model units] symmetric, sampled at nodes and centroids
     /// Intersecting triangle pairs of the input and of the result, counted exactly on the whole
     /// model (quality.h, count_self_intersections).
     std::size_t input_self_intersecting_pairs = 0, self_intersecting_pairs = 0;

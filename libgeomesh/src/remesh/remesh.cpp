@@ -1909,6 +1909,85 @@ private:
 
 }  // namespace
 
+// The triangles of the result below 10 degrees, each with the reason it stays (see
+// RemeshReport::PoorTriangle): checked from the triangle and the curves alone.
+void classify_poor_triangles(const Model& model, RemeshReport& rep) {
+    constexpr double kPoor = 10.0;
+    constexpr std::size_t kExamples = 20;
+    const double deg = 180.0 / std::numbers::pi;
+    for (const Surface& s : model.surfaces) {
+        const TriMesh& mesh = s.mesh;
+        for (auto f : mesh.faces()) {
+            std::array<Vec3, 3> p;
+            std::array<VertexHandle, 3> v;
+            int k = 0;
+            for (auto w : mesh.fv_range(f)) {
+                v[static_cast<std::size_t>(k)] = w;
+                p[static_cast<std::size_t>(k++)] = mesh.point(w);
+            }
+            const double angle = min_angle_deg(p[0], p[1], p[2]);
+            if (!(angle < kPoor)) continue;
+            RemeshReport::PoorTriangle t;
+            t.surface = s.name;
+            t.at = (p[0] + p[1] + p[2]) / 3.0;
+            t.min_angle_deg = angle;
+            t.reason = "not_forced";
+            double h = 0.0;
+            for (auto w : v) h = std::max(h, mesh.property(s.prop.spacing, w));
+            const double lo = kLo * h;  // the shortest edge in the band
+            auto flags = [&](VertexHandle w) { return mesh.property(s.prop.vertex_flags, w); };
+            auto on_curve = [&](VertexHandle w) {
+                return (flags(w) & (kVertexCorner | kVertexRidge)) != 0 ||
+                       model.links.is_linked(mesh.property(s.prop.node, w));
+            };
+            const double area2 = OpenMesh::cross(p[1] - p[0], p[2] - p[0]).norm();
+            for (auto he : mesh.fh_range(f)) {
+                const EdgeHandle e = mesh.edge_handle(he);
+                if (!(mesh.property(s.prop.edge_flags, e) &
+                      (kEdgeRidge | kEdgeCurve | kEdgeBoundary)))
+                    continue;
+                const VertexHandle a = mesh.from_vertex_handle(he), b = mesh.to_vertex_handle(he);
+                const VertexHandle c = mesh.to_vertex_handle(mesh.next_halfedge_handle(he));
+                const double len = (mesh.point(b) - mesh.point(a)).norm();
+                if (!(len > 0.0) || !(h > 0.0)) continue;
+                const bool corners = (flags(a) & kVertexCorner) && (flags(b) & kVertexCorner);
+                const bool shortest = len <= (mesh.point(c) - mesh.point(a)).norm() &&
+                                      len <= (mesh.point(c) - mesh.point(b)).norm();
+                if (corners && shortest && len < 2.0 * lo) {
+                    const double best = 2.0 * std::asin(len / (2.0 * lo)) * deg;
+                    if (best < kPoor) {
+                        t.reason = "short_curve", t.width = len, t.best_angle_deg = best;
+                        break;
+                    }
+                }
+                // The apex on another curve: the strip between the two.
+                const int ce = mesh.property(s.prop.curve, e);
+                bool other = on_curve(c);
+                if (other && ce > 0) {
+                    for (auto h2 : mesh.voh_range(c)) {
+                        const EdgeHandle e2 = mesh.edge_handle(h2);
+                        if (mesh.property(s.prop.curve, e2) == ce) other = false;  // the same
+                    }
+                }
+                if (other) {
+                    const double width = area2 / len;
+                    const double best = std::atan(2.0 * width / lo) * deg;
+                    if (best < kPoor) {
+                        t.reason = "close_curves", t.width = width, t.best_angle_deg = best;
+                        break;
+                    }
+                }
+            }
+            ++rep.below_10_by_reason[t.reason];
+            rep.below_10_examples.push_back(t);
+        }
+    }
+    std::stable_sort(
+        rep.below_10_examples.begin(), rep.below_10_examples.end(),
+        [](const auto& x, const auto& y) { return x.min_angle_deg < y.min_angle_deg; });
+    if (rep.below_10_examples.size() > kExamples) rep.below_10_examples.resize(kExamples);
+}
+
 RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& progress) {
     validate(params);
     const auto t0 = std::chrono::steady_clock::now();
@@ -1983,6 +2062,7 @@ RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& 
             }
         }
     }
+    classify_poor_triangles(model, rep);
     rep.seconds_total = seconds_since(t0);
     rep.hausdorff = hausdorff_distance(input, model);
     return rep;
