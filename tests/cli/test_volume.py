@@ -187,6 +187,11 @@ def check_poor_triangles(name, surf, rrep, spacing):
         return np.degrees(np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), (u * v).sum(1)))
     ta = np.minimum(np.minimum(angle(A, B, C), angle(B, C, A)), angle(C, A, B))
     cen = (A + B + C) / 3
+    uses = {}  # faces per edge over the whole model: curves and borders are not 2
+    for t in T:
+        for j in range(3):
+            key = tuple(sorted((t[j], t[(j + 1) % 3])))
+            uses[key] = uses.get(key, 0) + 1
     r = json.load(open(rrep))["remesh"]
     why, ex = r["below_10_deg_by_reason"], r["below_10_deg_examples"]
     check(f"{name} remesh report: triangles below 10 deg as many as in the file",
@@ -200,6 +205,11 @@ def check_poor_triangles(name, surf, rrep, spacing):
             ok = ok and np.degrees(np.arctan(2 * e["width"] / lo)) < 10 and e["width"] < 0.5 * spacing
         elif e["reason"] == "short_curve":
             ok = ok and np.degrees(2 * np.arcsin(e["width"] / (2 * lo))) < 10
+        elif e["reason"] == "sharp_corner":  # both edges at the smallest angle on curves
+            t = T[i]
+            k = int(np.argmin([angle(P[t[j]][None], P[t[(j + 1) % 3]][None], P[t[(j + 2) % 3]][None])[0]
+                               for j in range(3)]))
+            ok = ok and all(uses.get(tuple(sorted((t[k], t[(k + d) % 3]))), 0) != 2 for d in (1, 2))
     check(f"{name} remesh report: its examples below 10 deg are the file's, their bounds below 10 deg", ok,
           json.dumps(ex[:3]))
     print(f"{name} at {spacing} m: triangles below 10 deg by reason {why}")

@@ -74,7 +74,10 @@ struct RemeshReport {
     /// - "short_curve": its shortest edge is a whole curve between two corners, `width` long,
     ///   and an angle opposite it with both other edges in the band is at most
     ///   2 asin(width / (2 spacing / sqrt2)), below 10 deg (forced in the same sense);
-    /// - "not_forced": neither check shows it forced.
+    /// - "sharp_corner": its smallest angle is at a corner between two of its edges that lie on
+    ///   curves (or borders): it alone fills the sector between two curves meeting there at
+    ///   that angle, which no mesh of those curves can widen (`best_angle_deg`);
+    /// - "not_forced": none of these checks shows it forced.
     struct PoorTriangle {
         std::string surface;
         Vec3 at{0.0, 0.0, 0.0};  ///< centroid

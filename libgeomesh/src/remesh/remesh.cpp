@@ -1941,7 +1941,26 @@ void classify_poor_triangles(const Model& model, RemeshReport& rep) {
                        model.links.is_linked(mesh.property(s.prop.node, w));
             };
             const double area2 = OpenMesh::cross(p[1] - p[0], p[2] - p[0]).norm();
+            auto feature_edge = [&](HalfedgeHandle he) {
+                return (mesh.property(s.prop.edge_flags, mesh.edge_handle(he)) &
+                        (kEdgeRidge | kEdgeCurve | kEdgeBoundary)) != 0;
+            };
+            // The smallest angle at a corner between two feature edges: the face alone fills the
+            // sector between two curves meeting there, so that angle is the input's.
             for (auto he : mesh.fh_range(f)) {
+                const HalfedgeHandle next = mesh.next_halfedge_handle(he);
+                const VertexHandle o = mesh.to_vertex_handle(he);  // between he and next
+                const Vec3 u = mesh.point(mesh.from_vertex_handle(he)) - mesh.point(o);
+                const Vec3 w = mesh.point(mesh.to_vertex_handle(next)) - mesh.point(o);
+                const double at =
+                    std::atan2(OpenMesh::cross(u, w).norm(), OpenMesh::dot(u, w)) * deg;
+                if ((flags(o) & kVertexCorner) && feature_edge(he) && feature_edge(next) &&
+                    at <= angle + 1e-9) {
+                    t.reason = "sharp_corner", t.best_angle_deg = at;
+                }
+            }
+            for (auto he : mesh.fh_range(f)) {
+                if (t.reason != "not_forced") break;
                 const EdgeHandle e = mesh.edge_handle(he);
                 if (!(mesh.property(s.prop.edge_flags, e) &
                       (kEdgeRidge | kEdgeCurve | kEdgeBoundary)))
