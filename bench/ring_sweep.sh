@@ -3,8 +3,8 @@
 # then filled by gm-tet, with its graded default and with --spacing H. Per run, measured here
 # from the written files (numpy; meshio reads the .vtu):
 # - surface triangles below 10 deg, and how many of them gm-remesh's report explains by a check
-#   (close_curves, short_curve: forced while the curve edges stay in the band) or not
-#   (not_forced);
+#   (close_curves, short_curve: forced while the curve edges stay in the band; sharp_corner:
+#   the sector where two curves meet) or not (not_forced);
 # - tets below 10 deg, and how many of them are forced by the surface: the tet's smallest
 #   dihedral angle is at an edge on its region's boundary (the region's tets around that edge
 #   add up to less than 360 deg) where the region's wedge, the sum of those angles, is itself
@@ -84,12 +84,12 @@ for t in bad:
     w = wedge[inv[t * 6 + k]]
     forced += w < 359.0 and w < 10.0
 print(f"{len(T)} | {int((ta < 10).sum())} | {why.get('close_curves', 0)} / {why.get('short_curve', 0)} / "
-      f"{why.get('not_forced', 0)} | {ta.min():.2f}#{len(X)} | {len(bad)} | {forced} | {md.min():.2f} | "
+      f"{why.get('sharp_corner', 0)} / {why.get('not_forced', 0)} | {ta.min():.2f}#{len(X)} | {len(bad)} | {forced} | {md.min():.2f} | "
       f"{100 * (md < 30).mean():.2f}%")
 EOF
 }
 
-echo "| model | H m | gm-remesh s | triangles | below 10 deg | close curves / short curve / not forced | min angle | gm-tet | tets | below 10 deg | forced | min dihedral | below 30 deg |"
+echo "| model | H m | gm-remesh s | triangles | below 10 deg | close curves / short curve / sharp corner / not forced | min angle | gm-tet | tets | below 10 deg | forced | min dihedral | below 30 deg |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for model in $models; do
   for h in $spacings; do

@@ -215,9 +215,9 @@ def check_poor_triangles(name, surf, rrep, spacing):
     print(f"{name} at {spacing} m: triangles below 10 deg by reason {why}")
 
 
-# Spacings of the remeshed surfaces: 300 m for A1 and A4; 200 m for A2, whose 300 m surface keeps
-# triangles of 7.5 degrees next to which 1.3% of the tets stay below 30 degrees (0.2% at 200 m).
-MODELS = [("A1", 300, 5), ("A2", 200, 13), ("A4", 300, 9)]
+# The remeshed surfaces at 300 m (issue 17: A2's tets had 1.3% below 30 degrees there, next to
+# triangles of 7.5 degrees, so A2 was tested at 200 m; since gm-remesh's curve moves 0.73%).
+MODELS = [("A1", 300, 5), ("A2", 300, 13), ("A4", 300, 9)]
 figures = {}
 for name, spacing, regions in MODELS:
     src = os.path.join(RING, f"model{name}.ml")
