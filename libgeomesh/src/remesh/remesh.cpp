@@ -1907,8 +1907,6 @@ private:
         fan_;
 };
 
-}  // namespace
-
 // The triangles of the result below 10 degrees, each with the reason it stays (see
 // RemeshReport::PoorTriangle): checked from the triangle and the curves alone.
 void classify_poor_triangles(const Model& model, RemeshReport& rep) {
@@ -2006,6 +2004,8 @@ void classify_poor_triangles(const Model& model, RemeshReport& rep) {
         [](const auto& x, const auto& y) { return x.min_angle_deg < y.min_angle_deg; });
     if (rep.below_10_examples.size() > kExamples) rep.below_10_examples.resize(kExamples);
 }
+
+}  // namespace
 
 RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& progress) {
     validate(params);
