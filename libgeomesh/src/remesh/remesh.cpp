@@ -1959,10 +1959,8 @@ void classify_poor_triangles(const Model& model, RemeshReport& rep) {
             }
             for (auto he : mesh.fh_range(f)) {
                 if (t.reason != "not_forced") break;
+                if (!feature_edge(he)) continue;
                 const EdgeHandle e = mesh.edge_handle(he);
-                if (!(mesh.property(s.prop.edge_flags, e) &
-                      (kEdgeRidge | kEdgeCurve | kEdgeBoundary)))
-                    continue;
                 const VertexHandle a = mesh.from_vertex_handle(he), b = mesh.to_vertex_handle(he);
                 const VertexHandle c = mesh.to_vertex_handle(mesh.next_halfedge_handle(he));
                 const double len = (mesh.point(b) - mesh.point(a)).norm();
