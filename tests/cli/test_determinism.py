@@ -2,7 +2,7 @@
 """Determinism (issue 20): every tool, run twice on the same input with the same options, writes
 identical bytes. Generated inputs (a two-block cube, picks on both sides of a fault, a faulted
 layer cake short of its fault), run as a chain: gm-extract, gm-triangulate, gm-extend,
-gm-intersect, gm-remesh, gm-tet (TetGen; HXT is documented as not byte-deterministic),
+gm-intersect, gm-remesh, gm-tet (TetGen; HXT in test_volume.py, on RING A4),
 gm-convert to each written format, gm-quality's JSON and gm-view's PNG and SVG.
 
 Run by CTest with Debian's /usr/bin/python3 (numpy)."""

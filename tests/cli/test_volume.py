@@ -143,17 +143,31 @@ def check_volume(name, engine, surf, regions):
     # TetGen's refinement and gm-tet's own sliver removal: no tet below 10 degrees except where
     # two of its faces are surface triangles (the kept surface forces the angle: A4 has one, where
     # a fault meets a horizon at 5 degrees), and under 1% below 30 degrees (A1 0.01%, A2 0.2%,
-    # A4 0.3%); HXT under 3%. HXT's mesh is not reproducible (Gmsh orders some sets by memory
-    # address), and on A4 a run now and then keeps one unforced tet below 10 degrees that the
-    # optimiser cannot improve (seen in a clean-clone CI run: 2 below 10, 1 forced): up to 2 there.
+    # A4 0.3%); HXT under 3%. (HXT's mesh changed with the process's heap, and a clean-clone CI run
+    # once kept 4 unforced tets below 10 degrees on A4, so up to 2 were allowed; it is reproducible
+    # now, check_hxt_reproducible, and held to the same rule as TetGen.)
     unforced = int((md < 10).sum()) - q["below_10_deg_at_surface"]
-    check(f"{key} below 10 deg only where the surface forces it",
-          unforced == 0 if engine == "tetgen" else 0 <= unforced <= 2,
+    check(f"{key} below 10 deg only where the surface forces it", unforced == 0,
           f"{int((md < 10).sum())} below 10 deg, {q['below_10_deg_at_surface']} forced")
     check(f"{key} min dihedral floor", md.min() >= 4.0, f"{md.min():.2f} deg")
     check(f"{key} share below 30 deg", (md < 30).mean() < (0.01 if engine == "tetgen" else 0.03),
           f"{(md < 30).mean() * 100:.2f}%")
     check(f"{key} the optimiser ran and improved", r["optimise"]["below_30_after"] < r["optimise"]["below_30_before"])
+
+
+def check_hxt_reproducible(name, surf):
+    """HXT again under another output path and a bigger environment: the same bytes. Gmsh orders
+    some of its sets by memory address; run on the parent's heap (before gm-tet ran it on a
+    fresh thread of its child process), A4's mesh changed with either."""
+    first = path(f"{name}_hxt_volume.inp")
+    if not os.path.exists(first):
+        return
+    again = path(f"{name}_hxt_volume_again_under_a_much_longer_name.inp")
+    p = subprocess.run([os.path.join(BIN, "gm-tet"), surf, "--engine", "hxt", "-o", again, "-q"], capture_output=True,
+                       timeout=600, env={**os.environ, "GEOMESH_PAD": "x" * 333})
+    check(f"{name} hxt: the same bytes under another output path and environment",
+          p.returncode == 0 and open(first, "rb").read() == open(again, "rb").read(),
+          p.stderr.decode(errors="replace")[-300:])
 
 
 def read_inp_triangles(fname):
@@ -232,6 +246,7 @@ for name, spacing, regions in MODELS:
     check_poor_triangles(name, surf, rrep, spacing)
     for engine in ("tetgen", "hxt"):
         check_volume(name, engine, surf, regions)
+    check_hxt_reproducible(name, surf)
 for key, f in figures.items():
     print(f"{key}: {f}")
 
@@ -457,8 +472,7 @@ check("a material with a density only: exit 2, the elastic constants asked for, 
 rc1, _, _ = run("gm-tet", path("A1_surface.inp"), "-o", path("det1.inp"), "-q")
 rc2, _, _ = run("gm-tet", path("A1_surface.inp"), "-o", path("det2.inp"), "-q")
 check("deterministic output", rc1 == 0 and rc2 == 0 and open(path("det1.inp"), "rb").read() == open(path("det2.inp"), "rb").read())
-# (hxt is not byte-deterministic: Gmsh orders some internal sets by memory address, so its mesh
-# can change with the heap layout, e.g. the length of the output path. Not tested as such.)
+# (hxt: check_hxt_reproducible.)
 
 print(f"{passed} passed, {failed} failed, {skipped} skipped")
 if not args.keep:

@@ -4,9 +4,13 @@
 // discrete surface meshes as they are; the volume mesh size is interpolated from the surface
 // nodes, capped by the volume spacing (a size callback) when one is given.
 //
-// Not byte-deterministic: Gmsh orders some of its internal sets by memory address, so the mesh
-// can change with the heap layout of the process (measured: with the length of the output
-// path), also on one thread. TetGen stays the default engine for that reason too.
+// Gmsh orders some of its internal sets by memory address. Run on the heap the parent process
+// left, the mesh changed with that heap's layout (measured: with the length of the output path
+// and the size of the environment), also on one thread. So the child runs Gmsh on a new thread:
+// glibc gives a new thread an arena of its own, fresh unless a thread that ended left one behind
+// (gm-tet starts no thread before the engine), whose allocations then follow from Gmsh's own
+// calls alone: on one thread the mesh is the same bytes from run to run (tests/cli/test_volume.py
+// checks it). On several threads it is not (the threads race).
 //
 // Like TetGen, Gmsh runs in a child process (run_isolated). Gmsh carries its own modified copy of
 // TetGen's classes (for HXT's boundary recovery) under the same symbol names as the TetGen
@@ -22,8 +26,10 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <map>
+#include <thread>
 
 #include "engine_common.h"
 #include "geomesh/core/error.h"
@@ -266,12 +272,21 @@ public:
         };
         IsolatedRun run = run_isolated(
             [&](std::FILE* f) -> int {
-                try {
-                    return job(f);
-                } catch (const std::string& e) {  // Gmsh's errors
-                    std::fprintf(stderr, "gmsh: %s\n", e.c_str());
-                    return 102;
-                }
+                int rc = 0;
+                std::exception_ptr error;
+                std::thread worker([&] {  // a fresh heap arena: see the top of this file
+                    try {
+                        rc = job(f);
+                    } catch (const std::string& e) {  // Gmsh's errors
+                        std::fprintf(stderr, "gmsh: %s\n", e.c_str());
+                        rc = 102;
+                    } catch (...) {
+                        error = std::current_exception();
+                    }
+                });
+                worker.join();
+                if (error) std::rethrow_exception(error);
+                return rc;
             },
             params.timeout_s);
         if (!run.ok) {

@@ -90,8 +90,9 @@ const std::vector<ParamField<TetParams>>& tet_fields() {
     static const std::vector<ParamField<TetParams>> kFields = {
         {"engine", &TetParams::engine,
          "volume engine: tetgen (TetGen 1.5 library, deterministic) or hxt (Gmsh 4.8's HXT: "
-         "not byte-deterministic, its mesh can change with the memory layout)"},
-        {"threads", &TetParams::threads, "threads of the hxt engine, 1..64"},
+         "deterministic on one thread)"},
+        {"threads", &TetParams::threads,
+         "threads of the hxt engine, 1..64 (more than one: the mesh changes from run to run)"},
         {"radius_edge", &TetParams::radius_edge,
          "quality bound: circumradius / shortest edge of each tet (> 1; 0 = no quality "
          "refinement)"},
