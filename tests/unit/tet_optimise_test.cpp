@@ -672,6 +672,35 @@ TEST(TetOptimiseTest, insertion_improves_cubes_of_fixed_points_and_keeps_invaria
     }
 }
 
+TEST(TetOptimiseTest, cavity_insertions_only_raise_the_worst_tet_and_keep_invariants) {
+    // Every point fixed; the cavity stage comes last, so with it the worst tet is never worse
+    // than without it, and each of its insertions is a new point that some tet uses.
+    std::size_t cavities = 0;
+    for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+        Cube cube = jittered_cube(5, 0.9, seed);
+        cube.vm.surface_points = cube.vm.points.size();
+        VolumeMesh without = cube.vm;
+        TetOptimiseParams p;
+        p.cavities = false;
+        const TetOptimiseReport r0 = optimise_tets(without, cube.fixed_faces, p);
+        EXPECT_EQ(r0.cavity_insertions, 0u);
+        VolumeMesh with = cube.vm;
+        p.cavities = true;
+        const TetOptimiseReport r1 = optimise_tets(with, cube.fixed_faces, p);
+        expect_valid_result(cube.vm, with, cube.fixed_faces);
+        expect_new_points_used(cube.vm, with);
+        EXPECT_EQ(with.points.size(), cube.vm.points.size() + r1.insertions);
+        EXPECT_LE(r1.cavity_insertions, r1.insertions);
+        EXPECT_GE(r1.min_dihedral_after, r0.min_dihedral_after) << "seed " << seed;
+        EXPECT_NEAR(r1.min_dihedral_after, mesh_min_dihedral(with), 1e-9);
+        if (r1.cavity_insertions == 0) {
+            EXPECT_EQ(with.tets, without.tets) << "seed " << seed;
+        }
+        cavities += r1.cavity_insertions;
+    }
+    EXPECT_GT(cavities, 0u);
+}
+
 TEST(TetOptimiseTest, insertion_is_deterministic) {
     Cube cube = jittered_cube(5, 0.9, 4);
     cube.vm.surface_points = cube.vm.points.size();

@@ -35,6 +35,10 @@ struct TetOptimiseParams {
                             ///< remaining bad tet at a new free point (appended to vm.points,
                             ///< then placed by smoothing), and sweep again; fixes slivers whose
                             ///< four corners are fixed
+    bool cavities = true;   ///< with insertion, last: each tet still below 15 deg (on a needle of
+                            ///< the surface, say) tries a new free point with its own cavity (the
+                            ///< tets of its region around the point whose circumspheres hold
+                            ///< it, as a Delaunay insertion), at points around each of its edges
     bool sizing = true;     ///< with a target spacing: split interior edges longer than sqrt(2)
                             ///< of it, collapse free points along edges shorter than 1/sqrt(2)
                             ///< of it, flip away short edges between fixed points, move free
@@ -59,6 +63,7 @@ nlohmann::ordered_json to_json(const TetOptimiseParams& p);
 /// edge removal flips of short edges.
 struct TetOptimiseReport {
     std::size_t flips_23 = 0, flips_32 = 0, flips_other = 0, moves = 0, insertions = 0;
+    std::size_t cavity_insertions = 0;  ///< new points of the cavity stage (also in insertions)
     std::size_t splits = 0, collapses = 0, removals = 0;
     /// Share of the mesh's edges within [1/sqrt(2), sqrt(2)] of the target spacing (mean of
     /// the two ends) before and after; -1 without a target.

@@ -33,6 +33,9 @@ constexpr int kSmoothIterations = 4;       // accepted moves per point and pass 
 constexpr double kActiveBandDeg = 0.5;     // tets this close to the worst one steer the ascent
 constexpr int kInsertionRounds = 3;        // insertion passes, each followed by sweeps
 constexpr int kSplitSmoothCalls = 4;       // smoothing rounds that place a new point
+constexpr double kCavityBelowDeg = 15.0;   // bad tets this poor also try a cavity insertion
+constexpr double kPoorDeg = 10.0;          // and may not leave more tets below this than before
+constexpr int kMaxCavity = 32;             // tets a cavity insertion removes at most
 // A collapse may make edges up to this long (relative to the target): a little beyond the band,
 // which the next round's splits bring back, as the short edge it removes outweighs them.
 constexpr double kCollapseMaxLength = 1.6;
@@ -226,9 +229,14 @@ private:
                       bool keep,
                       Operation::Kind kind = Operation::Kind::split);
     double split_face(int t, int i, Vec3& pos, bool keep);
+    double insert_in_cavity(
+        int t, const Vec3& seed, Vec3& pos, bool keep, double& old_min, int& gained);
+    bool insert_best_cavity(int t);
+    std::size_t cavity_pass();
+    void cavity_candidates(int t, std::vector<Vec3>& out) const;
     int push_point(const Vec3& pos, double target);
     void pop_point();
-    double split_at(const Operation& op, int m, Vec3& pos, bool keep);
+    double split_at(const Operation& op, int m, Vec3& pos, bool keep, int* poor = nullptr);
     std::size_t insertion_pass();
     std::size_t sweeps();
 
@@ -295,12 +303,13 @@ private:
     std::vector<Outer> outer_;  // apply()'s scratch
     std::vector<Tri> keys_;
     std::vector<FaceRef> faces_;
-    std::vector<int> removed_;  // points removed by collapses
-    int pinned_ = -1;           // the largest index of a fixed point or of a fixed face's
-                                // point: the points up to it keep their indices
-    double floor_ = 0.0;        // size operations keep the worst tet they change above
-                                // min(its worst before, floor_) [deg]
-    bool track_ = false;        // apply() records the slots it fills in touched_
+    std::vector<int> removed_;      // points removed by collapses
+    std::vector<Vec3> candidates_;  // cavity_candidates()' scratch
+    int pinned_ = -1;               // the largest index of a fixed point or of a fixed face's
+                                    // point: the points up to it keep their indices
+    double floor_ = 0.0;            // size operations keep the worst tet they change above
+                                    // min(its worst before, floor_) [deg]
+    bool track_ = false;            // apply() records the slots it fills in touched_
     std::vector<int> touched_;
     std::vector<std::uint32_t> seen_;  // live_once()'s marks
     std::uint32_t seen_round_ = 0;
@@ -1237,8 +1246,9 @@ void Optimiser::pop_point() {
 
 // Applies the split `op` that makes the new point m. Unless `keep`, m is then placed by
 // smoothing, `pos` gets its place, the split is undone (the old tets back in their slots) and
-// m dropped. Returns the smallest quality of the new tets.
-double Optimiser::split_at(const Operation& op, int m, Vec3& pos, bool keep) {
+// m dropped. Returns the smallest quality of the new tets; `poor`, when given, gets the number of
+// them below kPoorDeg added.
+double Optimiser::split_at(const Operation& op, int m, Vec3& pos, bool keep, int* poor) {
     Operation undo;
     undo.kind = Operation::Kind::undo;
     undo.old_count = op.new_count;
@@ -1260,7 +1270,11 @@ double Optimiser::split_at(const Operation& op, int m, Vec3& pos, bool keep) {
     }
     double worst = kInf;
     for (int k = 0; k < op.new_count; ++k) {
-        worst = std::min(worst, q_[static_cast<std::size_t>(slots[static_cast<std::size_t>(k)])]);
+        const double q = q_[static_cast<std::size_t>(slots[static_cast<std::size_t>(k)])];
+        worst = std::min(worst, q);
+        if (poor && q < kPoorDeg) {
+            ++*poor;
+        }
     }
     if (!keep) {
         std::copy(slots.begin(), slots.begin() + op.new_count, undo.old_tets.begin());
@@ -1318,6 +1332,216 @@ double Optimiser::split_face(int t, int i, Vec3& pos, bool keep) {
         }
     }
     return split_at(op, m, pos, keep);
+}
+
+// Whether x lies inside the circumsphere of the tet (a, b, c, d) (floating point: it only picks
+// the tets a cavity insertion tries to replace; what is then built is checked exactly).
+bool in_circumsphere(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, const Vec3& x) {
+    const Vec3 u = b - a, v = c - a, w = d - a;
+    const double det = OpenMesh::dot(u, OpenMesh::cross(v, w));
+    if (!(std::abs(det) > 0.0)) {
+        return false;
+    }
+    const Vec3 centre =
+        a + (u.sqrnorm() * OpenMesh::cross(v, w) + v.sqrnorm() * OpenMesh::cross(w, u) +
+             w.sqrnorm() * OpenMesh::cross(u, v)) /
+                (2.0 * det);
+    return (x - centre).sqrnorm() < (a - centre).sqrnorm();
+}
+
+// Where a cavity insertion tries a new point for the bad tet t: its centroid, and around the
+// midpoint of each of its edges, points off the edge by 0.4, 0.8 and 1.6 times the tet's
+// shortest edge in eight directions across it. (A tet on a needle of the surface, whose short
+// edge is fixed, needs an apex near that edge; no edge split or smoothing of its own points
+// gives one.)
+void Optimiser::cavity_candidates(int t, std::vector<Vec3>& out) const {
+    out.clear();
+    const Tet& c = tets_[static_cast<std::size_t>(t)];
+    std::array<Vec3, 4> p;
+    for (int k = 0; k < 4; ++k) {
+        p[static_cast<std::size_t>(k)] =
+            pts_[static_cast<std::size_t>(c[static_cast<std::size_t>(k)])];
+    }
+    auto corner = [&](int e, int k) -> const Vec3& {
+        return p[static_cast<std::size_t>(kEdges[e][k])];
+    };
+    out.push_back((p[0] + p[1] + p[2] + p[3]) / 4.0);
+    double shortest = kInf;
+    for (int e = 0; e < 6; ++e) {
+        shortest = std::min(shortest, (corner(e, 0) - corner(e, 1)).norm());
+    }
+    if (!(shortest > 0.0)) {
+        return;
+    }
+    for (int e = 0; e < 6; ++e) {
+        const Vec3 mid = 0.5 * (corner(e, 0) + corner(e, 1));
+        const Vec3 axis = (corner(e, 1) - corner(e, 0)).normalized();
+        // Unit vectors across the edge, the first towards the tet's other two points.
+        Vec3 u = 0.5 * (corner(e, 2) + corner(e, 3)) - mid;
+        u -= OpenMesh::dot(u, axis) * axis;
+        if (!(u.norm() > 1e-12 * shortest)) {
+            continue;
+        }
+        u.normalize();
+        const Vec3 v = OpenMesh::cross(axis, u);
+        for (const double r : {0.4, 0.8, 1.6}) {
+            for (int k = 0; k < 8; ++k) {
+                const double phi = k * std::numbers::pi / 4.0;
+                out.push_back(mid + r * shortest * (std::cos(phi) * u + std::sin(phi) * v));
+            }
+        }
+    }
+}
+
+// Replaces the tets around `seed` (the bad tet t and those of its region reached from it across
+// free faces whose circumspheres hold `seed`) by the tets joining a new point at `pos` to the
+// cavity's boundary faces, as a Delaunay insertion does. As split_edge: unless `keep`, the point
+// is placed by smoothing, `pos` gets its place and the insertion is undone (the same seed then
+// keeps it there). `old_min` gets the cavity's worst tet, `gained` (from 0) the new tets below
+// kPoorDeg less the old ones. Returns the smallest quality of the new tets, or -inf when the
+// cavity is not star-shaped from `pos` (exact orientations), would hide a fixed face or a point, or
+// is too big.
+double Optimiser::insert_in_cavity(
+    int t, const Vec3& seed, Vec3& pos, bool keep, double& old_min, int& gained) {
+    const int region = region_[static_cast<std::size_t>(t)];
+    if (++mark_round_ == 0) {
+        std::fill(mark_.begin(), mark_.end(), 0);
+        mark_round_ = 1;
+    }
+    std::array<int, kMaxCavity> cav{};
+    int n = 0;
+    cav[static_cast<std::size_t>(n++)] = t;
+    mark_[static_cast<std::size_t>(t)] = mark_round_;
+    for (int k = 0; k < n; ++k) {
+        const auto cs = static_cast<std::size_t>(cav[static_cast<std::size_t>(k)]);
+        for (int i = 0; i < 4; ++i) {
+            const int nb = adj_[cs][static_cast<std::size_t>(i)];
+            if (nb == kNone || ((fixed_mask_[cs] >> i) & 1u)) {
+                continue;
+            }
+            const auto us = static_cast<std::size_t>(nb >> 2);
+            if (mark_[us] == mark_round_ || region_[us] != region) {
+                continue;
+            }
+            const Tet& c = tets_[us];
+            if (!in_circumsphere(pts_[static_cast<std::size_t>(c[0])],
+                                 pts_[static_cast<std::size_t>(c[1])],
+                                 pts_[static_cast<std::size_t>(c[2])],
+                                 pts_[static_cast<std::size_t>(c[3])], seed)) {
+                continue;
+            }
+            if (n == kMaxCavity) {
+                return -kInf;
+            }
+            mark_[us] = mark_round_;
+            cav[static_cast<std::size_t>(n++)] = static_cast<int>(us);
+        }
+    }
+    Operation op;
+    op.kind = keep ? Operation::Kind::split : Operation::Kind::undo;
+    op.old_count = n;
+    old_min = kInf;
+    double target = 0.0;
+    const int m = push_point(pos, 0.0);
+    for (int k = 0; k < n; ++k) {
+        const int ct = cav[static_cast<std::size_t>(k)];
+        const auto cs = static_cast<std::size_t>(ct);
+        op.old_tets[static_cast<std::size_t>(k)] = ct;
+        old_min = std::min(old_min, q_[cs]);
+        gained -= q_[cs] < kPoorDeg ? 1 : 0;
+        for (int i = 0; i < 4; ++i) {
+            const int nb = adj_[cs][static_cast<std::size_t>(i)];
+            const bool inside =
+                nb != kNone && mark_[static_cast<std::size_t>(nb >> 2)] == mark_round_;
+            if (inside) {
+                if ((fixed_mask_[cs] >> i) & 1u) {  // a fixed face between two cavity tets
+                    pop_point();
+                    return -kInf;
+                }
+                continue;
+            }
+            if (op.new_count == kMaxOpTets) {
+                pop_point();
+                return -kInf;
+            }
+            Tet c = tets_[cs];
+            c[static_cast<std::size_t>(i)] = m;
+            if (!positive(c)) {
+                pop_point();
+                return -kInf;
+            }
+            op.new_tets[static_cast<std::size_t>(op.new_count++)] = c;
+        }
+    }
+    // Every point of the cavity stays a corner of a new tet (none is inside it).
+    for (int k = 0; k < n; ++k) {
+        for (const int v : tets_[static_cast<std::size_t>(cav[static_cast<std::size_t>(k)])]) {
+            bool kept = false;
+            for (int j = 0; j < op.new_count && !kept; ++j) {
+                const Tet& c = op.new_tets[static_cast<std::size_t>(j)];
+                kept = c[0] == v || c[1] == v || c[2] == v || c[3] == v;
+            }
+            if (!kept) {
+                pop_point();
+                return -kInf;
+            }
+            if (target_) {
+                target += (*target_)[static_cast<std::size_t>(v)];
+            }
+        }
+    }
+    if (target_) {
+        (*target_)[static_cast<std::size_t>(m)] = target / (4.0 * n);
+    }
+    return split_at(op, m, pos, keep, &gained);
+}
+
+// The cavity insertion at the best of cavity_candidates(t): among those whose worst new tet beats
+// the cavity's worst by min_gain_deg and that leave no more tets below kPoorDeg than
+// there were, the one with the best worst new tet.
+bool Optimiser::insert_best_cavity(int t) {
+    double best_q = -kInf;
+    Vec3 best_seed(0.0, 0.0, 0.0), best_pos(0.0, 0.0, 0.0);
+    cavity_candidates(t, candidates_);
+    for (const Vec3& seed : candidates_) {
+        double old_min = kInf;
+        int gained = 0;
+        Vec3 pos = seed;
+        const double q = insert_in_cavity(t, seed, pos, false, old_min, gained);
+        if (q > old_min + params_.min_gain_deg && gained <= 0 && q > best_q) {
+            best_q = q;
+            best_seed = seed;
+            best_pos = pos;
+        }
+    }
+    double old_min = kInf;
+    int gained = 0;
+    if (best_q == -kInf ||
+        insert_in_cavity(t, best_seed, best_pos, true, old_min, gained) == -kInf) {
+        return false;
+    }
+    ++report_.cavity_insertions;
+    return true;
+}
+
+// For each tet below kCavityBelowDeg, worst first: insert_best_cavity().
+std::size_t Optimiser::cavity_pass() {
+    std::vector<std::pair<double, int>> items;
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        if (!dead_[t] && q_[t] < kCavityBelowDeg) {
+            items.emplace_back(q_[t], static_cast<int>(t));
+        }
+    }
+    std::sort(items.begin(), items.end());
+    std::size_t done = 0;
+    for (const auto& [q, t] : items) {
+        // A tet an earlier insertion of this pass replaced has a new quality in its slot.
+        if (!dead_[static_cast<std::size_t>(t)] &&
+            q_[static_cast<std::size_t>(t)] < kCavityBelowDeg && insert_best_cavity(t)) {
+            ++done;
+        }
+    }
+    return done;
 }
 
 // For each tet below the target, worst first: the split of one of its edges (with the new point
@@ -1924,6 +2148,17 @@ TetOptimiseReport Optimiser::run() {
         adapt_sizes(std::max(params_.size_floor_deg, params_.target_dihedral_deg));
         remove_slivers();
     }
+    // Last, the tets still very poor (on needles of the surface, say) try new points with their
+    // own cavities, each followed by the sweeps. Earlier, these insertions would steer the
+    // splits and flips into worse local optima (RING A4 at 300 m: 10.0 deg instead of 11.9).
+    if (params_.insertion && params_.cavities && params_.passes > 0) {
+        for (int round = 0; round < kInsertionRounds; ++round) {
+            if (cavity_pass() == 0) {
+                break;
+            }
+            sweeps();
+        }
+    }
     check_result();
     measure(report_.min_dihedral_after, report_.below_target_after);
     return report_;
@@ -1948,6 +2183,9 @@ const std::vector<ParamField<TetOptimiseParams>>& tet_optimise_fields() {
          ">= 0"},
         {"insertion", &TetOptimiseParams::insertion,
          "split interior edges of the remaining bad tets at new free points"},
+        {"cavities", &TetOptimiseParams::cavities,
+         "with insertion, last: tets below 15 deg try a new point with its own (Delaunay) "
+         "cavity"},
         {"sizing", &TetOptimiseParams::sizing,
          "with a target spacing: split long interior edges, collapse short ones"},
         {"size_passes", &TetOptimiseParams::size_passes,
@@ -2285,6 +2523,7 @@ TetOptimiseReport optimise_tets(VolumeMesh& vm,
         report.flips_other += r.flips_other;
         report.moves += r.moves;
         report.insertions += r.insertions;
+        report.cavity_insertions += r.cavity_insertions;
         report.splits += r.splits;
         report.collapses += r.collapses;
         report.removals += r.removals;

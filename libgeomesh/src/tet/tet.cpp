@@ -660,6 +660,7 @@ nlohmann::json to_json(const TetReport& r) {
                                       {"flips_other", r.optimise.flips_other},
                                       {"moves", r.optimise.moves},
                                       {"insertions", r.optimise.insertions},
+                                      {"cavity_insertions", r.optimise.cavity_insertions},
                                       {"splits", r.optimise.splits},
                                       {"collapses", r.optimise.collapses},
                                       {"removals", r.optimise.removals},
@@ -1036,6 +1037,7 @@ TetReport tetrahedralize(Model& model,
         // Next to near-degenerate surface triangles, inserting points does not end well either
         // (as the engine's refinement): flips and smoothing only.
         op.insertion = run_params.radius_edge > 0.0 || params.radius_edge == 0.0;
+        op.cavities = op.insertion;
         op.sizing = params.adapt_sizes && run_params.sizing;
         // New points get the mean target of their edge's ends; removed ones take theirs along.
         const bool have_target = target.size() == vm.points.size();
