@@ -143,8 +143,8 @@ def check_volume(name, engine, surf, regions):
     # TetGen's refinement and gm-tet's own sliver removal: no tet below 10 degrees except where
     # two of its faces are surface triangles (the kept surface forces the angle: A4 has one, where
     # a fault meets a horizon at 5 degrees), and under 1% below 30 degrees (A1 0.01%, A2 0.2%,
-    # A4 0.3%); HXT under 3%. (HXT's mesh changed with the process's heap, and a clean-clone CI run
-    # once kept 4 unforced tets below 10 degrees on A4, so up to 2 were allowed; it is reproducible
+    # A4 0.3%); HXT under 3%. (HXT's mesh changed with the process's heap: up to 2 unforced tets
+    # below 10 degrees were allowed on A4, and a clean-clone CI run then kept 4. It is reproducible
     # now, check_hxt_reproducible, and held to the same rule as TetGen.)
     unforced = int((md < 10).sum()) - q["below_10_deg_at_surface"]
     check(f"{key} below 10 deg only where the surface forces it", unforced == 0,
