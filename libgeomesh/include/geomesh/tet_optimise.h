@@ -38,7 +38,9 @@ struct TetOptimiseParams {
     bool cavities = true;   ///< with insertion, last: each tet still below 15 deg (on a needle of
                             ///< the surface, say) tries a new free point with its own cavity (the
                             ///< tets of its region around the point whose circumspheres hold
-                            ///< it, as a Delaunay insertion), at points around each of its edges
+                            ///< it, as a Delaunay insertion), at points around each of its
+                            ///< edges; run twice, the second time after a first round that may
+                            ///< lower the worst changed tet by 3 deg, and the better result kept
     bool sizing = true;     ///< with a target spacing: split interior edges longer than sqrt(2)
                             ///< of it, collapse free points along edges shorter than 1/sqrt(2)
                             ///< of it, flip away short edges between fixed points, move free

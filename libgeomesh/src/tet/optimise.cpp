@@ -36,6 +36,7 @@ constexpr int kSplitSmoothCalls = 4;       // smoothing rounds that place a new 
 constexpr double kCavityBelowDeg = 15.0;   // bad tets this poor also try a cavity insertion
 constexpr double kPoorDeg = 10.0;          // and may not leave more tets below this than before
 constexpr int kMaxCavity = 32;             // tets a cavity insertion removes at most
+constexpr double kCavityRelaxDeg = 3.0;    // how much the relaxed round may lower a worst tet
 // A collapse may make edges up to this long (relative to the target): a little beyond the band,
 // which the next round's splits bring back, as the short edge it removes outweighs them.
 constexpr double kCollapseMaxLength = 1.6;
@@ -233,6 +234,11 @@ private:
         int t, const Vec3& seed, Vec3& pos, bool keep, double& old_min, int& gained);
     bool insert_best_cavity(int t);
     std::size_t cavity_pass();
+    void cavity_rounds();
+    std::vector<double> poor_profile() const;
+    struct Snapshot;
+    void save(Snapshot& s) const;
+    void restore(const Snapshot& s);
     void cavity_candidates(int t, std::vector<Vec3>& out) const;
     int push_point(const Vec3& pos, double target);
     void pop_point();
@@ -305,11 +311,12 @@ private:
     std::vector<FaceRef> faces_;
     std::vector<int> removed_;      // points removed by collapses
     std::vector<Vec3> candidates_;  // cavity_candidates()' scratch
-    int pinned_ = -1;               // the largest index of a fixed point or of a fixed face's
-                                    // point: the points up to it keep their indices
-    double floor_ = 0.0;            // size operations keep the worst tet they change above
-                                    // min(its worst before, floor_) [deg]
-    bool track_ = false;            // apply() records the slots it fills in touched_
+    double relax_ = 0.0;  // a cavity insertion may lower the worst tet it changes this much [deg]
+    int pinned_ = -1;     // the largest index of a fixed point or of a fixed face's
+                          // point: the points up to it keep their indices
+    double floor_ = 0.0;  // size operations keep the worst tet they change above
+                          // min(its worst before, floor_) [deg]
+    bool track_ = false;  // apply() records the slots it fills in touched_
     std::vector<int> touched_;
     std::vector<std::uint32_t> seen_;  // live_once()'s marks
     std::uint32_t seen_round_ = 0;
@@ -1508,7 +1515,8 @@ bool Optimiser::insert_best_cavity(int t) {
         int gained = 0;
         Vec3 pos = seed;
         const double q = insert_in_cavity(t, seed, pos, false, old_min, gained);
-        if (q > old_min + params_.min_gain_deg && gained <= 0 && q > best_q) {
+        if (q > old_min + params_.min_gain_deg - relax_ && (relax_ > 0.0 || gained <= 0) &&
+            q > best_q) {
             best_q = q;
             best_seed = seed;
             best_pos = pos;
@@ -1542,6 +1550,100 @@ std::size_t Optimiser::cavity_pass() {
         }
     }
     return done;
+}
+
+// Rounds of cavity_pass(), each followed by the sweeps, until one changes nothing.
+void Optimiser::cavity_rounds() {
+    for (int round = 0; round < kInsertionRounds; ++round) {
+        if (cavity_pass() == 0) {
+            break;
+        }
+        sweeps();
+    }
+}
+
+// The qualities of the live tets below kCavityBelowDeg, worst first.
+std::vector<double> Optimiser::poor_profile() const {
+    std::vector<double> q;
+    for (std::size_t t = 0; t < tets_.size(); ++t) {
+        if (!dead_[t] && q_[t] < kCavityBelowDeg) {
+            q.push_back(q_[t]);
+        }
+    }
+    std::sort(q.begin(), q.end());
+    return q;
+}
+
+// Whether profile a is better than b: at the first place where they differ, a's tet is the
+// better one, or (all equal as far as the shorter goes) a has fewer tets.
+bool better_profile(const std::vector<double>& a, const std::vector<double>& b) {
+    const std::size_t n = std::min(a.size(), b.size());
+    for (std::size_t i = 0; i < n; ++i) {
+        if (a[i] != b[i]) {
+            return a[i] > b[i];
+        }
+    }
+    return a.size() < b.size();
+}
+
+// What the cavity stage changes, to put back.
+struct Optimiser::Snapshot {
+    std::vector<Vec3> pts;
+    std::vector<Tet> tets;
+    std::vector<int> region;
+    std::vector<Tet> adj;
+    std::vector<std::uint8_t> fixed_mask;
+    std::vector<double> q;
+    std::vector<std::uint32_t> stamp;
+    std::vector<std::uint8_t> dead;
+    std::vector<int> free_slots;
+    std::vector<int> vert_tet;
+    std::vector<std::uint8_t> movable;
+    std::vector<double> target;
+    std::vector<int> removed;
+    TetOptimiseReport report;
+};
+
+void Optimiser::save(Snapshot& s) const {
+    s.pts = pts_;
+    s.tets = tets_;
+    s.region = region_;
+    s.adj = adj_;
+    s.fixed_mask = fixed_mask_;
+    s.q = q_;
+    s.stamp = stamp_;
+    s.dead = dead_;
+    s.free_slots = free_slots_;
+    s.vert_tet = vert_tet_;
+    s.movable = movable_;
+    if (target_) {
+        s.target = *target_;
+    }
+    s.removed = removed_;
+    s.report = report_;
+}
+
+void Optimiser::restore(const Snapshot& s) {
+    pts_ = s.pts;
+    tets_ = s.tets;
+    region_ = s.region;
+    adj_ = s.adj;
+    fixed_mask_ = s.fixed_mask;
+    q_ = s.q;
+    stamp_ = s.stamp;
+    dead_ = s.dead;
+    free_slots_ = s.free_slots;
+    vert_tet_ = s.vert_tet;
+    movable_ = s.movable;
+    if (target_) {
+        *target_ = s.target;
+    }
+    removed_ = s.removed;
+    report_ = s.report;
+    // Scratch marks, per tet and per point (one round counter): sized again, none set.
+    mark_.assign(tets_.size(), 0);
+    point_mark_.assign(pts_.size(), 0);
+    mark_round_ = 0;
 }
 
 // For each tet below the target, worst first: the split of one of its edges (with the new point
@@ -2152,11 +2254,32 @@ TetOptimiseReport Optimiser::run() {
     // own cavities, each followed by the sweeps. Earlier, these insertions would steer the
     // splits and flips into worse local optima (RING A4 at 300 m: 10.0 deg instead of 11.9).
     if (params_.insertion && params_.cavities && params_.passes > 0) {
-        for (int round = 0; round < kInsertionRounds; ++round) {
-            if (cavity_pass() == 0) {
-                break;
+        // Two ways, the better kept: rounds that never lower the worst tet an insertion changes,
+        // and rounds after a first one whose insertions may lower it by kCavityRelaxDeg (a tet
+        // on a needle of the surface needs several new points near the needle's short edge, the
+        // first of which alone makes nothing better). Better: the tets below kCavityBelowDeg,
+        // worst first (better_profile); so the worst tet never gets worse.
+        Snapshot start;
+        const bool poor = !poor_profile().empty();
+        if (poor) {
+            save(start);
+        }
+        cavity_rounds();
+        if (poor) {
+            Snapshot strict;
+            save(strict);
+            const std::vector<double> strict_profile = poor_profile();
+            restore(start);
+            relax_ = kCavityRelaxDeg;
+            const bool changed = cavity_pass() > 0;
+            relax_ = 0.0;
+            if (changed) {
+                sweeps();
+                cavity_rounds();
             }
-            sweeps();
+            if (!changed || !better_profile(poor_profile(), strict_profile)) {
+                restore(strict);
+            }
         }
     }
     check_result();
