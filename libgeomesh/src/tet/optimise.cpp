@@ -237,8 +237,9 @@ private:
     void cavity_rounds();
     std::vector<double> poor_profile() const;
     struct Snapshot;
-    void save(Snapshot& s) const;
-    void restore(const Snapshot& s);
+    void transfer(Snapshot& s, bool into_snapshot);
+    void save(Snapshot& s) { transfer(s, true); }
+    void restore(Snapshot& s);
     void cavity_candidates(int t, std::vector<Vec3>& out) const;
     int push_point(const Vec3& pos, double target);
     void pop_point();
@@ -1604,42 +1605,35 @@ struct Optimiser::Snapshot {
     TetOptimiseReport report;
 };
 
-void Optimiser::save(Snapshot& s) const {
-    s.pts = pts_;
-    s.tets = tets_;
-    s.region = region_;
-    s.adj = adj_;
-    s.fixed_mask = fixed_mask_;
-    s.q = q_;
-    s.stamp = stamp_;
-    s.dead = dead_;
-    s.free_slots = free_slots_;
-    s.vert_tet = vert_tet_;
-    s.movable = movable_;
+// Copies the state a snapshot holds, into it or back out of it: one list for both ways.
+void Optimiser::transfer(Snapshot& s, bool into_snapshot) {
+    auto copy = [into_snapshot](auto& kept, auto& live) {
+        if (into_snapshot) {
+            kept = live;
+        } else {
+            live = kept;
+        }
+    };
+    copy(s.pts, pts_);
+    copy(s.tets, tets_);
+    copy(s.region, region_);
+    copy(s.adj, adj_);
+    copy(s.fixed_mask, fixed_mask_);
+    copy(s.q, q_);
+    copy(s.stamp, stamp_);
+    copy(s.dead, dead_);
+    copy(s.free_slots, free_slots_);
+    copy(s.vert_tet, vert_tet_);
+    copy(s.movable, movable_);
     if (target_) {
-        s.target = *target_;
+        copy(s.target, *target_);
     }
-    s.removed = removed_;
-    s.report = report_;
+    copy(s.removed, removed_);
+    copy(s.report, report_);
 }
 
-void Optimiser::restore(const Snapshot& s) {
-    pts_ = s.pts;
-    tets_ = s.tets;
-    region_ = s.region;
-    adj_ = s.adj;
-    fixed_mask_ = s.fixed_mask;
-    q_ = s.q;
-    stamp_ = s.stamp;
-    dead_ = s.dead;
-    free_slots_ = s.free_slots;
-    vert_tet_ = s.vert_tet;
-    movable_ = s.movable;
-    if (target_) {
-        *target_ = s.target;
-    }
-    removed_ = s.removed;
-    report_ = s.report;
+void Optimiser::restore(Snapshot& s) {
+    transfer(s, false);
     // Scratch marks, per tet and per point (one round counter): sized again, none set.
     mark_.assign(tets_.size(), 0);
     point_mark_.assign(pts_.size(), 0);
