@@ -7,9 +7,11 @@
 #include <limits>
 #include <map>
 #include <random>
+#include <set>
 #include <vector>
 
 #include "geomesh/core/geometry.h"
+#include "geomesh/core/id_map.h"
 
 using namespace geomesh;
 
@@ -124,6 +126,100 @@ TEST(BoxIndexTest, queries_match_brute_force) {
             ASSERT_TRUE(boxes[want[i]].contains(with_boxes[i].second));
         }
     }
+}
+
+// IdMap against std::map under inserts and erases of keys that collide in the low bits (grid
+// keys: a few bits of each coordinate field), so the erases shift long probe runs back: every
+// key present is found with its value, every key erased is gone, the size matches.
+TEST(IdMapTest, matches_std_map_under_inserts_and_erases) {
+    std::mt19937_64 rng(11);
+    IdMap<std::vector<int>> map;
+    std::map<std::uint64_t, std::vector<int>> want;
+    auto random_key = [&]() {
+        const std::uint64_t i = rng() % 40, j = rng() % 40, k = rng() % 8;
+        return (i << 42) | (j << 21) | k;
+    };
+    for (int step = 0; step < 200000; ++step) {
+        const std::uint64_t key = random_key();
+        if (rng() % 3 == 0) {
+            ASSERT_EQ(map.erase(key), want.erase(key) == 1) << "step " << step;
+        } else {
+            const int v = static_cast<int>(rng() % 1000);
+            map[key].push_back(v);
+            want[key].push_back(v);
+        }
+        if (step % 997 == 0) {
+            ASSERT_EQ(map.size(), want.size());
+            for (std::uint64_t i = 0; i < 40; ++i) {
+                for (std::uint64_t k = 0; k < 8; ++k) {
+                    const std::uint64_t key2 = (i << 42) | (i << 21) | k;
+                    const auto it = want.find(key2);
+                    const std::vector<int>* got = map.find(key2);
+                    ASSERT_EQ(got != nullptr, it != want.end()) << "step " << step;
+                    if (got) {
+                        ASSERT_EQ(*got, it->second);
+                    }
+                }
+            }
+        }
+    }
+    for (const auto& [key, v] : want) {
+        ASSERT_NE(map.find(key), nullptr);
+        EXPECT_EQ(*map.find(key), v);
+    }
+    EXPECT_EQ(map.size(), want.size());
+    EXPECT_FALSE(map.erase(~std::uint64_t(0)));
+}
+
+// BoxTree over points and boxes from centimetres to kilometres, clustered on a sheet as a
+// surface's samples are: every item overlapping a query is visited (leaves may add others),
+// each once; a visit stops when asked to; the same boxes give the same visiting order.
+TEST(BoxTreeTest, visits_every_overlapping_item_once) {
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<Box3> boxes;
+    for (int k = 0; k < 5000; ++k) {
+        Box3 b;
+        const double x = 10000.0 * u(rng), y = 10000.0 * u(rng);
+        const Vec3 lo(x, y, 0.1 * x + 50.0 * u(rng));
+        b.extend(lo);
+        if (k % 2)
+            b.extend(lo + std::pow(10.0, -2.0 + 5.0 * u(rng)) * Vec3(u(rng), u(rng), u(rng)));
+        boxes.push_back(b);
+    }
+    for (int k = 0; k < 20; ++k) boxes.push_back(boxes[static_cast<std::size_t>(k)]);  // equal
+    const BoxTree tree(boxes), again(boxes);
+    ASSERT_EQ(tree.size(), boxes.size());
+    for (int k = 0; k < 300; ++k) {
+        Box3 q;
+        const Vec3 lo(10000.0 * u(rng), 10000.0 * u(rng), 1000.0 * u(rng) - 100.0);
+        q.extend(lo);
+        q.extend(lo + 800.0 * Vec3(u(rng), u(rng), u(rng)));
+        if (k % 10 == 0) q.inflate(5000.0);
+        std::vector<std::uint32_t> seen, seen_again;
+        tree.visit(q, [&](std::uint32_t i) {
+            seen.push_back(i);
+            return false;
+        });
+        again.visit(q, [&](std::uint32_t i) {
+            seen_again.push_back(i);
+            return false;
+        });
+        EXPECT_EQ(seen, seen_again);
+        const std::set<std::uint32_t> unique(seen.begin(), seen.end());
+        ASSERT_EQ(unique.size(), seen.size()) << "an item visited twice, query " << k;
+        for (std::uint32_t i = 0; i < boxes.size(); ++i) {
+            if (boxes[i].overlaps(q)) {
+                ASSERT_TRUE(unique.count(i)) << "query " << k << " item " << i;
+            }
+        }
+        if (seen.size() > 2) {  // stopping after the second
+            int calls = 0;
+            EXPECT_TRUE(tree.visit(q, [&](std::uint32_t) { return ++calls == 2; }));
+            EXPECT_EQ(calls, 2);
+        }
+    }
+    EXPECT_FALSE(BoxTree().visit(Box3(), [](std::uint32_t) { return true; }));
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "geomesh/core/error.h"
 #include "geomesh/core/geometry.h"
@@ -33,8 +34,8 @@ bool Box3::contains(const Box3& b) const {
 }
 
 bool BoxIndex::contains_box(std::uint64_t id, const Box3& box) const {
-    auto it = items_.find(id);
-    return it != items_.end() && it->second.box.contains(box);
+    const Item* it = items_.find(id);
+    return it != nullptr && it->box.contains(box);
 }
 
 double Box3::diagonal() const { return empty() ? 0.0 : (hi - lo).norm(); }
@@ -87,11 +88,11 @@ void BoxIndex::for_cells(const Box3& box, int level, F f) const {
 }
 
 void BoxIndex::insert(std::uint64_t id, const Box3& box) {
-    if (items_.count(id)) {
+    if (items_.contains(id)) {
         remove(id);
     }
     const int level = level_of(box);
-    items_.emplace(id, Item{box, level});
+    items_[id] = Item{box, level};
     ++level_count_[static_cast<std::size_t>(level)];
     level_items_[static_cast<std::size_t>(level)].push_back(id);
     // The cell is at least the box: it touches at most 2 cells per axis.
@@ -99,14 +100,14 @@ void BoxIndex::insert(std::uint64_t id, const Box3& box) {
 }
 
 void BoxIndex::remove(std::uint64_t id) {
-    auto it = items_.find(id);
-    if (it == items_.end()) {
+    const Item* it = items_.find(id);
+    if (it == nullptr) {
         return;
     }
-    for_cells(it->second.box, it->second.level, [&](CellKey k) {
-        auto c = cells_.find(k);
-        if (c != cells_.end()) {
-            auto& v = c->second;
+    const Item item = *it;
+    for_cells(item.box, item.level, [&](CellKey k) {
+        if (std::vector<Entry>* c = cells_.find(k)) {
+            auto& v = *c;
             for (std::size_t i = 0; i < v.size(); ++i) {
                 if (v[i].id == id) {
                     v[i] = v.back();
@@ -115,13 +116,13 @@ void BoxIndex::remove(std::uint64_t id) {
                 }
             }
             if (v.empty()) {
-                cells_.erase(c);
+                cells_.erase(k);
             }
         }
     });
-    const auto lv = static_cast<std::size_t>(it->second.level);
+    const auto lv = static_cast<std::size_t>(item.level);
     --level_count_[lv];
-    items_.erase(it);
+    items_.erase(id);
     // Prune the level's list when removed ids dominate it.
     if (level_items_[lv].size() > 2 * level_count_[lv] + 64) {
         auto& list = level_items_[lv];
@@ -129,9 +130,8 @@ void BoxIndex::remove(std::uint64_t id) {
         list.erase(std::unique(list.begin(), list.end()), list.end());
         list.erase(std::remove_if(list.begin(), list.end(),
                                   [&](std::uint64_t x) {
-                                      auto f = items_.find(x);
-                                      return f == items_.end() ||
-                                             f->second.level != static_cast<int>(lv);
+                                      const Item* f = items_.find(x);
+                                      return f == nullptr || f->level != static_cast<int>(lv);
                                   }),
                    list.end());
     }
@@ -151,10 +151,9 @@ void BoxIndex::for_overlaps(const Box3& box, F f) const {
             n <= 0) {
             // The query spans more cells than the level has items: scan its items instead.
             for (std::uint64_t id : level_items_[static_cast<std::size_t>(level)]) {
-                auto it = items_.find(id);
-                if (it != items_.end() && it->second.level == level &&
-                    it->second.box.overlaps(box)) {
-                    f(id, it->second.box);
+                const Item* it = items_.find(id);
+                if (it != nullptr && it->level == level && it->box.overlaps(box)) {
+                    f(id, it->box);
                 }
             }
             continue;
@@ -163,11 +162,11 @@ void BoxIndex::for_overlaps(const Box3& box, F f) const {
         // the cell holding the low corner of its overlap with the query.
         const double c = std::ldexp(cell_, level);
         for_cells(box, level, [&](CellKey k) {
-            auto cell = cells_.find(k);
-            if (cell == cells_.end()) {
+            const std::vector<Entry>* cell = cells_.find(k);
+            if (cell == nullptr) {
                 return;
             }
-            for (const Entry& e : cell->second) {
+            for (const Entry& e : *cell) {
                 if (!e.box.overlaps(box)) continue;
                 const auto corner = [&](int d) {
                     return static_cast<std::int64_t>(
@@ -195,6 +194,53 @@ void BoxIndex::query(const Box3& box, std::vector<std::pair<std::uint64_t, Box3>
     out.erase(std::unique(out.begin(), out.end(),
                           [](const auto& x, const auto& y) { return x.first == y.first; }),
               out.end());
+}
+
+BoxTree::BoxTree(const std::vector<Box3>& boxes) {
+    if (boxes.empty()) return;
+    if (boxes.size() >= std::numeric_limits<std::uint32_t>::max() / 2) {
+        throw InvalidInput("too many items for a search tree");
+    }
+    items_.resize(boxes.size());
+    for (std::size_t i = 0; i < boxes.size(); ++i) items_[i] = static_cast<std::uint32_t>(i);
+    nodes_.reserve(boxes.size() / 4 + 1);
+    nodes_.emplace_back();
+    build(0, 0, static_cast<std::uint32_t>(items_.size()), boxes, 0);
+}
+
+void BoxTree::build(std::uint32_t node,
+                    std::uint32_t begin,
+                    std::uint32_t end,
+                    const std::vector<Box3>& boxes,
+                    int depth) {
+    Box3 all, centres;
+    for (std::uint32_t i = begin; i < end; ++i) {
+        const Box3& b = boxes[items_[i]];
+        all.extend(b);
+        centres.extend((b.lo + b.hi) * 0.5);
+    }
+    nodes_[node].box = all;
+    nodes_[node].begin = begin;
+    nodes_[node].end = end;
+    // Median splits halve the items: the depth stays below 32 and the visit stack within 64.
+    if (end - begin <= 8 || depth >= 30) return;
+    int axis = 0;
+    for (int d = 1; d < 3; ++d) {
+        if (centres.hi[d] - centres.lo[d] > centres.hi[axis] - centres.lo[axis]) axis = d;
+    }
+    const std::uint32_t mid = begin + (end - begin) / 2;
+    auto centre = [&](std::uint32_t i) { return boxes[i].lo[axis] + boxes[i].hi[axis]; };
+    std::nth_element(items_.begin() + begin, items_.begin() + mid, items_.begin() + end,
+                     [&](std::uint32_t a, std::uint32_t b) {
+                         const double ca = centre(a), cb = centre(b);
+                         return ca < cb || (ca == cb && a < b);
+                     });
+    const auto left = static_cast<std::uint32_t>(nodes_.size());
+    nodes_[node].left = left;
+    nodes_.emplace_back();
+    nodes_.emplace_back();
+    build(left, begin, mid, boxes, depth + 1);
+    build(left + 1, mid, end, boxes, depth + 1);
 }
 
 TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles)
@@ -241,8 +287,8 @@ TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles)
             ids_.push_back(entries[b].second);
             ++b;
         }
-        cells_.emplace(entries[a].first, std::make_pair(static_cast<std::uint32_t>(a),
-                                                        static_cast<std::uint32_t>(b)));
+        cells_[entries[a].first] =
+            std::make_pair(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b));
         a = b;
     }
 }
@@ -283,9 +329,9 @@ void TriangleGrid::visit(const Vec3& p, double r, Hit& best) const {
     for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
         for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
             for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
-                auto it = cells_.find(key(i, j, k));
-                if (it == cells_.end()) continue;
-                for (std::uint32_t a = it->second.first; a < it->second.second; ++a) test(ids_[a]);
+                const auto* it = cells_.find(key(i, j, k));
+                if (it == nullptr) continue;
+                for (std::uint32_t a = it->first; a < it->second; ++a) test(ids_[a]);
             }
         }
     }

@@ -277,7 +277,7 @@ public:
             }
         }
         seg_cell_ = n ? std::max(1e-12, 2.0 * total / static_cast<double>(n)) : 1.0;
-        index_samples(m);
+        index_samples();
         seg_index_ = std::make_unique<BoxIndex>(seg_cell_);
         for (std::size_t i = 0; i < segs_.size(); ++i) {
             Box3 b;
@@ -346,20 +346,10 @@ public:
     // points along long edges) inside `box`, in a fixed order.
     template <class F>
     void for_samples(int s, const Box3& box, F f) const {
-        const auto lo = cell_of(box.lo), hi = cell_of(box.hi);
-        if (cells_between(lo, hi) > 4096.0) {
-            for (const Sample& p : samples_) {  // a huge box: cheaper to scan
-                if (p.surface == static_cast<std::size_t>(s) && box.contains(p.at)) {
-                    f(static_cast<std::uint32_t>(&p - samples_.data()), p.at);
-                }
-            }
-            return;
-        }
-        for_cells(grid_, lo, hi, [&](const std::vector<std::uint32_t>& ids) {
-            for (std::uint32_t id : ids) {
-                const Sample& p = samples_[id];
-                if (p.surface == static_cast<std::size_t>(s) && box.contains(p.at)) f(id, p.at);
-            }
+        const auto& ids = surface_samples_[static_cast<std::size_t>(s)];
+        sample_tree_[static_cast<std::size_t>(s)].visit(box, [&](std::uint32_t i) {
+            const std::uint32_t id = ids[i];
+            if (box.contains(samples_[id].at)) f(id, samples_[id].at);
             return false;
         });
     }
@@ -370,42 +360,11 @@ private:
     template <class F>
     void for_triangles(int s, const Vec3& p, double r, F f) const {
         const auto& corners = tri_corners_[static_cast<std::size_t>(s)];
-        for (std::uint32_t i : large_[static_cast<std::size_t>(s)]) {
-            if (f(corners[i])) return;
-        }
         Box3 box;
         box.extend(p);
         box.inflate(r);
-        const auto lo = cell_of(box.lo), hi = cell_of(box.hi);
-        if (cells_between(lo, hi) > 4096.0) {
-            for (std::size_t i = 0; i < corners.size(); ++i) {
-                if (f(corners[i])) return;
-            }
-            return;
-        }
-        for_cells(tri_grid_, lo, hi, [&](const std::vector<std::uint64_t>& ids) {
-            for (std::uint64_t id : ids) {
-                if (static_cast<int>(id >> 32) == s && f(corners[id & 0xffffffffu])) return true;
-            }
-            return false;
-        });
-    }
-
-    // Calls f(items) for the non-empty cells of `grid` from cell lo to cell hi, in a fixed
-    // order, until f returns true.
-    template <class Grid, class F>
-    static void for_cells(const Grid& grid,
-                          const std::array<std::int64_t, 3>& lo,
-                          const std::array<std::int64_t, 3>& hi,
-                          F f) {
-        for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
-            for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
-                for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
-                    auto it = grid.find(cell_key(i, j, k));
-                    if (it != grid.end() && f(it->second)) return;
-                }
-            }
-        }
+        tri_tree_[static_cast<std::size_t>(s)].visit(
+            box, [&](std::uint32_t i) { return f(corners[i]); });
     }
 
     struct Seg {
@@ -416,75 +375,33 @@ private:
         Vec3 at;
         std::size_t surface;
     };
-    std::array<std::int64_t, 3> cell_of(const Vec3& p) const {
-        auto c = [&](int i) {  // clamped: no undefined conversion for far-away boxes
-            const double x = std::floor((p[i] - origin_[i]) / sample_cell_);
-            return static_cast<std::int64_t>(std::clamp(x, -1e15, 1e15));
-        };
-        return {c(0), c(1), c(2)};
-    }
-    // Number of grid cells from cell lo to cell hi, in double (no overflow).
-    static double cells_between(const std::array<std::int64_t, 3>& lo,
-                                const std::array<std::int64_t, 3>& hi) {
-        return (static_cast<double>(hi[0] - lo[0]) + 1.0) *
-               (static_cast<double>(hi[1] - lo[1]) + 1.0) *
-               (static_cast<double>(hi[2] - lo[2]) + 1.0);
-    }
-    static std::uint64_t cell_key(std::int64_t i, std::int64_t j, std::int64_t k) {
-        auto u = [](std::int64_t x) { return static_cast<std::uint64_t>(x) & 0x1fffffu; };
-        return (u(i) << 42) | (u(j) << 21) | u(k);
-    }
-    // Uniform grids over the input's samples and triangles, with cells of 3/4 of the mean
-    // input edge length (one cell holds a few samples).
-    void index_samples(const Model& m) {
-        double total = 0.0;
-        std::size_t n = 0;
-        Box3 all;
-        for (const Surface& sf : m.surfaces) {
-            for (auto e : sf.mesh.edges()) {
-                total += sf.mesh.calc_edge_length(e);
-                ++n;
-            }
-        }
-        for (const Sample& p : samples_) all.extend(p.at);
-        large_.resize(m.surfaces.size());
-        if (samples_.empty()) return;
-        origin_ = all.lo;
-        sample_cell_ = std::max({0.75 * total / static_cast<double>(std::max<std::size_t>(n, 1)),
-                                 1e-9 * all.diagonal(), 1e-12});
+    // Search trees over each surface's samples and triangles.
+    void index_samples() {
+        const std::size_t n = tri_corners_.size();
+        surface_samples_.assign(n, {});
         for (std::size_t i = 0; i < samples_.size(); ++i) {
-            const auto c = cell_of(samples_[i].at);
-            grid_[cell_key(c[0], c[1], c[2])].push_back(static_cast<std::uint32_t>(i));
+            surface_samples_[samples_[i].surface].push_back(static_cast<std::uint32_t>(i));
         }
-        // The triangles, in every cell their box touches; very large ones in a list of their
-        // own, visited by every search.
-        for (std::size_t si = 0; si < tri_corners_.size(); ++si) {
-            for (std::size_t ti = 0; ti < tri_corners_[si].size(); ++ti) {
-                Box3 b;
-                for (const Vec3& q : tri_corners_[si][ti]) b.extend(q);
-                const auto lo = cell_of(b.lo), hi = cell_of(b.hi);
-                if (cells_between(lo, hi) > 512.0) {
-                    large_[si].push_back(static_cast<std::uint32_t>(ti));
-                    continue;
-                }
-                const std::uint64_t id = (static_cast<std::uint64_t>(si) << 32) | ti;
-                for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
-                    for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
-                        for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
-                            tri_grid_[cell_key(i, j, k)].push_back(id);
-                        }
-                    }
-                }
+        sample_tree_.resize(n);
+        tri_tree_.resize(n);
+        std::vector<Box3> boxes;
+        for (std::size_t si = 0; si < n; ++si) {
+            boxes.assign(surface_samples_[si].size(), Box3());
+            for (std::size_t i = 0; i < boxes.size(); ++i) {
+                boxes[i].extend(samples_[surface_samples_[si][i]].at);
             }
+            sample_tree_[si] = BoxTree(boxes);
+            boxes.assign(tri_corners_[si].size(), Box3());
+            for (std::size_t t = 0; t < boxes.size(); ++t) {
+                for (const Vec3& q : tri_corners_[si][t]) boxes[t].extend(q);
+            }
+            tri_tree_[si] = BoxTree(boxes);
         }
     }
     std::vector<std::vector<std::array<Vec3, 3>>> tri_corners_;  // per surface
-    std::vector<std::vector<std::uint32_t>> large_;              // per surface
-    std::unordered_map<std::uint64_t, std::vector<std::uint64_t>> tri_grid_;
     std::vector<Sample> samples_;
-    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid_;
-    Vec3 origin_{0.0, 0.0, 0.0};
-    double sample_cell_ = 1.0;
+    std::vector<std::vector<std::uint32_t>> surface_samples_;  // ids into samples_, per surface
+    std::vector<BoxTree> sample_tree_, tri_tree_;              // per surface
     std::vector<std::vector<Triangle>> tris_;
     std::vector<std::unique_ptr<Tree>> trees_;
     std::vector<Seg> segs_;

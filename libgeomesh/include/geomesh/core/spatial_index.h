@@ -10,9 +10,9 @@
 #include <array>
 #include <cstdint>
 #include <limits>
-#include <unordered_map>
 #include <vector>
 
+#include "geomesh/core/id_map.h"
 #include "geomesh/core/mesh.h"
 
 namespace geomesh {
@@ -49,7 +49,7 @@ public:
     void insert(std::uint64_t id, const Box3& box);
     void remove(std::uint64_t id);
     void update(std::uint64_t id, const Box3& box);
-    bool contains(std::uint64_t id) const { return items_.count(id) != 0; }
+    bool contains(std::uint64_t id) const { return items_.contains(id); }
     /// True when `id` is stored with a box that contains `box`.
     bool contains_box(std::uint64_t id, const Box3& box) const;
     std::size_t size() const { return items_.size(); }
@@ -80,10 +80,60 @@ private:
     void for_overlaps(const Box3& box, F f) const;
 
     double cell_;
-    std::unordered_map<std::uint64_t, Item> items_;
-    std::unordered_map<CellKey, std::vector<Entry>> cells_;
+    IdMap<Item> items_;
+    IdMap<std::vector<Entry>> cells_;
     std::array<std::size_t, kLevels> level_count_{};
     std::array<std::vector<std::uint64_t>, kLevels> level_items_;  // lazily pruned of removed ids
+};
+
+/// Static bounding-box hierarchy over a fixed set of items (points are boxes of no extent), for
+/// searches that only read: built once by median splits along the widest spread of the boxes'
+/// centres, with leaves of at most 8 items. A search descends only into nodes whose box overlaps
+/// the query, so it costs no hash lookups and no empty cells (a surface's samples fill a thin
+/// sheet of any 3D grid). The same boxes give the same tree and the same visiting order.
+class BoxTree {
+public:
+    BoxTree() = default;
+    explicit BoxTree(const std::vector<Box3>& boxes);
+
+    /// Calls f(i) for the items of every leaf whose box overlaps `box` (a superset of the items
+    /// overlapping it: f tests its own), until f returns true; then returns true.
+    template <class F>
+    bool visit(const Box3& box, F f) const {
+        if (nodes_.empty()) return false;
+        std::uint32_t stack[64];
+        int top = 0;
+        stack[top++] = 0;
+        while (top > 0) {
+            const Node& n = nodes_[stack[--top]];
+            if (!n.box.overlaps(box)) continue;
+            if (n.left == 0) {
+                for (std::uint32_t i = n.begin; i < n.end; ++i) {
+                    if (f(items_[i])) return true;
+                }
+                continue;
+            }
+            stack[top++] = n.left + 1;
+            stack[top++] = n.left;
+        }
+        return false;
+    }
+    std::size_t size() const { return items_.size(); }
+
+private:
+    struct Node {
+        Box3 box;
+        std::uint32_t begin = 0, end = 0;
+        std::uint32_t left = 0;  // children left and left + 1; 0 = a leaf
+    };
+    void build(std::uint32_t node,
+               std::uint32_t begin,
+               std::uint32_t end,
+               const std::vector<Box3>& boxes,
+               int depth);
+
+    std::vector<Node> nodes_;
+    std::vector<std::uint32_t> items_;
 };
 
 /// Static nearest-triangle search for many queries against one fixed set of triangles (the
@@ -116,7 +166,7 @@ private:
 
     std::vector<std::array<Vec3, 3>> tris_;
     std::vector<std::uint32_t> large_;
-    std::unordered_map<std::uint64_t, std::pair<std::uint32_t, std::uint32_t>> cells_;
+    IdMap<std::pair<std::uint32_t, std::uint32_t>> cells_;
     std::vector<std::uint32_t> ids_;  // cells_ ranges index this
     Vec3 origin_{0.0, 0.0, 0.0};
     std::array<std::int64_t, 3> dims_{0, 0, 0};
