@@ -26,7 +26,15 @@ add_library(geomesh
   src/quality/self_intersection.cpp
   src/quality/svg.cpp
   src/sizing/sizing.cpp
+  src/remesh/collapse.cpp
+  src/remesh/crossings.cpp
+  src/remesh/flip.cpp
+  src/remesh/guard.cpp
+  src/remesh/reference.cpp
   src/remesh/remesh.cpp
+  src/remesh/remesher.cpp
+  src/remesh/smooth.cpp
+  src/remesh/split.cpp
   src/tet/isolated.cpp
   src/tet/tet.cpp
   src/tet/engine_common.cpp

@@ -81,59 +81,15 @@ int main(int argc, char** argv) {
             if (!common.report.empty()) {
                 QualityParams qp;
                 qp.spacing = params.sizing.spacing;
-                nlohmann::json poor = nlohmann::json::array();
-                for (const auto& t : r.below_10_examples) {
-                    poor.push_back({{"surface", t.surface},
-                                    {"at", {t.at[0], t.at[1], t.at[2]}},
-                                    {"min_angle_deg", t.min_angle_deg},
-                                    {"reason", t.reason},
-                                    {"width", t.width},
-                                    {"best_angle_deg", t.best_angle_deg}});
-                }
-                nlohmann::json j = {
-                    {"tool", "gm-remesh"},
-                    {"version", version()},
-                    {"inputs", inputs},
-                    {"output", output},
-                    {"params", to_json(params)},
-                    {"repairs", repairs},
-                    {"units", units_of(model)},
-                    {"remesh",
-                     {{"input_triangles", r.input_triangles},
-                      {"output_triangles", r.output_triangles},
-                      {"iterations", r.iterations},
-                      {"splits", r.splits},
-                      {"collapses", r.collapses},
-                      {"flips", r.flips},
-                      {"moves", r.moves},
-                      {"refused_collapses", r.refused_collapses},
-                      {"refused_by_intersection", r.refused_by_intersection},
-                      {"refused_by_intersection_by_operator",
-                       r.refused_by_intersection_by_operator},
-                      {"refused_by_intersection_by_kind", r.refused_by_intersection_by_kind},
-                      {"refused_by_deviation", r.refused_by_deviation},
-                      {"feature_edges", r.feature_edges},
-                      {"corners", r.corners},
-                      {"curves", r.curves},
-                      {"below_15_deg_at_features", r.below_15_at_features},
-                      {"below_15_deg_interior", r.below_15_interior},
-                      {"below_10_deg_by_reason", r.below_10_by_reason},
-                      {"below_10_deg_examples", poor},
-                      {"max_spacing_ratio", r.max_spacing_ratio},
-                      {"hausdorff", r.hausdorff},
-                      {"input_self_intersecting_pairs", r.input_self_intersecting_pairs},
-                      {"self_intersecting_pairs", r.self_intersecting_pairs},
-                      {"new_crossing_pairs", r.new_crossing_pairs},
-                      {"new_crossing_examples", r.new_crossing_examples},
-                      {"crossings_after_operation", r.crossings_after_operation},
-                      {"first_crossings", r.first_crossings},
-                      {"warnings", r.warnings},
-                      {"timings",
-                       {{"setup", r.seconds_setup},
-                        {"refine", r.seconds_refine},
-                        {"optimise", r.seconds_optimise},
-                        {"total", r.seconds_total}}}}},
-                    {"quality", to_json(measure_quality(model, qp))}};
+                nlohmann::json j = {{"tool", "gm-remesh"},
+                                    {"version", version()},
+                                    {"inputs", inputs},
+                                    {"output", output},
+                                    {"params", to_json(params)},
+                                    {"repairs", repairs},
+                                    {"units", units_of(model)},
+                                    {"remesh", to_json(r)},
+                                    {"quality", to_json(measure_quality(model, qp))}};
                 if (crossed) j["error"] = r.warnings.front();
                 write_json(j, common.report);
                 common.report_written = true;

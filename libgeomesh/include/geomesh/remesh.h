@@ -107,6 +107,10 @@ struct RemeshReport {
     std::vector<std::string> warnings;
 };
 
+/// The report as JSON (gm-remesh's "remesh" object), key by key in the order of one table:
+/// each key names a RemeshReport field; "timings" holds the four seconds.
+nlohmann::ordered_json to_json(const RemeshReport& r);
+
 /// Called with a line of progress after each iteration.
 using ProgressFn = std::function<void(const std::string&)>;
 
