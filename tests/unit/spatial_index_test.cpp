@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -190,6 +191,9 @@ TEST(BoxTreeTest, visits_every_overlapping_item_once) {
     for (int k = 0; k < 20; ++k) boxes.push_back(boxes[static_cast<std::size_t>(k)]);  // equal
     const BoxTree tree(boxes), again(boxes);
     ASSERT_EQ(tree.size(), boxes.size());
+    std::vector<std::uint32_t> sorted = tree.order();  // a permutation of the items
+    std::sort(sorted.begin(), sorted.end());
+    for (std::uint32_t i = 0; i < sorted.size(); ++i) ASSERT_EQ(sorted[i], i);
     for (int k = 0; k < 300; ++k) {
         Box3 q;
         const Vec3 lo(10000.0 * u(rng), 10000.0 * u(rng), 1000.0 * u(rng) - 100.0);
@@ -206,6 +210,12 @@ TEST(BoxTreeTest, visits_every_overlapping_item_once) {
             return false;
         });
         EXPECT_EQ(seen, seen_again);
+        std::vector<std::uint32_t> slots;  // the same items by their slots
+        tree.visit_slots(q, [&](std::uint32_t slot) {
+            slots.push_back(tree.order()[slot]);
+            return false;
+        });
+        EXPECT_EQ(slots, seen);
         const std::set<std::uint32_t> unique(seen.begin(), seen.end());
         ASSERT_EQ(unique.size(), seen.size()) << "an item visited twice, query " << k;
         for (std::uint32_t i = 0; i < boxes.size(); ++i) {

@@ -134,24 +134,38 @@ Vec3 Reference::onto_curve(int curve, const Vec3& p, double radius) const {
 
 void Reference::index_samples() {
     const std::size_t n = tri_corners_.size();
-    surface_samples_.assign(n, {});
-    for (std::size_t i = 0; i < samples_.size(); ++i) {
-        surface_samples_[samples_[i].surface].push_back(static_cast<std::uint32_t>(i));
+    // The samples were made surface by surface.
+    first_sample_.assign(n + 1, static_cast<std::uint32_t>(samples_.size()));
+    for (std::size_t i = samples_.size(); i-- > 0;) {
+        first_sample_[samples_[i].surface] = static_cast<std::uint32_t>(i);
+    }
+    for (std::size_t si = n; si-- > 0;) {
+        first_sample_[si] = std::min(first_sample_[si], first_sample_[si + 1]);
     }
     sample_tree_.resize(n);
     tri_tree_.resize(n);
     std::vector<Box3> boxes;
     for (std::size_t si = 0; si < n; ++si) {
-        boxes.assign(surface_samples_[si].size(), Box3());
-        for (std::size_t i = 0; i < boxes.size(); ++i) {
-            boxes[i].extend(samples_[surface_samples_[si][i]].at);
-        }
+        const std::size_t first = first_sample_[si], count = first_sample_[si + 1] - first;
+        boxes.assign(count, Box3());
+        for (std::size_t i = 0; i < count; ++i) boxes[i].extend(samples_[first + i].at);
         sample_tree_[si] = BoxTree(boxes);
-        boxes.assign(tri_corners_[si].size(), Box3());
+        const std::vector<Sample> unordered(
+            samples_.begin() + static_cast<std::ptrdiff_t>(first),
+            samples_.begin() + static_cast<std::ptrdiff_t>(first + count));
+        for (std::size_t slot = 0; slot < count; ++slot) {
+            samples_[first + slot] = unordered[sample_tree_[si].order()[slot]];
+        }
+        auto& corners = tri_corners_[si];
+        boxes.assign(corners.size(), Box3());
         for (std::size_t t = 0; t < boxes.size(); ++t) {
-            for (const Vec3& q : tri_corners_[si][t]) boxes[t].extend(q);
+            for (const Vec3& q : corners[t]) boxes[t].extend(q);
         }
         tri_tree_[si] = BoxTree(boxes);
+        const std::vector<std::array<Vec3, 3>> as_read = corners;
+        for (std::size_t slot = 0; slot < corners.size(); ++slot) {
+            corners[slot] = as_read[tri_tree_[si].order()[slot]];
+        }
     }
 }
 

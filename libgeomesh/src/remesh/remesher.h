@@ -129,9 +129,9 @@ public:
     // points along long edges) inside `box`, in a fixed order.
     template <class F>
     void for_samples(int s, const Box3& box, F f) const {
-        const auto& ids = surface_samples_[static_cast<std::size_t>(s)];
-        sample_tree_[static_cast<std::size_t>(s)].visit(box, [&](std::uint32_t i) {
-            const std::uint32_t id = ids[i];
+        const std::uint32_t first = first_sample_[static_cast<std::size_t>(s)];
+        sample_tree_[static_cast<std::size_t>(s)].visit_slots(box, [&](std::uint32_t slot) {
+            const std::uint32_t id = first + slot;
             if (box.contains(samples_[id].at)) f(id, samples_[id].at);
             return false;
         });
@@ -146,8 +146,8 @@ private:
         Box3 box;
         box.extend(p);
         box.inflate(r);
-        tri_tree_[static_cast<std::size_t>(s)].visit(
-            box, [&](std::uint32_t i) { return f(corners[i]); });
+        tri_tree_[static_cast<std::size_t>(s)].visit_slots(
+            box, [&](std::uint32_t slot) { return f(corners[slot]); });
     }
 
     struct Seg {
@@ -158,14 +158,15 @@ private:
         Vec3 at;
         std::size_t surface;
     };
-    // Search trees over each surface's samples and triangles.
+    // Search trees over each surface's samples and triangles; both put in the trees' order
+    // (a search reads them in sequence).
     void index_samples();
     std::vector<std::vector<std::array<Vec3, 3>>> tri_corners_;  // per surface
     std::vector<Sample> samples_;
-    std::vector<std::vector<std::uint32_t>> surface_samples_;  // ids into samples_, per surface
-    std::vector<BoxTree> sample_tree_, tri_tree_;              // per surface
-    struct Trees;                                              // reference.cpp: CGAL's AABB trees
-    std::unique_ptr<Trees> cgal_;                              // per surface
+    std::vector<std::uint32_t> first_sample_;      // per surface: its samples from there on
+    std::vector<BoxTree> sample_tree_, tri_tree_;  // per surface
+    struct Trees;                                  // reference.cpp: CGAL's AABB trees
+    std::unique_ptr<Trees> cgal_;                  // per surface
     std::vector<Seg> segs_;
     double seg_cell_ = 1.0;
     std::unique_ptr<BoxIndex> seg_index_;

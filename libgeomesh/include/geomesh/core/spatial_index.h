@@ -100,6 +100,12 @@ public:
     /// overlapping it: f tests its own), until f returns true; then returns true.
     template <class F>
     bool visit(const Box3& box, F f) const {
+        return visit_slots(box, [&](std::uint32_t slot) { return f(items_[slot]); });
+    }
+    /// The same with the items' slots in order() (leaves hold consecutive slots: data stored
+    /// in that order is read in sequence).
+    template <class F>
+    bool visit_slots(const Box3& box, F f) const {
         if (nodes_.empty()) return false;
         std::uint32_t stack[64];
         int top = 0;
@@ -109,7 +115,7 @@ public:
             if (!n.box.overlaps(box)) continue;
             if (n.left == 0) {
                 for (std::uint32_t i = n.begin; i < n.end; ++i) {
-                    if (f(items_[i])) return true;
+                    if (f(i)) return true;
                 }
                 continue;
             }
@@ -118,6 +124,8 @@ public:
         }
         return false;
     }
+    /// The item in each slot.
+    const std::vector<std::uint32_t>& order() const { return items_; }
     std::size_t size() const { return items_.size(); }
 
 private:
