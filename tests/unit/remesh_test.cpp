@@ -8,6 +8,8 @@
 #include <iostream>
 #include <numbers>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "geomesh/core/analysis.h"
 #include "geomesh/core/error.h"
@@ -114,6 +116,60 @@ TEST(RemeshTest, uniform_spacing_on_a_stretched_grid_reaches_the_bands) {
     for (const auto& l : boundary_loops(input, 0)) before += l.length;
     for (const auto& l : boundary_loops(m, 0)) after += l.length;
     EXPECT_NEAR(after, before, 0.01 * before);
+}
+
+// The report's JSON (gm-remesh --report) has every key its readers use, with the values of the
+// report: the counters, the maps, the examples and the timings.
+TEST(RemeshTest, report_json_has_every_key_with_its_value) {
+    Model m = stretched_cylinder();
+    RemeshReport r = remesh(m, uniform(1.0));
+    r.below_10_examples.push_back({"s", Vec3(1.0, 2.0, 3.0), 7.5, "not_forced", 0.5, 0.0});
+    const nlohmann::ordered_json j = to_json(r);
+    std::vector<std::string> keys;
+    for (auto it = j.begin(); it != j.end(); ++it) keys.push_back(it.key());
+    const std::vector<std::string> want = {"input_triangles",
+                                           "output_triangles",
+                                           "iterations",
+                                           "splits",
+                                           "collapses",
+                                           "flips",
+                                           "moves",
+                                           "refused_collapses",
+                                           "refused_by_intersection",
+                                           "refused_by_intersection_by_operator",
+                                           "refused_by_intersection_by_kind",
+                                           "refused_by_deviation",
+                                           "feature_edges",
+                                           "corners",
+                                           "curves",
+                                           "below_15_deg_at_features",
+                                           "below_15_deg_interior",
+                                           "below_10_deg_by_reason",
+                                           "below_10_deg_examples",
+                                           "max_spacing_ratio",
+                                           "hausdorff",
+                                           "input_self_intersecting_pairs",
+                                           "self_intersecting_pairs",
+                                           "new_crossing_pairs",
+                                           "new_crossing_examples",
+                                           "crossings_after_operation",
+                                           "first_crossings",
+                                           "warnings",
+                                           "timings"};
+    EXPECT_EQ(keys, want);
+    EXPECT_EQ(j["splits"], r.splits);
+    EXPECT_EQ(j["collapses"], r.collapses);
+    EXPECT_EQ(j["output_triangles"], r.output_triangles);
+    EXPECT_EQ(j["below_15_deg_interior"], r.below_15_interior);
+    EXPECT_DOUBLE_EQ(j["hausdorff"].get<double>(), r.hausdorff);
+    EXPECT_DOUBLE_EQ(j["timings"]["total"].get<double>(), r.seconds_total);
+    EXPECT_DOUBLE_EQ(j["timings"]["refine"].get<double>(), r.seconds_refine);
+    EXPECT_EQ(j["timings"].size(), 4u);
+    const auto& ex = j["below_10_deg_examples"].back();
+    EXPECT_EQ(ex["surface"], "s");
+    EXPECT_EQ(ex["reason"], "not_forced");
+    EXPECT_DOUBLE_EQ(ex["at"][2].get<double>(), 3.0);
+    EXPECT_DOUBLE_EQ(ex["min_angle_deg"].get<double>(), 7.5);
 }
 
 TEST(RemeshTest, preserves_surface_ids_patches_and_names) {

@@ -129,9 +129,9 @@ TEST(BoxIndexTest, queries_match_brute_force) {
     }
 }
 
-// IdMap against std::map under inserts and erases of keys that collide in the low bits (grid
-// keys: a few bits of each coordinate field), so the erases shift long probe runs back: every
-// key present is found with its value, every key erased is gone, the size matches.
+// IdMap against std::map under inserts and erases of 12,800 keys in a map of a few thousand
+// (the erases shift probe runs back): every key present is found with its value, every key
+// erased is gone, the size matches; a moved-from map is empty and usable.
 TEST(IdMapTest, matches_std_map_under_inserts_and_erases) {
     std::mt19937_64 rng(11);
     IdMap<std::vector<int>> map;
@@ -152,13 +152,15 @@ TEST(IdMapTest, matches_std_map_under_inserts_and_erases) {
         if (step % 997 == 0) {
             ASSERT_EQ(map.size(), want.size());
             for (std::uint64_t i = 0; i < 40; ++i) {
-                for (std::uint64_t k = 0; k < 8; ++k) {
-                    const std::uint64_t key2 = (i << 42) | (i << 21) | k;
-                    const auto it = want.find(key2);
-                    const std::vector<int>* got = map.find(key2);
-                    ASSERT_EQ(got != nullptr, it != want.end()) << "step " << step;
-                    if (got) {
-                        ASSERT_EQ(*got, it->second);
+                for (std::uint64_t j = 0; j < 40; ++j) {
+                    for (std::uint64_t k = 0; k < 8; ++k) {
+                        const std::uint64_t key2 = (i << 42) | (j << 21) | k;
+                        const auto it = want.find(key2);
+                        const std::vector<int>* got = map.find(key2);
+                        ASSERT_EQ(got != nullptr, it != want.end()) << "step " << step;
+                        if (got) {
+                            ASSERT_EQ(*got, it->second);
+                        }
                     }
                 }
             }
@@ -170,6 +172,12 @@ TEST(IdMapTest, matches_std_map_under_inserts_and_erases) {
     }
     EXPECT_EQ(map.size(), want.size());
     EXPECT_FALSE(map.erase(~std::uint64_t(0)));
+    IdMap<std::vector<int>> moved = std::move(map);
+    EXPECT_EQ(moved.size(), want.size());
+    EXPECT_EQ(map.size(), 0u);  // NOLINT(bugprone-use-after-move): defined, and tested
+    EXPECT_EQ(map.find(want.begin()->first), nullptr);
+    map[7].push_back(1);
+    EXPECT_EQ(map.size(), 1u);
 }
 
 // BoxTree over points and boxes from centimetres to kilometres, clustered on a sheet as a
@@ -230,6 +238,52 @@ TEST(BoxTreeTest, visits_every_overlapping_item_once) {
         }
     }
     EXPECT_FALSE(BoxTree().visit(Box3(), [](std::uint32_t) { return true; }));
+}
+
+// BoxTree prunes: a small query on a grid of points visits the leaves around it only (at most
+// 8 items per leaf it touches), not the whole tree; 1 to 9 items and 10,000 equal points work.
+TEST(BoxTreeTest, small_queries_visit_few_items) {
+    std::vector<Box3> points;
+    for (int i = 0; i < 100; ++i) {
+        for (int j = 0; j < 100; ++j) {
+            Box3 b;
+            b.extend(Vec3(10.0 * i, 10.0 * j, 0.01 * i * j));
+            points.push_back(b);
+        }
+    }
+    const BoxTree tree(points);
+    for (int k = 0; k < 50; ++k) {
+        Box3 q;
+        q.extend(Vec3(std::fmod(173.0 * k, 990.0), std::fmod(311.0 * k, 990.0), -1.0));
+        q.extend(q.lo + Vec3(15.0, 15.0, 200.0));  // 1 to 4 points
+        std::size_t visited = 0, inside = 0, want = 0;
+        for (const Box3& b : points) want += q.contains(b.lo);
+        tree.visit(q, [&](std::uint32_t i) {
+            ++visited;
+            inside += q.contains(points[i].lo);
+            return false;
+        });
+        EXPECT_EQ(inside, want) << "query " << k;
+        EXPECT_GE(want, 1u);
+        EXPECT_LE(visited, 64u) << "query " << k;  // a few leaves, not 10,000 points
+    }
+    for (std::size_t n = 1; n <= 9; ++n) {
+        const std::vector<Box3> few(points.begin(), points.begin() + static_cast<long>(n));
+        std::size_t visited = 0;
+        BoxTree(few).visit(few[0], [&](std::uint32_t) { return ++visited, false; });
+        EXPECT_GE(visited, 1u);
+        EXPECT_LE(visited, n);
+    }
+    const std::vector<Box3> same(10000, points[5]);
+    const BoxTree equal(same);
+    std::size_t visited = 0;
+    equal.visit(points[5], [&](std::uint32_t) { return ++visited, false; });
+    EXPECT_EQ(visited, same.size());
+    Box3 away = points[5];
+    away.inflate(-1.0);  // an empty box overlaps nothing
+    visited = 0;
+    equal.visit(away, [&](std::uint32_t) { return ++visited, false; });
+    EXPECT_EQ(visited, 0u);
 }
 
 }  // namespace

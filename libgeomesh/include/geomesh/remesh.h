@@ -107,8 +107,9 @@ struct RemeshReport {
     std::vector<std::string> warnings;
 };
 
-/// The report as JSON (gm-remesh's "remesh" object), key by key in the order of one table:
-/// each key names a RemeshReport field; "timings" holds the four seconds.
+/// The report as JSON (gm-remesh's "remesh" object), from one table of keys and fields (a key
+/// is the field's name, or says more: below_15_deg_at_features for below_15_at_features; the
+/// object "timings" holds the four seconds_*).
 nlohmann::ordered_json to_json(const RemeshReport& r);
 
 /// Called with a line of progress after each iteration.

@@ -203,7 +203,7 @@ BoxTree::BoxTree(const std::vector<Box3>& boxes) {
     }
     items_.resize(boxes.size());
     for (std::size_t i = 0; i < boxes.size(); ++i) items_[i] = static_cast<std::uint32_t>(i);
-    nodes_.reserve(boxes.size() / 4 + 1);
+    nodes_.reserve(boxes.size() / 2 + 1);  // at most that: leaves hold more than 4 items
     nodes_.emplace_back();
     build(0, 0, static_cast<std::uint32_t>(items_.size()), boxes, 0);
 }

@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
+#include "geomesh/core/error.h"
 #include "geomesh/core/geometry.h"
 #include "remesh/remesher.h"
 
@@ -134,6 +136,10 @@ Vec3 Reference::onto_curve(int curve, const Vec3& p, double radius) const {
 
 void Reference::index_samples() {
     const std::size_t n = tri_corners_.size();
+    if (samples_.size() >= std::numeric_limits<std::uint32_t>::max()) {
+        throw InvalidInput("the input has too many nodes and faces to remesh (" +
+                           std::to_string(samples_.size()) + " samples of its geometry)");
+    }
     // The samples were made surface by surface.
     first_sample_.assign(n + 1, static_cast<std::uint32_t>(samples_.size()));
     for (std::size_t i = samples_.size(); i-- > 0;) {

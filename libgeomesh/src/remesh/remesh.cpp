@@ -99,7 +99,7 @@ void remesh_from_json(RemeshParams& p, const nlohmann::json& j) {
 
 namespace {
 
-// The report's fields, in the JSON's order; a key "group/name" goes into the object "group".
+// The report's keys and fields; a key "group/name" goes into the object "group".
 struct ReportField {
     using R = RemeshReport;
     using Member = std::variant<std::size_t R::*,

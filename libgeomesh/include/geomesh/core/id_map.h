@@ -16,6 +16,24 @@ namespace geomesh {
 template <class V>
 class IdMap {
 public:
+    IdMap() = default;
+    IdMap(const IdMap&) = default;
+    IdMap& operator=(const IdMap&) = default;
+    // A moved-from map is empty (and safe to use), as a std::unordered_map is.
+    IdMap(IdMap&& o) noexcept
+        : slots_(std::move(o.slots_)),
+          mask_(std::exchange(o.mask_, 0)),
+          size_(std::exchange(o.size_, 0)) {
+        o.slots_.clear();
+    }
+    IdMap& operator=(IdMap&& o) noexcept {
+        slots_ = std::move(o.slots_);
+        o.slots_.clear();
+        mask_ = std::exchange(o.mask_, 0);
+        size_ = std::exchange(o.size_, 0);
+        return *this;
+    }
+
     /// The value of `key`, or nullptr.
     V* find(std::uint64_t key) {
         if (size_ == 0) return nullptr;
