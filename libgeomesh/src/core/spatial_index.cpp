@@ -229,7 +229,11 @@ void BoxTree::build(std::uint32_t node,
         if (centres.hi[d] - centres.lo[d] > centres.hi[axis] - centres.lo[axis]) axis = d;
     }
     const std::uint32_t mid = begin + (end - begin) / 2;
-    auto centre = [&](std::uint32_t i) { return boxes[i].lo[axis] + boxes[i].hi[axis]; };
+    // NaN (which the readers refuse) as +inf: the order stays strict and weak whatever comes.
+    auto centre = [&](std::uint32_t i) {
+        const double c = boxes[i].lo[axis] + boxes[i].hi[axis];
+        return c == c ? c : std::numeric_limits<double>::infinity();
+    };
     std::nth_element(items_.begin() + begin, items_.begin() + mid, items_.begin() + end,
                      [&](std::uint32_t a, std::uint32_t b) {
                          const double ca = centre(a), cb = centre(b);
