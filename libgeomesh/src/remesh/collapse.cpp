@@ -88,14 +88,8 @@ double Remesher::evaluate_collapse(
     std::vector<std::uint64_t> replaced;
     for (const auto& [fs, f] : faces) replaced.push_back(face_key(fs, f));
     std::sort(replaced.begin(), replaced.end());
-    if (!keeps_close(old_tris, old_surface, new_tris, new_surface, replaced,
-                     deviation_tolerance(h_target))) {
-        return -1.0;
-    }
-    if (p_.check_intersections &&
-        intersects(new_tris, new_nodes, new_surface, old_tris, old_nodes, replaced)) {
-        refused_by_intersection("collapse");
-        staged_.clear();  // the bounds staged by keeps_close are not for an executed change
+    if (!change_allowed("collapse", old_tris, old_nodes, old_surface, new_tris, new_nodes,
+                        new_surface, replaced, deviation_tolerance(h_target))) {
         return -1.0;
     }
     return worst;

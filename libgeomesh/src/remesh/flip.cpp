@@ -67,21 +67,15 @@ void Remesher::flip_pass(bool valence) {
                 std::sort(replaced.begin(), replaced.end());
                 const double hh =
                     0.25 * (spacing(s, a) + spacing(s, b) + spacing(s, c) + spacing(s, d));
-                if (!keeps_close({{pa, pb, pc}, {pb, pa, pd}}, {s, s}, {{pa, pd, pc}, {pb, pc, pd}},
-                                 {s, s}, replaced, deviation_tolerance(hh))) {
-                    continue;
-                }
                 // A flip changes the surface's shape where the pair is not flat: the new
-                // pair may cross a surface running close by.
-                if (p_.check_intersections && intersects({{pa, pd, pc}, {pb, pc, pd}},
-                                                         {{{node(s, a), node(s, d), node(s, c)}},
-                                                          {{node(s, b), node(s, c), node(s, d)}}},
-                                                         {s, s}, {{pa, pb, pc}, {pb, pa, pd}},
-                                                         {{{node(s, a), node(s, b), node(s, c)}},
-                                                          {{node(s, b), node(s, a), node(s, d)}}},
-                                                         replaced)) {
-                    refused_by_intersection("flip");
-                    staged_.clear();
+                // pair may leave the input, or cross a surface running close by.
+                if (!change_allowed("flip", {{pa, pb, pc}, {pb, pa, pd}},
+                                    {{{node(s, a), node(s, b), node(s, c)}},
+                                     {{node(s, b), node(s, a), node(s, d)}}},
+                                    {s, s}, {{pa, pd, pc}, {pb, pc, pd}},
+                                    {{{node(s, a), node(s, d), node(s, c)}},
+                                     {{node(s, b), node(s, c), node(s, d)}}},
+                                    {s, s}, replaced, deviation_tolerance(hh))) {
                     continue;
                 }
             }

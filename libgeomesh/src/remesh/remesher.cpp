@@ -184,6 +184,28 @@ void Remesher::refused_by_intersection(const char* op) {
     ++rep_.refused_by_intersection_by_kind[refusal_kind_];
 }
 
+bool Remesher::change_allowed(const char* op,
+                              const std::vector<std::array<Vec3, 3>>& old_tris,
+                              const std::vector<std::array<int, 3>>& old_nodes,
+                              const std::vector<int>& old_surface,
+                              const std::vector<std::array<Vec3, 3>>& new_tris,
+                              const std::vector<std::array<int, 3>>& new_nodes,
+                              const std::vector<int>& new_surface,
+                              const std::vector<std::uint64_t>& replaced,
+                              double tol,
+                              double delta) {
+    if (!keeps_close(old_tris, old_surface, new_tris, new_surface, replaced, tol, delta)) {
+        return false;
+    }
+    if (p_.check_intersections &&
+        intersects(new_tris, new_nodes, new_surface, old_tris, old_nodes, replaced)) {
+        refused_by_intersection(op);
+        staged_.clear();  // the bounds staged by keeps_close are not for an executed change
+        return false;
+    }
+    return true;
+}
+
 std::array<Vec3, 3> Remesher::corners(int s, FaceHandle f, std::array<int, 3>* nodes) {
     const TriMesh& mesh = S(s).mesh;
     std::array<Vec3, 3> o;

@@ -207,6 +207,21 @@ private:
     // Counts a refusal by intersects(), by operator and by what the new faces would meet.
     void refused_by_intersection(const char* op);
 
+    // Whether a change may be made: the Hausdorff guard (keeps_close, with tolerance `tol` and
+    // displacement bound `delta`), then the exact crossing check (intersects), for the new faces
+    // (corners, node ids, surfaces) replacing the old ones whose keys are `replaced` (sorted).
+    // On a refusal nothing stays staged; `op` names the change in the report.
+    bool change_allowed(const char* op,
+                        const std::vector<std::array<Vec3, 3>>& old_tris,
+                        const std::vector<std::array<int, 3>>& old_nodes,
+                        const std::vector<int>& old_surface,
+                        const std::vector<std::array<Vec3, 3>>& new_tris,
+                        const std::vector<std::array<int, 3>>& new_nodes,
+                        const std::vector<int>& new_surface,
+                        const std::vector<std::uint64_t>& replaced,
+                        double tol,
+                        double delta = std::numeric_limits<double>::infinity());
+
     // Corners and node ids of face f of surface s.
     std::array<Vec3, 3> corners(int s, FaceHandle f, std::array<int, 3>* nodes = nullptr);
 

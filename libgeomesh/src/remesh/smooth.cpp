@@ -233,17 +233,9 @@ bool Remesher::move_improves(int nd, const Vec3& q, Accept accept) {
     const auto& refs = m_.links.occurrences(nd);
     const double moved = refs.empty() ? std::numeric_limits<double>::infinity()
                                       : (S(refs[0].surface).mesh.point(refs[0].vertex) - q).norm();
-    if (!keeps_close(old_tris, new_surface, new_tris, new_surface, replaced, deviation_tolerance(h),
-                     moved)) {
-        return false;
-    }
-    if (p_.check_intersections &&
-        intersects(new_tris, new_nodes, new_surface, old_tris, new_nodes, replaced)) {
-        refused_by_intersection("move");
-        staged_.clear();  // the bounds staged by keeps_close are not for an executed move
-        return false;
-    }
-    return true;
+    // A move keeps the faces' nodes and surfaces.
+    return change_allowed("move", old_tris, new_nodes, new_surface, new_tris, new_nodes,
+                          new_surface, replaced, deviation_tolerance(h), moved);
 }
 
 }  // namespace geomesh::remesh_detail

@@ -113,17 +113,8 @@ bool Remesher::split_allowed(int s, EdgeHandle e, const Vec3& p) {
         ++rep_.refused_by_deviation;
         return false;
     }
-    if (!keeps_close(old_tris, old_surface, new_tris, new_surface, replaced,
-                     deviation_tolerance(hh), (p - mid).norm())) {
-        return false;
-    }
-    if (p_.check_intersections &&
-        intersects(new_tris, new_nodes, new_surface, old_tris, old_nodes, replaced)) {
-        refused_by_intersection("split");
-        staged_.clear();  // the bounds staged by keeps_close are not for an executed split
-        return false;
-    }
-    return true;
+    return change_allowed("split", old_tris, old_nodes, old_surface, new_tris, new_nodes,
+                          new_surface, replaced, deviation_tolerance(hh), (p - mid).norm());
 }
 
 }  // namespace geomesh::remesh_detail
