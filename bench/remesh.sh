@@ -124,6 +124,13 @@ bench_case() {
     else
       echo "| gm-remesh | failed | | | | | | | |"
     fi
+    # Without the last pass that proves the deviation at every point (issue 17): its cost.
+    if timed "$case_id.gmn" "$bin/gm-remesh" "$@" --spacing "$spacing" --no-certify \
+        -o "$tmp/$case_id.gmn.inp" --report "$tmp/$case_id.gmn.json" -q; then
+      row "gm-remesh \`--no-certify\`" "$case_id.gmn" "$tmp/$case_id.gmn.json" "$tmp/$case_id.gmn.inp"
+    else
+      echo "| gm-remesh \`--no-certify\` | failed | | | | | | | |"
+    fi
   fi
   if timed "$case_id.cgal" "$bin/bench_cgal_remesh" "$@" --spacing "$spacing" \
       --iterations "$iterations" -o "$tmp/$case_id.cgal.inp"; then

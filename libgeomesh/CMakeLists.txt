@@ -26,6 +26,7 @@ add_library(geomesh
   src/quality/self_intersection.cpp
   src/quality/svg.cpp
   src/sizing/sizing.cpp
+  src/remesh/certify.cpp
   src/remesh/collapse.cpp
   src/remesh/crossings.cpp
   src/remesh/flip.cpp

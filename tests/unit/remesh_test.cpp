@@ -13,6 +13,7 @@
 
 #include "geomesh/core/analysis.h"
 #include "geomesh/core/error.h"
+#include "geomesh/core/geometry.h"
 #include "geomesh/core/spatial_index.h"
 #include "geomesh/io/io.h"
 #include "geomesh/quality.h"
@@ -148,6 +149,7 @@ TEST(RemeshTest, report_json_has_every_key_with_its_value) {
                                            "below_10_deg_examples",
                                            "max_spacing_ratio",
                                            "hausdorff",
+                                           "deviation",
                                            "input_self_intersecting_pairs",
                                            "self_intersecting_pairs",
                                            "new_crossing_pairs",
@@ -164,7 +166,12 @@ TEST(RemeshTest, report_json_has_every_key_with_its_value) {
     EXPECT_DOUBLE_EQ(j["hausdorff"].get<double>(), r.hausdorff);
     EXPECT_DOUBLE_EQ(j["timings"]["total"].get<double>(), r.seconds_total);
     EXPECT_DOUBLE_EQ(j["timings"]["refine"].get<double>(), r.seconds_refine);
-    EXPECT_EQ(j["timings"].size(), 4u);
+    EXPECT_EQ(j["timings"].size(), 5u);
+    EXPECT_DOUBLE_EQ(j["timings"]["certify"].get<double>(), r.seconds_certify);
+    EXPECT_EQ(j["deviation"]["certified"].get<bool>(), r.deviation_certified);
+    EXPECT_EQ(j["deviation"]["repairs"], r.deviation_repairs);
+    EXPECT_EQ(j["deviation"]["left"], r.deviation_left);
+    EXPECT_DOUBLE_EQ(j["deviation"]["bound"].get<double>(), r.deviation_bound);
     const auto& ex = j["below_10_deg_examples"].back();
     EXPECT_EQ(ex["surface"], "s");
     EXPECT_EQ(ex["reason"], "not_forced");
@@ -287,6 +294,147 @@ TEST(RemeshTest, hausdorff_guard_holds_along_border_edges_over_notches) {
         EXPECT_LE(d.upper, 0.05 * h * 1.01) << "h " << h << ": " << d.distance << " at " << d.at
                                             << (d.from_first ? " (result)" : " (input)");
     }
+}
+
+// A 20 x 20 sheet on a fine grid (cells 0.25) folded in egg-box waves 0.3 high, `wave` long in x
+// and 1.3 x that in y: remeshed at 1 with wave = 3, faces span half a wave, and between the
+// guard's samples they pass up to 0.064 from the input (tolerance 0.05).
+Model egg_box(double wave) {
+    RawModel raw;
+    raw.source = "egg-box";
+    test::add_grid(raw, "egg-box", 80, 20.0, 0.0);
+    for (Vec3& q : raw.points) {
+        q[2] = 0.3 * std::sin(2.0 * std::numbers::pi * q[0] / wave) *
+               std::cos(2.0 * std::numbers::pi * q[1] / (1.3 * wave));
+    }
+    return assemble(raw);
+}
+
+// The last pass proves the deviation at every point, both ways (issue 17): where the guard's
+// samples alone let the result pass farther than the tolerance from the input (inside faces
+// over a fold, between the samples of the input), it finds the place and mends it, and the
+// bound it reports holds against gm-quality's own branch and bound (hausdorff_sample).
+TEST(RemeshTest, last_pass_proves_the_deviation_at_every_point) {
+    struct Case {
+        Model input;
+        double h;
+    };
+    std::vector<Case> cases;
+    cases.push_back({egg_box(3.0), 1.0});
+    cases.push_back({bumpy_sheet(), 2.0});
+    for (const Case& c : cases) {
+        const double tol = 0.05 * c.h;
+        RemeshParams p = uniform(c.h);
+        p.certify = false;
+        Model off = c.input;
+        const RemeshReport r_off = remesh(off, p);
+        EXPECT_FALSE(r_off.deviation_certified);
+        const HausdorffSample d_off = hausdorff_sample(off, c.input, 4, 0.01);
+        EXPECT_GT(d_off.distance, 1.1 * tol) << "the pass has something to do: the test can fail";
+        p.certify = true;
+        Model on = c.input;
+        const RemeshReport r = remesh(on, p);
+        test::expect_valid(on);
+        EXPECT_TRUE(r.deviation_certified);
+        EXPECT_GT(r.deviation_repairs, 0u);
+        EXPECT_EQ(r.deviation_left, 0u);
+        EXPECT_LE(r.deviation_bound, tol * 1.01 * (1.0 + 1e-12));
+        const HausdorffSample d = hausdorff_sample(on, c.input, 4, 0.01);
+        EXPECT_LE(d.distance, r.deviation_bound)
+            << d.at << (d.from_first ? " (result)" : " (input)");
+        EXPECT_LE(d.upper, tol * 1.01 * 1.01);
+        EXPECT_EQ(r.new_crossing_pairs, 0u);
+    }
+}
+
+// The pass runs on several threads; the result is the same for any number of them.
+TEST(RemeshTest, last_pass_gives_the_same_result_on_any_number_of_threads) {
+    const Model input = egg_box(3.0);
+    std::vector<std::vector<Vec3>> points;
+    for (int threads : {1, 2, 5}) {
+        RemeshParams p = uniform(1.0);
+        p.threads = threads;
+        Model m = input;
+        const RemeshReport r = remesh(m, p);
+        EXPECT_GT(r.deviation_repairs, 0u);
+        std::vector<Vec3> pts;
+        for (auto f : m.surfaces[0].mesh.faces()) {
+            for (auto v : m.surfaces[0].mesh.fv_range(f))
+                pts.push_back(m.surfaces[0].mesh.point(v));
+        }
+        points.push_back(pts);
+    }
+    EXPECT_EQ(points[0], points[1]);
+    EXPECT_EQ(points[0], points[2]);
+}
+
+// points_beyond against brute force: a coarse flat sheet (32 triangles, half through the
+// egg box's waves and half 1 above them) against the egg box,
+// each triangle sampled on a barycentric grid and every sample's distance taken to every
+// triangle. A triangle it leaves out is within the tolerance (times 1 + slack) at every sample;
+// one it returns has a point farther than the tolerance, at the distance it says, and no sample
+// beyond its bound.
+TEST(RemeshTest, points_beyond_agrees_with_brute_force) {
+    const Model box = egg_box(5.0);
+    std::vector<std::array<Vec3, 3>> to;
+    for (auto f : box.surfaces[0].mesh.faces()) {
+        std::array<Vec3, 3> t;
+        int k = 0;
+        for (auto v : box.surfaces[0].mesh.fv_range(f))
+            t[static_cast<std::size_t>(k++)] = box.surfaces[0].mesh.point(v);
+        to.push_back(t);
+    }
+    const TriangleGrid grid(to);
+    std::vector<std::array<Vec3, 3>> from;
+    const int n = 4;
+    const double step = 20.0 / n;
+    for (int j = 0; j < n; ++j) {
+        for (int i = 0; i < n; ++i) {
+            const double z = i < n / 2 ? 0.0 : 1.0;  // half through the waves, half above
+            const Vec3 a(i * step, j * step, z), b((i + 1) * step, j * step, z),
+                c((i + 1) * step, (j + 1) * step, z), d(i * step, (j + 1) * step, z);
+            from.push_back({a, b, c});
+            from.push_back({a, c, d});
+        }
+    }
+    const double tol = 0.45, slack = 0.01;
+    const std::vector<double> tols(from.size(), tol);
+    double upper = 0.0;
+    const std::vector<FarPoint> far = points_beyond(from, tols, grid, 1u << 20, slack, &upper);
+    auto exact = [&](const Vec3& x) {
+        double best = std::numeric_limits<double>::infinity();
+        for (const auto& t : to)
+            best = std::min(best, (closest_on_triangle(x, t[0], t[1], t[2]).point - x).norm());
+        return best;
+    };
+    std::size_t proven = 0;
+    for (std::size_t i = 0; i < from.size(); ++i) {
+        const auto& t = from[i];
+        double sampled = 0.0;
+        const int m = 24;
+        for (int u = 0; u <= m; ++u) {
+            for (int v = 0; u + v <= m; ++v) {
+                sampled = std::max(sampled, exact(t[0] + (t[1] - t[0]) * (double(u) / m) +
+                                                  (t[2] - t[0]) * (double(v) / m)));
+            }
+        }
+        auto it = std::find_if(far.begin(), far.end(),
+                               [&](const FarPoint& p) { return p.triangle == i; });
+        if (it == far.end()) {
+            ++proven;
+            EXPECT_LE(sampled, tol * (1.0 + slack) + 1e-12) << "triangle " << i;
+            EXPECT_LE(sampled, upper + 1e-12);
+            continue;
+        }
+        EXPECT_FALSE(it->unsettled);
+        EXPECT_GT(it->distance, tol);
+        EXPECT_NEAR(exact(it->at), it->distance, 1e-12);
+        EXPECT_LE(sampled, it->bound + 1e-12) << "triangle " << i;
+        EXPECT_LE(it->bound, it->distance * (1.0 + slack) + 1e-12);
+    }
+    // Both kinds occur: the test can fail either way.
+    EXPECT_GT(proven, 0u);
+    EXPECT_GT(far.size(), 0u);
 }
 
 // The Hausdorff guard: no operation may leave a node or face centroid of the input farther
@@ -455,13 +603,16 @@ TEST(RemeshRealDataTest, cfm_faults_at_1000m) {
     // The issue's figures, with the Hausdorff guard on (the default). It keeps the input's folds
     // and jagged borders (Santa Monica thrust, Santa Susana), which 1000 m edges cannot follow
     // within 50 m: the edges there stay shorter. Since the guard checks the result's border
-    // edges along their length and the input's long edges between their ends (issue 17), 98.9%
-    // of the edges are in band (99.3% before, when the result was 268 m off the input between
-    // the guard's samples; 99.6% with the guard off, 435 m off).
-    EXPECT_GE(q.overall.edge_length.share_in_band(), 0.985);
-    EXPECT_GE(q.overall.min_angle_deg.share_in_band(), 0.99);
-    // The triangles below 15 degrees touch a border, ridge or shared node, but for a few (4).
-    EXPECT_LE(r.below_15_interior, 8u);
+    // edges along their length and the input's long edges between their ends, 98.9% of the
+    // edges were in band and 99.3% of the angles (99.3% and 99.5% when the result was 268 m off
+    // the input between the guard's samples; 99.6% with the guard off, 435 m off); since the
+    // last pass proves the distance at every point and puts nodes in where it is beyond (about
+    // 550 of them, issue 17), 98.0% and 98.0%.
+    EXPECT_GE(q.overall.edge_length.share_in_band(), 0.975);
+    EXPECT_GE(q.overall.min_angle_deg.share_in_band(), 0.975);
+    // The triangles below 15 degrees touch a border, ridge or shared node, but for a few (4
+    // before the last pass, 22 with it).
+    EXPECT_LE(r.below_15_interior, 30u);
     // No new self-intersection in any fault (two CFM faults intersect themselves already).
     for (std::size_t i = 0; i < q.surfaces.size(); ++i) {
         EXPECT_LE(q.surfaces[i].self_intersecting_pairs, before[i]) << q.surfaces[i].name;
@@ -473,12 +624,17 @@ TEST(RemeshRealDataTest, cfm_faults_at_1000m) {
     // The guard's bound: 5% of the spacing, at the input's nodes and face centroids.
     EXPECT_LE(r.hausdorff, 0.05 * 1000.0 * (1.0 + 1e-9));
     EXPECT_GT(r.refused_by_deviation, 0u);
-    // At every point, certified: 66.4 m (it was 268 m before the guard checked along edges). The
-    // goal is 50 m: between its samples (inside faces, along inner edges and the input's edges)
-    // the guard does not bound the distance yet.
+    // At every point, certified: 63.7 m before the last pass (268 m before the guard checked
+    // along edges); with it 52.4 m (9 places left beyond 50 m, on Sierra Madre and San
+    // Fernando, where no change passes the checks). The report's bound, surface by surface,
+    // holds against gm-quality's own branch and bound.
+    EXPECT_LE(r.deviation_bound, 0.053 * 1000.0);
+    EXPECT_LE(r.deviation_left, 15u);
+    EXPECT_GT(r.deviation_repairs, 100u);
     const HausdorffSample d = hausdorff_sample(m, input, 4, 0.01);
     EXPECT_LE(d.distance, d.upper);
-    EXPECT_LE(d.upper, 0.07 * 1000.0) << d.distance << " at " << d.at << " on " << d.surface;
+    EXPECT_LE(d.distance, r.deviation_bound);
+    EXPECT_LE(d.upper, 0.054 * 1000.0) << d.distance << " at " << d.at << " on " << d.surface;
 }
 
 TEST(RemeshRealDataTest, curvature_control_on_a_gfm_block_shell) {

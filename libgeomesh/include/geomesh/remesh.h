@@ -6,6 +6,8 @@
 /// surfaces are preserved and remeshed once for all the surfaces that hold them (the link
 /// layer), so a conforming model stays conforming.
 
+#include <array>
+#include <cstdint>
 #include <functional>
 #include <limits>
 #include <map>
@@ -35,7 +37,15 @@ struct RemeshParams {
                                           ///< move or split may leave a node or face
                                           ///< centroid of the input farther than this fraction
                                           ///< of the spacing from the result, nor a new face
-                                          ///< centroid from the input; 0 = off
+                                          ///< centroid from the input; with `certify`, every
+                                          ///< point, proven at the end; 0 = off
+    bool certify = true;                  ///< with the guard: the last pass proves the
+                                          ///< deviation at every point, both ways, and mends
+                                          ///< where it is beyond (RemeshReport::deviation_*);
+                                          ///< false: the guard's samples only (faster)
+    int threads = 0;                      ///< >= 0: threads of the last pass, which proves
+                                          ///< the deviation at every point (0: one per
+                                          ///< core); the result does not depend on it
     bool check_every_operation = false;   ///< diagnosis: after every operation, test the
                                           ///< changed faces exactly against every face near
                                           ///< them and count the operations that made a
@@ -91,6 +101,18 @@ struct RemeshReport {
     std::vector<PoorTriangle> below_10_examples;
     double max_spacing_ratio = 1.0;  ///< largest spacing ratio between neighbours (gradation)
     double hausdorff = 0.0;          ///< [model units] symmetric, sampled at nodes and centroids
+    /// The last pass (with the guard on): every point of the result and of the input proven
+    /// within the tolerance of the other (1% more: the bound of a point just within it may not
+    /// settle), surface by surface (branch and bound, as hausdorff_sample's `upper`); where a
+    /// point beyond it was found, a node put onto the input there (or an edge swapped).
+    bool deviation_certified = false;
+    std::size_t deviation_repairs = 0;  ///< splits and swaps made by that pass
+    std::size_t deviation_left = 0;     ///< places still not proven within the tolerance
+    double deviation_left_max = 0.0;    ///< the largest distance found at those [model units]
+    /// [model units] no point of the result is farther from the input, nor of the input from
+    /// the result (certified, surface by surface, the places left included)
+    double deviation_bound = 0.0;
+    std::vector<std::string> deviation_left_examples;  ///< the first few, with surface and place
     /// Intersecting triangle pairs of the input and of the result, counted exactly on the whole
     /// model (quality.h, count_self_intersections).
     std::size_t input_self_intersecting_pairs = 0, self_intersecting_pairs = 0;
@@ -104,6 +126,7 @@ struct RemeshReport {
     std::map<std::string, std::size_t> crossings_after_operation;
     std::vector<std::string> first_crossings;  ///< the first few of those, with the place
     double seconds_setup = 0.0, seconds_refine = 0.0, seconds_optimise = 0.0, seconds_total = 0.0;
+    double seconds_certify = 0.0;  ///< the last pass (part of seconds_optimise)
     std::vector<std::string> warnings;
 };
 
@@ -146,5 +169,31 @@ std::vector<HausdorffSample> hausdorff_by_surface(const Model& a,
                                                   const Model& b,
                                                   int density = 0,
                                                   double rel_tol = 0.0);
+
+/// A point of a triangle farther from a surface than a tolerance (points_beyond).
+struct FarPoint {
+    std::uint32_t triangle = 0;  ///< its index in `from`
+    Vec3 at{0.0, 0.0, 0.0};      ///< the farthest point found beyond the tolerance, or (unsettled)
+                                 ///< the centre of the piece of largest bound left
+    double distance = 0.0;       ///< the largest distance found on the triangle
+    double bound = 0.0;          ///< no point of the triangle is farther (within the slack of
+                                 ///< `distance` unless the budget ran out)
+    bool unsettled = false;      ///< `budget` pieces neither proved it nor found a point beyond
+};
+class TriangleGrid;
+/// The triangles of `from` not proven within their tolerance `tol[i]` (times 1 + `slack`) of the
+/// triangles of `to`: each is refined (branch and bound, the bounds of hausdorff_sample) until
+/// every piece is bounded within tol[i] (1 + slack), or a point farther than tol[i] is found (then
+/// on until the farthest is found within the slack), or `budget` pieces were looked at (for a
+/// triangle of area A, up to 8 A / tol[i]^2 pieces, at most 16 budget). A triangle left out is
+/// proven: no point of it is farther than tol[i] (1 + slack) from `to`. `upper`, when
+/// given, is raised to the largest bound of the pieces settled and of those left when a triangle is
+/// unsettled (a triangle with a point beyond its tolerance has its own bound, FarPoint::bound).
+std::vector<FarPoint> points_beyond(const std::vector<std::array<Vec3, 3>>& from,
+                                    const std::vector<double>& tol,
+                                    const TriangleGrid& to,
+                                    std::size_t budget,
+                                    double slack = 0.0,
+                                    double* upper = nullptr);
 
 }  // namespace geomesh

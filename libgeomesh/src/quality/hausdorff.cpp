@@ -36,6 +36,49 @@ struct OneWay {
     double upper = 0.0;  // not squared: no point of `from` is farther (when certified)
 };
 
+// An upper bound of the distance to `grid` of every point of piece p, from the hits of its
+// corners (h) and of its centroid m (hm): the smaller of the two bounds above.
+double piece_bound(const TriangleGrid& grid,
+                   const Tri& p,
+                   const std::array<TriangleGrid::Hit, 3>& h,
+                   const Vec3& m,
+                   const TriangleGrid::Hit& hm) {
+    double r = 0.0;
+    for (const Vec3& q : p) r = std::max(r, (q - m).norm());
+    double out = std::sqrt(hm.distance2) + r;
+    const std::array<std::uint32_t, 4> near{h[0].triangle, h[1].triangle, h[2].triangle,
+                                            hm.triangle};
+    for (std::uint32_t t : near) {
+        const Tri& o = grid.triangle(t);
+        double worst = 0.0;
+        for (const Vec3& q : p) {
+            worst = std::max(worst, (closest_on_triangle(q, o[0], o[1], o[2]).point - q).sqrnorm());
+        }
+        out = std::min(out, std::sqrt(worst));
+    }
+    return out;
+}
+
+// The convex bound alone, with the triangles nearest the corners of piece p (hits h).
+double corner_bound(const TriangleGrid& grid,
+                    const Tri& p,
+                    const std::array<TriangleGrid::Hit, 3>& h) {
+    double out = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < 3; ++k) {
+        if (k > 0 &&
+            (h[k].triangle == h[0].triangle || (k == 2 && h[2].triangle == h[1].triangle))) {
+            continue;  // the same triangle again
+        }
+        const Tri& o = grid.triangle(h[k].triangle);
+        double worst = 0.0;
+        for (const Vec3& q : p) {
+            worst = std::max(worst, (closest_on_triangle(q, o[0], o[1], o[2]).point - q).sqrnorm());
+        }
+        out = std::min(out, worst);
+    }
+    return std::sqrt(out);
+}
+
 class Bounder {
 public:
     Bounder(const TriangleGrid& grid, double rel_tol, double abs_tol, OneWay& out)
@@ -100,22 +143,7 @@ private:
     // An upper bound of the distance of every point of piece p (corner hits h).
     double bound(const Surface* s, const Tri& p, const std::array<TriangleGrid::Hit, 3>& h) {
         const Vec3 m = (p[0] + p[1] + p[2]) / 3.0;
-        const TriangleGrid::Hit hm = hit(s, m);
-        double r = 0.0;
-        for (const Vec3& q : p) r = std::max(r, (q - m).norm());
-        double out = std::sqrt(hm.distance2) + r;
-        const std::array<std::uint32_t, 4> near{h[0].triangle, h[1].triangle, h[2].triangle,
-                                                hm.triangle};
-        for (std::uint32_t t : near) {
-            const Tri& o = grid_.triangle(t);
-            double worst = 0.0;
-            for (const Vec3& q : p) {
-                worst =
-                    std::max(worst, (closest_on_triangle(q, o[0], o[1], o[2]).point - q).sqrnorm());
-            }
-            out = std::min(out, std::sqrt(worst));
-        }
-        return out;
+        return piece_bound(grid_, p, h, m, hit(s, m));
     }
 
     double threshold() const {
@@ -264,6 +292,131 @@ std::vector<HausdorffSample> hausdorff_by_surface(const Model& a,
         }
         out.push_back(
             both_ways({&s}, {&b.surfaces[static_cast<std::size_t>(j)]}, density, rel_tol));
+    }
+    return out;
+}
+
+std::vector<FarPoint> points_beyond(const std::vector<std::array<Vec3, 3>>& from,
+                                    const std::vector<double>& tol,
+                                    const TriangleGrid& to,
+                                    std::size_t budget,
+                                    double slack,
+                                    double* upper) {
+    std::vector<FarPoint> out;
+    if (to.size() == 0) {
+        if (upper && !from.empty()) *upper = std::numeric_limits<double>::infinity();
+        return out;
+    }
+    struct Piece {
+        Tri corners;
+        std::array<TriangleGrid::Hit, 3> hits;
+        Vec3 centre;
+        double bound;
+        bool operator<(const Piece& o) const { return bound < o.bound; }
+    };
+    std::vector<Piece> heap;
+    for (std::size_t i = 0; i < from.size(); ++i) {
+        const double t = tol[i], settled = tol[i] * (1.0 + slack);
+        // A triangle far larger than the tolerance (an input's box face of kilometres, against
+        // a result of hundreds of metres) needs pieces in proportion to its area.
+        const Tri& p0 = from[i];
+        const double area = 0.5 * OpenMesh::cross(p0[1] - p0[0], p0[2] - p0[0]).norm();
+        const double scaled = t > 0.0 ? 8.0 * area / (t * t) : 0.0;
+        const std::size_t most =
+            std::max(budget, static_cast<std::size_t>(std::min(scaled, 16.0 * double(budget))));
+        FarPoint far;
+        far.triangle = static_cast<std::uint32_t>(i);
+        double found2 = -1.0;
+        auto hit = [&](const Vec3& p) {
+            const TriangleGrid::Hit h = to.closest(p);
+            if (h.distance2 > found2) found2 = h.distance2, far.at = p;
+            return h;
+        };
+        heap.clear();
+        auto push = [&](const Tri& q, const std::array<TriangleGrid::Hit, 3>& h) {
+            const Vec3 m = (q[0] + q[1] + q[2]) / 3.0;
+            // The convex bound from the corners' own triangles first: it settles most pieces
+            // without a search for the centroid.
+            double b = corner_bound(to, q, h);
+            if (!(b <= settled)) b = std::min(b, piece_bound(to, q, h, m, hit(m)));
+            if (b <= settled) {  // proven
+                if (upper) *upper = std::max(*upper, b);
+                return;
+            }
+            heap.push_back({q, h, m, b});
+            std::push_heap(heap.begin(), heap.end());
+        };
+        const Tri& p = from[i];
+        push(p, {hit(p[0]), hit(p[1]), hit(p[2])});
+        std::size_t looked = 1;
+        while (!heap.empty()) {
+            if (found2 > t * t) {
+                // Beyond: go on to the farthest point, within the slack.
+                if (heap.front().bound <= std::sqrt(found2) * (1.0 + slack) || looked > most) {
+                    far.bound = heap.front().bound;
+                    break;
+                }
+            } else if (looked > most) {  // neither proven nor disproven: the piece of largest
+                far.unsettled = true;    // bound
+                far.at = heap.front().centre;
+                far.bound = heap.front().bound;
+                if (upper) *upper = std::max(*upper, heap.front().bound);
+                break;
+            }
+            std::pop_heap(heap.begin(), heap.end());
+            const Piece top = heap.back();
+            heap.pop_back();
+            // Cut in two across an edge. Where the ends of an edge are nearest to two different
+            // triangles of `to`, the longest such edge, at the point as far from both: each half
+            // then has its corners near one triangle, and the convex bound settles it (a piece
+            // across the edge between two faces of `to` would otherwise be halved until the
+            // Lipschitz bound alone does). Else the longest edge at its midpoint: a sliver (the
+            // input's can be kilometres long and metres wide) is cut along its length only.
+            const Tri& q = top.corners;
+            const auto& h = top.hits;
+            std::size_t k = 3, kl = 0;
+            double longest = -1.0, longest_split = -1.0;
+            for (std::size_t e = 0; e < 3; ++e) {
+                const double l = (q[(e + 1) % 3] - q[e]).sqrnorm();
+                if (l > longest) longest = l, kl = e;
+                if (h[e].triangle != h[(e + 1) % 3].triangle && l > longest_split) {
+                    longest_split = l, k = e;
+                }
+            }
+            double at = 0.5;
+            // Only when that edge is not much shorter than the longest (else a sliver would be
+            // cut across, not along).
+            if (k < 3 && 4.0 * longest_split >= longest) {
+                const Tri& ta = to.triangle(h[k].triangle);
+                const Tri& tb = to.triangle(h[(k + 1) % 3].triangle);
+                auto gap = [&](double u) {  // d(x, ta)^2 - d(x, tb)^2 at x(u)
+                    const Vec3 x = q[k] + (q[(k + 1) % 3] - q[k]) * u;
+                    return (closest_on_triangle(x, ta[0], ta[1], ta[2]).point - x).sqrnorm() -
+                           (closest_on_triangle(x, tb[0], tb[1], tb[2]).point - x).sqrnorm();
+                };
+                double lo = 0.0, hi = 1.0;
+                if (gap(lo) <= 0.0 && gap(hi) >= 0.0) {
+                    for (int it = 0; it < 8; ++it) {
+                        const double mid = 0.5 * (lo + hi);
+                        (gap(mid) <= 0.0 ? lo : hi) = mid;
+                    }
+                    at = std::clamp(0.5 * (lo + hi), 0.05, 0.95);
+                }
+            } else {
+                k = kl;
+            }
+            const std::size_t k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+            const Vec3 mid = q[k] + (q[k1] - q[k]) * at;
+            const TriangleGrid::Hit hm = hit(mid);
+            push({q[k], mid, q[k2]}, {h[k], hm, h[k2]});
+            push({mid, q[k1], q[k2]}, {hm, h[k1], h[k2]});
+            looked += 2;
+        }
+        if (found2 > t * t || far.unsettled) {
+            far.distance = std::sqrt(std::max(found2, 0.0));
+            far.bound = std::max(far.bound, far.distance);
+            out.push_back(far);
+        }
     }
     return out;
 }

@@ -48,6 +48,9 @@ void validate(const RemeshParams& p) {
     if (!(p.max_deviation_rel >= 0.0 && std::isfinite(p.max_deviation_rel))) {
         throw InvalidInput("max_deviation_rel must be >= 0");
     }
+    if (p.threads < 0 || p.threads > 1024) {
+        throw InvalidInput("threads must be in [0, 1024]");
+    }
     if (!(p.max_normal_change_deg > 0.0 && p.max_normal_change_deg <= 90.0)) {
         throw InvalidInput("max_normal_change_deg must be in (0, 90]");
     }
@@ -72,6 +75,13 @@ const std::vector<ParamField<RemeshParams>>& remesh_fields() {
         {"max_deviation_rel", &RemeshParams::max_deviation_rel,
          "Hausdorff guard: largest distance between the input (nodes, face centroids) and "
          "the result, as a fraction of the spacing; 0 = off"},
+        {"certify", &RemeshParams::certify,
+         "with the guard: prove the deviation at every point of the result and of the input, "
+         "both ways, and mend where it is beyond (the report's deviation); false: the guard's "
+         "samples only (faster)"},
+        {"threads", &RemeshParams::threads,
+         "threads of the last pass, which proves the deviation at every point (0: one per "
+         "core); the result does not depend on it"},
         {"check_every_operation", &RemeshParams::check_every_operation,
          "diagnosis: test the faces each operation changes exactly against the faces near "
          "them and report the operations that made a crossing (slow)"},
@@ -103,6 +113,7 @@ namespace {
 struct ReportField {
     using R = RemeshReport;
     using Member = std::variant<std::size_t R::*,
+                                bool R::*,
                                 int R::*,
                                 double R::*,
                                 std::map<std::string, std::size_t> R::*,
@@ -145,6 +156,12 @@ const std::vector<ReportField>& report_fields() {
         {"below_10_deg_examples", &R::below_10_examples},
         {"max_spacing_ratio", &R::max_spacing_ratio},
         {"hausdorff", &R::hausdorff},
+        {"deviation/certified", &R::deviation_certified},
+        {"deviation/repairs", &R::deviation_repairs},
+        {"deviation/left", &R::deviation_left},
+        {"deviation/bound", &R::deviation_bound},
+        {"deviation/left_max", &R::deviation_left_max},
+        {"deviation/left_examples", &R::deviation_left_examples},
         {"input_self_intersecting_pairs", &R::input_self_intersecting_pairs},
         {"self_intersecting_pairs", &R::self_intersecting_pairs},
         {"new_crossing_pairs", &R::new_crossing_pairs},
@@ -155,6 +172,7 @@ const std::vector<ReportField>& report_fields() {
         {"timings/setup", &R::seconds_setup},
         {"timings/refine", &R::seconds_refine},
         {"timings/optimise", &R::seconds_optimise},
+        {"timings/certify", &R::seconds_certify},
         {"timings/total", &R::seconds_total},
     };
     return kFields;

@@ -175,6 +175,8 @@ void Remesher::run() {
     // The last collapses may have left edges above the band (those the guard lets be split).
     split_pass();
     next_iteration();
+    // Then the deviation proven at every point (the guard checks samples), mended where not.
+    certify_pass();
     rep_.seconds_optimise = seconds_since(t2);
 }
 

@@ -125,6 +125,11 @@ public:
 
     std::size_t sample_count() const { return samples_.size(); }
 
+    // The input's triangles of surface s (in the search tree's order).
+    const std::vector<std::array<Vec3, 3>>& triangles(int s) const {
+        return tri_corners_[static_cast<std::size_t>(s)];
+    }
+
     // Calls f(id, point) for the samples of surface `s` (its input nodes, face centroids and
     // points along long edges) inside `box`, in a fixed order.
     template <class F>
@@ -273,8 +278,9 @@ private:
     void split_pass();
 
     // Whether splitting edge `e` of surface `s` at p keeps the input's nodes close (the faces
-    // at the edge in every surface that holds it become two each) and makes no intersection.
-    bool split_allowed(int s, EdgeHandle e, const Vec3& p);
+    // at the edge in every surface that holds it become two each) and makes no intersection;
+    // the guard's tolerance at least `tol_floor` (certify_pass: what is already there).
+    bool split_allowed(int s, EdgeHandle e, const Vec3& p, double tol_floor = 0.0);
 
     // -- collapse --------------------------------------------------------------------------
     struct Candidate {
@@ -374,6 +380,38 @@ private:
 
     void collapse_pass();
 
+    // -- the certified deviation (certify.cpp) ---------------------------------------------
+    // A point of a face beyond the tolerance from the input, or a point of the input beyond it
+    // from the result, and the node that would mend it.
+    struct Beyond {
+        int surface;
+        FaceHandle face;              // of the result
+        std::array<Vec3, 3> corners;  // of `face` when found
+        Vec3 at;                      // on `face`: the far point, or the closest to `target`
+        Vec3 target;                  // on the input: where the new node goes
+        double distance;              // the largest found
+        double bound;                 // no point farther (FarPoint::bound)
+        bool unsettled;               // neither proven nor found beyond (points_beyond)
+        bool from_input;              // the far point is the input's (`target`)
+    };
+    // Every face of the result and every triangle of the input not proven within the tolerance
+    // of the other (both surfaces of the same name), surface by surface; with `dirty` (boxes
+    // per surface of the faces changed since the last call) only those faces and the input's
+    // triangles within the tolerance of them.
+    std::vector<Beyond> find_beyond(const std::vector<std::vector<Box3>>* dirty);
+
+    // Splits b's face (or its edge near b.at) at b.target, if the guard and the crossing check
+    // allow it and no face turns beyond the limit: the new node's id, or -1.
+    int repair_beyond(const Beyond& b);
+    // Whether a repair's new face t (replacing face `old`) is not degenerate, not turned over,
+    // and within 75 deg of the orientation of the input nearest to it (or no farther from it
+    // than `old`).
+    bool turn_ok(int s, const std::array<Vec3, 3>& t, const std::array<Vec3, 3>& old);
+    // Whether splitting edge e at `at` passes turn_ok for every new face.
+    bool split_normals_ok(int s, EdgeHandle e, const Vec3& at);
+    // Repairs rounds of find_beyond() until nothing is found or a round repairs nothing.
+    void certify_pass();
+
     // -- flips -----------------------------------------------------------------------------
     int valence_target(int s, VertexHandle v);
 
@@ -427,6 +465,8 @@ private:
     double cos_normal_;
     std::unique_ptr<Reference> ref_;
     std::unique_ptr<BoxIndex> index_;
+    std::vector<std::unique_ptr<TriangleGrid>> input_grids_;  // per surface, for certify_pass
+    double repair_angle_ = 15.0;  // certify_pass's floor of the new faces' angles this round
     double slack_ = 0.0;
     double tol_max_ = 0.0;       // largest deviation tolerance used so far
     std::vector<double> bound_;  // per input sample: upper bound of its distance to the mesh

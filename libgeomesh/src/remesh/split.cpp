@@ -65,7 +65,7 @@ void Remesher::split_pass() {
     }
 }
 
-bool Remesher::split_allowed(int s, EdgeHandle e, const Vec3& p) {
+bool Remesher::split_allowed(int s, EdgeHandle e, const Vec3& p, double tol_floor) {
     const TriMesh& mesh = S(s).mesh;
     auto h = mesh.halfedge_handle(e, 0);
     const int na = node(s, mesh.from_vertex_handle(h)), nb = node(s, mesh.to_vertex_handle(h));
@@ -109,12 +109,13 @@ bool Remesher::split_allowed(int s, EdgeHandle e, const Vec3& p) {
     std::sort(replaced.begin(), replaced.end());
     const Vec3 mid =
         0.5 * (mesh.point(mesh.from_vertex_handle(h)) + mesh.point(mesh.to_vertex_handle(h)));
-    if (p_.max_deviation_rel > 0.0 && !ref_->near_surface(s, p, deviation_tolerance(hh))) {
+    const double tol = std::max(deviation_tolerance(hh), tol_floor);
+    if (p_.max_deviation_rel > 0.0 && !ref_->near_surface(s, p, tol)) {
         ++rep_.refused_by_deviation;
         return false;
     }
-    return change_allowed("split", old_tris, old_nodes, old_surface, new_tris, new_nodes,
-                          new_surface, replaced, deviation_tolerance(hh), (p - mid).norm());
+    return change_allowed(tol_floor > 0.0 ? "certify" : "split", old_tris, old_nodes, old_surface,
+                          new_tris, new_nodes, new_surface, replaced, tol, (p - mid).norm());
 }
 
 }  // namespace geomesh::remesh_detail

@@ -1,0 +1,477 @@
+// The last pass: the deviation certified at every point, both ways (issue 17, part 2).
+//
+// The guard (guard.cpp) checks each change at the input's samples, the new faces' centroids and
+// along their new edges; between those points a face may still pass farther from the input
+// than the tolerance (over a fold of the input, inside a face), and a point of the input between
+// its samples farther from the result (on a long input edge). So once the remeshing is done,
+// every face of the result and every triangle of the input is proven within the tolerance (1%
+// more) by branch and bound (points_beyond: the distance is 1-Lipschitz, and convex to any one
+// triangle), or a point beyond it is found. There a node is put on the input: a point of the
+// input beyond the tolerance becomes a node itself; for a point of the result, the input's
+// point closest to it. The node splits the face, or the face's edge when the point lies near
+// one (on a curve or border edge the node goes onto that curve; failing the point itself, a
+// point nearer the middle of the edge), or that edge is swapped. Each change passes the exact
+// crossing check and the guard, whose tolerance there is the distance found (the change may not
+// leave the place's samples farther than it is), and makes no face below 15 deg (10 deg once
+// the first rounds have done what they can) unless the face it replaces was. Then the faces the
+// changes made, and the input near them, are looked at again, until nothing is beyond the
+// tolerance, a round changes nothing, or three rounds leave as many places; what is left is
+// reported (RemeshReport::deviation_*).
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <limits>
+#include <numbers>
+#include <system_error>
+#include <thread>
+
+#include "geomesh/core/geometry.h"
+#include "geomesh/core/topology_ops.h"
+#include "remesh/remesher.h"
+
+namespace geomesh::remesh_detail {
+
+namespace {
+
+// Pieces one triangle may be cut into before it counts as unsettled.
+constexpr std::size_t kPieceBudget = 65536;
+constexpr int kRounds = 16;
+// Rounds without fewer places beyond, after which the pass stops (repairs there only move them).
+constexpr int kStalled = 3;
+// A point closer than this (barycentric) to an edge of its face splits that edge instead of the
+// face: a face split there would make a needle.
+constexpr double kNearEdge = 0.2;
+// A piece counts as proven within the tolerance when its bound is below this much more (the
+// bound of a point found just within the tolerance would otherwise never settle).
+constexpr double kSlack = 0.01;
+// How far a face made by a repair may lie from the input's orientation near it (more than the
+// operators' limit: the node goes onto the input where the result cuts across a fold or a
+// curved border, and the face it splits may itself lie across the input).
+const double kRepairCosNormal = std::cos(75.0 * std::numbers::pi / 180.0);
+// The smallest angle a repair's new face may have, unless the face it replaces had a smaller
+// one: 15 deg in the first rounds, then (for the places those could not mend) 10 deg.
+constexpr double kRepairAngle = 15.0, kRepairAngleLast = 10.0;
+constexpr int kRoundsAt15 = 4;  // at most
+
+bool degenerate(const std::array<Vec3, 3>& t) {
+    return !(OpenMesh::cross(t[1] - t[0], t[2] - t[0]).sqrnorm() > 0.0);
+}
+
+// Barycentric coordinates of x (a point of triangle t, or near it) in t.
+std::array<double, 3> barycentric(const std::array<Vec3, 3>& t, const Vec3& x) {
+    const Vec3 n = OpenMesh::cross(t[1] - t[0], t[2] - t[0]);
+    const double a = n.sqrnorm();
+    if (!(a > 0.0)) return {1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0};
+    const double u = OpenMesh::dot(OpenMesh::cross(t[2] - t[1], x - t[1]), n) / a;
+    const double v = OpenMesh::dot(OpenMesh::cross(t[0] - t[2], x - t[2]), n) / a;
+    return {u, v, 1.0 - u - v};
+}
+
+}  // namespace
+
+std::vector<Remesher::Beyond> Remesher::find_beyond(const std::vector<std::vector<Box3>>* dirty) {
+    const std::size_t n = m_.surfaces.size();
+    if (input_grids_.size() != n) {
+        input_grids_.clear();
+        for (std::size_t si = 0; si < n; ++si) {
+            std::vector<std::array<Vec3, 3>> tris;
+            for (const auto& t : ref_->triangles(static_cast<int>(si))) {
+                if (!degenerate(t)) tris.push_back(t);
+            }
+            input_grids_.push_back(std::make_unique<TriangleGrid>(std::move(tris)));
+        }
+    }
+    // What each surface checks: its faces (with their tolerance) against its input, and its
+    // input's triangles against its faces.
+    struct Work {
+        std::vector<std::array<Vec3, 3>> tris, live, in;
+        std::vector<FaceHandle> faces, live_faces;
+        std::vector<double> tol, in_tol;
+        std::unique_ptr<TriangleGrid> result;
+    };
+    std::vector<Work> work(n);
+    for (std::size_t si = 0; si < n; ++si) {
+        const int s = static_cast<int>(si);
+        const TriMesh& mesh = S(s).mesh;
+        if (input_grids_[si]->size() == 0 || mesh.n_faces() == 0) continue;
+        // After the first round only what the repairs changed is looked at again: the faces
+        // they made, and the input's triangles whose distance they may have changed (within the
+        // tolerance of those faces). Other proofs still hold: the input does not change, and
+        // the faces near those triangles did not.
+        const std::vector<Box3>* boxes = dirty ? &(*dirty)[si] : nullptr;
+        if (boxes && boxes->empty()) continue;
+        const BoxTree changed = boxes ? BoxTree(*boxes) : BoxTree();
+        auto near_change = [&](const std::array<Vec3, 3>& t, double r) {
+            if (!boxes) return true;
+            Box3 b;
+            for (const Vec3& q : t) b.extend(q);
+            b.inflate(r);
+            return changed.visit(b, [&](std::uint32_t i) { return (*boxes)[i].overlaps(b); });
+        };
+        Work& w = work[si];
+        for (auto f : mesh.faces()) {
+            if (mesh.status(f).deleted()) continue;
+            double h = 0.0;
+            for (auto v : mesh.fv_range(f)) h = std::max(h, spacing(s, v));
+            const std::array<Vec3, 3> t = corners(s, f);
+            if (!degenerate(t)) w.live.push_back(t), w.live_faces.push_back(f);
+            if (!near_change(t, 0.0)) continue;
+            w.tris.push_back(t);
+            w.faces.push_back(f);
+            w.tol.push_back(deviation_tolerance(h));
+        }
+        if (w.live.empty()) continue;
+        w.result = std::make_unique<TriangleGrid>(w.live);
+        for (const auto& t : ref_->triangles(s)) {
+            const double r = deviation_tolerance(field_.at(s, (t[0] + t[1] + t[2]) / 3.0, 0.0));
+            if (!near_change(t, r * (1.0 + kSlack))) continue;
+            w.in.push_back(t);
+            w.in_tol.push_back(r);
+        }
+    }
+    // Pieces of that work on as many threads as asked, each into its own list, put together
+    // in order: the result does not depend on the number of threads.
+    struct Task {
+        std::size_t surface;
+        bool from_input;
+        std::size_t begin, end;
+        std::vector<FarPoint> far;
+        double upper = 0.0;
+        std::exception_ptr error;
+    };
+    constexpr std::size_t kChunk = 2048;
+    std::vector<Task> tasks;
+    for (std::size_t si = 0; si < n; ++si) {
+        for (bool from_input : {false, true}) {
+            const std::size_t size = from_input ? work[si].in.size() : work[si].tris.size();
+            for (std::size_t b = 0; b < size; b += kChunk) {
+                tasks.push_back({si, from_input, b, std::min(size, b + kChunk), {}, 0.0, {}});
+            }
+        }
+    }
+    std::atomic<std::size_t> next{0};
+    auto worker = [&] {
+        for (std::size_t k; (k = next.fetch_add(1)) < tasks.size();) {
+            Task& t = tasks[k];
+            try {
+                const Work& w = work[t.surface];
+                const auto& from = t.from_input ? w.in : w.tris;
+                const auto& tol = t.from_input ? w.in_tol : w.tol;
+                const TriangleGrid& to = t.from_input ? *w.result : *input_grids_[t.surface];
+                const auto b = static_cast<std::ptrdiff_t>(t.begin),
+                           e = static_cast<std::ptrdiff_t>(t.end);
+                t.far = points_beyond({from.begin() + b, from.begin() + e},
+                                      {tol.begin() + b, tol.begin() + e}, to, kPieceBudget, kSlack,
+                                      &t.upper);
+            } catch (...) {
+                t.error = std::current_exception();
+            }
+        }
+    };
+    std::size_t threads = p_.threads > 0
+                              ? static_cast<std::size_t>(p_.threads)
+                              : std::max<std::size_t>(1, std::thread::hardware_concurrency());
+    threads = std::min(threads, tasks.size());
+    std::vector<std::thread> pool;
+    for (std::size_t i = 1; i < threads; ++i) {
+        try {
+            pool.emplace_back(worker);
+        } catch (const std::system_error&) {
+            break;  // no more threads to be had: fewer do the same work
+        }
+    }
+    worker();
+    for (std::thread& t : pool) t.join();
+    std::vector<Beyond> out;
+    for (const Task& t : tasks) {
+        if (t.error) std::rethrow_exception(t.error);
+        rep_.deviation_bound = std::max(rep_.deviation_bound, t.upper);
+        const Work& w = work[t.surface];
+        const int s = static_cast<int>(t.surface);
+        for (const FarPoint& p : t.far) {
+            const std::size_t i = t.begin + p.triangle;
+            if (!t.from_input) {
+                // The result's point beyond the input: the input's point nearest to it goes in.
+                out.push_back({s, w.faces[i], w.tris[i], p.at, ref_->onto_surface(s, p.at),
+                               p.distance, p.bound, p.unsettled, false});
+            } else {
+                // The input's point beyond the result: it goes in, splitting the nearest face.
+                const TriangleGrid::Hit h = w.result->closest(p.at);
+                out.push_back({s, w.live_faces[h.triangle], w.live[h.triangle], h.point, p.at,
+                               p.distance, p.bound, p.unsettled, true});
+            }
+        }
+    }
+    return out;
+}
+
+int Remesher::repair_beyond(const Beyond& b) {
+    TriMesh& mesh = S(b.surface).mesh;
+    if (mesh.status(b.face).deleted() || corners(b.surface, b.face) != b.corners) {
+        return -1;  // an earlier repair of this round changed the face
+    }
+    const int s = b.surface;
+    std::array<VertexHandle, 3> v;
+    {
+        int k = 0;
+        for (auto w : mesh.fv_range(b.face)) v[static_cast<std::size_t>(k++)] = w;
+    }
+    // Splits edge e at the first of these points that every check passes: the target (on its
+    // curve for a curve or border edge), then, toward it, a point of the middle of the edge
+    // projected onto the input, then the projected midpoint. Near an end of the edge the target
+    // would make a small face turn steeply; a split nearer the middle still halves the faces
+    // that deviate, and the next round looks again.
+    auto split_toward = [&](EdgeHandle e) -> int {
+        auto hh = mesh.halfedge_handle(e, 0);
+        const Vec3 pa = mesh.point(mesh.from_vertex_handle(hh)),
+                   pb = mesh.point(mesh.to_vertex_handle(hh));
+        const Vec3 ab = pb - pa;
+        const double len = ab.norm();
+        const int c = curve(s, e);
+        const double t0 = OpenMesh::dot(b.target - pa, ab) / std::max(ab.sqrnorm(), 1e-300);
+        std::array<Vec3, 3> tries;
+        tries[0] = c > 0 ? ref_->onto_curve(c, b.target, len) : b.target;
+        tries[1] = project_split(s, e, pa + std::clamp(t0, 0.3, 0.7) * ab, 0.5 * len);
+        tries[2] = project_split(s, e, pa + 0.5 * ab, 0.5 * len);
+        for (std::size_t i = 0; i < tries.size(); ++i) {
+            const Vec3& at = tries[i];
+            if (i > 0 && at == tries[i - 1]) continue;
+            // Not at (or beyond) an end of the edge: that would make a degenerate face.
+            const double t = OpenMesh::dot(at - pa, ab) / std::max(ab.sqrnorm(), 1e-300);
+            if (!(t > 0.05 && t < 0.95) || !split_normals_ok(s, e, at)) continue;
+            staged_.clear();
+            if (!split_allowed(s, e, at, b.distance)) continue;
+            const int nd = split_edge(m_, s, e, at);
+            commit_bounds();
+            audit("certify", {nd});
+            return nd;
+        }
+        return -1;
+    };
+    // The edge swapped, when no split of it passes (the point on an edge between a face lying
+    // across the input and its neighbour: a node put on the input would turn the first over).
+    auto swap = [&](EdgeHandle e) -> int {
+        if (is_feature_edge(s, e) || !can_flip(m_, s, e)) return -1;
+        auto h = mesh.halfedge_handle(e, 0);
+        const VertexHandle a = mesh.from_vertex_handle(h), bb = mesh.to_vertex_handle(h);
+        const VertexHandle c = mesh.to_vertex_handle(mesh.next_halfedge_handle(h));
+        const VertexHandle d =
+            mesh.to_vertex_handle(mesh.next_halfedge_handle(mesh.opposite_halfedge_handle(h)));
+        const Vec3 pa = mesh.point(a), pb = mesh.point(bb), pc = mesh.point(c), pd = mesh.point(d);
+        const std::array<Vec3, 3> o0{pa, pb, pc}, o1{pb, pa, pd}, t0{pa, pd, pc}, t1{pb, pc, pd};
+        if (!turn_ok(s, t0, o0) || !turn_ok(s, t1, o1)) return -1;
+        std::vector<std::uint64_t> replaced = {
+            face_key(s, mesh.face_handle(h)),
+            face_key(s, mesh.face_handle(mesh.opposite_halfedge_handle(h)))};
+        std::sort(replaced.begin(), replaced.end());
+        const double hh = 0.25 * (spacing(s, a) + spacing(s, bb) + spacing(s, c) + spacing(s, d));
+        if (!change_allowed(
+                "certify", {o0, o1},
+                {{{node(s, a), node(s, bb), node(s, c)}}, {{node(s, bb), node(s, a), node(s, d)}}},
+                {s, s}, {t0, t1},
+                {{{node(s, a), node(s, d), node(s, c)}}, {{node(s, bb), node(s, c), node(s, d)}}},
+                {s, s}, replaced, std::max(deviation_tolerance(hh), b.distance))) {
+            return -1;
+        }
+        flip_edge(m_, s, e);
+        commit_bounds();
+        audit("certify", {node(s, c)});
+        return node(s, c);
+    };
+    const std::array<double, 3> w = barycentric(b.corners, b.at);
+    const auto k = static_cast<std::size_t>(std::min_element(w.begin(), w.end()) - w.begin());
+    if (w[k] < kNearEdge) {
+        // The edge opposite corner k.
+        const VertexHandle p = v[(k + 1) % 3], q = v[(k + 2) % 3];
+        HalfedgeHandle he;
+        for (auto g : mesh.fh_range(b.face)) {
+            if (mesh.from_vertex_handle(g) == p && mesh.to_vertex_handle(g) == q) he = g;
+        }
+        if (!he.is_valid()) return -1;
+        int nd = split_toward(mesh.edge_handle(he));
+        if (nd < 0) nd = swap(mesh.edge_handle(he));
+        if (nd >= 0) return nd;
+    }
+    // A face split at the target (a point away from its edges).
+    auto split_at_target = [&]() -> int {
+        const std::array<Vec3, 3>& o = b.corners;
+        std::vector<std::array<Vec3, 3>> old_tris{o}, new_tris;
+        std::vector<std::array<int, 3>> old_nodes, new_nodes;
+        std::vector<int> old_surface{s}, new_surface(3, s);
+        std::array<int, 3> on{};
+        for (std::size_t i = 0; i < 3; ++i) on[i] = node(s, v[i]);
+        old_nodes.push_back(on);
+        constexpr int kNewNode = -1;
+        for (std::size_t i = 0; i < 3; ++i) {
+            const std::size_t j = (i + 1) % 3;
+            const std::array<Vec3, 3> t{o[i], o[j], b.target};
+            if (!turn_ok(s, t, o)) return -1;
+            new_tris.push_back(t);
+            new_nodes.push_back({on[i], on[j], kNewNode});
+        }
+        double h = 0.0;
+        for (auto x : v) h = std::max(h, spacing(s, x));
+        const std::vector<std::uint64_t> replaced{face_key(s, b.face)};
+        if (!change_allowed("certify", old_tris, old_nodes, old_surface, new_tris, new_nodes,
+                            new_surface, replaced, std::max(deviation_tolerance(h), b.distance),
+                            (b.target - b.at).norm())) {
+            return -1;
+        }
+        const int nd = split_face(m_, s, b.face, b.target);
+        commit_bounds();
+        audit("certify", {nd});
+        return nd;
+    };
+    if (!(w[k] < kNearEdge)) {
+        const int nd = split_at_target();
+        if (nd >= 0) return nd;
+    }
+    // Else the face's edges, longest first, split toward the target.
+    std::vector<std::pair<double, EdgeHandle>> edges;
+    for (auto g : mesh.fh_range(b.face)) {
+        const double l =
+            (mesh.point(mesh.to_vertex_handle(g)) - mesh.point(mesh.from_vertex_handle(g))).norm();
+        edges.emplace_back(-l, mesh.edge_handle(g));
+    }
+    std::sort(edges.begin(), edges.end(),
+              [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (const auto& [l, e] : edges) {
+        const int nd = split_toward(e);
+        if (nd >= 0) return nd;
+    }
+    return -1;
+}
+
+bool Remesher::turn_ok(int s, const std::array<Vec3, 3>& t, const std::array<Vec3, 3>& old) {
+    if (degenerate(t)) return false;
+    // No needle where the old face had none.
+    if (min_angle_deg(t[0], t[1], t[2]) <
+        std::min(repair_angle_, min_angle_deg(old[0], old[1], old[2]))) {
+        return false;
+    }
+    const Vec3 n = unit_normal(t[0], t[1], t[2]), n_old = unit_normal(old[0], old[1], old[2]);
+    if (!(OpenMesh::dot(n, n_old) > 0.0)) return false;  // turned over
+    const TriangleGrid& input = *input_grids_[static_cast<std::size_t>(s)];
+    if (input.size() == 0) return true;
+    auto across = [&](const std::array<Vec3, 3>& f, const Vec3& nf) {  // |cos| to the input
+        const auto& o = input.triangle(input.closest((f[0] + f[1] + f[2]) / 3.0).triangle);
+        return std::abs(OpenMesh::dot(nf, unit_normal(o[0], o[1], o[2])));
+    };
+    // Within the limit of the input's orientation, or no farther from it than the old face.
+    return across(t, n) >= std::min(kRepairCosNormal, across(old, n_old));
+}
+
+bool Remesher::split_normals_ok(int s, EdgeHandle e, const Vec3& at) {
+    const TriMesh& mesh = S(s).mesh;
+    auto h = mesh.halfedge_handle(e, 0);
+    const int na = node(s, mesh.from_vertex_handle(h)), nb = node(s, mesh.to_vertex_handle(h));
+    for (const NodeRef& r : m_.links.occurrences(na)) {
+        const TriMesh& mm = S(r.surface).mesh;
+        for (auto f : mm.vf_range(r.vertex)) {
+            std::array<int, 3> nn;
+            const std::array<Vec3, 3> o = corners(r.surface, f, &nn);
+            if (std::find(nn.begin(), nn.end(), nb) == nn.end()) continue;
+            for (int drop : {na, nb}) {
+                std::array<Vec3, 3> t = o;
+                for (std::size_t i = 0; i < 3; ++i) {
+                    if (nn[i] == drop) t[i] = at;
+                }
+                if (!turn_ok(s, t, o)) return false;
+            }
+        }
+    }
+    return true;
+}
+
+void Remesher::certify_pass() {
+    if (!(p_.max_deviation_rel > 0.0) || !p_.certify) {  // nothing is proven
+        rep_.deviation_bound = std::numeric_limits<double>::infinity();
+        return;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    struct Timer {  // the pass's seconds, whichever way it ends
+        const std::chrono::steady_clock::time_point t0;
+        double& out;
+        ~Timer() { out = seconds_since(t0); }
+    } timer{t0, rep_.seconds_certify};
+    std::vector<std::vector<Box3>> dirty;
+    std::size_t fewest = std::numeric_limits<std::size_t>::max();
+    int stalled = 0;         // rounds since the places beyond last became fewer
+    bool low_floor = false;  // repairs at kRepairAngleLast
+    for (int round = 0;; ++round) {
+        const std::vector<Beyond> beyond = find_beyond(round == 0 ? nullptr : &dirty);
+        if (progress_) {
+            progress_("certify " + std::to_string(round + 1) + ": " +
+                      std::to_string(beyond.size()) + " places beyond the tolerance");
+        }
+        if (beyond.empty()) {
+            rep_.deviation_certified = true;
+            return;
+        }
+        dirty.assign(m_.surfaces.size(), {});
+        std::size_t repaired = 0;
+        stalled = beyond.size() < fewest ? 0 : stalled + 1;
+        fewest = std::min(fewest, beyond.size());
+        if (!low_floor && (round >= kRoundsAt15 || stalled >= kStalled)) {
+            low_floor = true;  // on to the lower floor for what is left
+            stalled = 0;
+        }
+        repair_angle_ = low_floor ? kRepairAngleLast : kRepairAngle;
+        if (round < kRounds && stalled < kStalled) {
+            for (const Beyond& b : beyond) {
+                // Unsettled, no point beyond found: nothing known to mend (it is reported).
+                const int nd = b.unsettled ? -1 : repair_beyond(b);
+                if (nd < 0) {
+                    // Looked at again next round (with anything a later repair changes there).
+                    Box3 box;
+                    for (const Vec3& q : b.corners) box.extend(q);
+                    box.extend(b.target);
+                    dirty[static_cast<std::size_t>(b.surface)].push_back(box);
+                    continue;
+                }
+                ++repaired;
+                for (const NodeRef& r : m_.links.occurrences(nd)) {
+                    const TriMesh& mesh = S(r.surface).mesh;
+                    for (auto f : mesh.vf_range(r.vertex)) {
+                        store(r.surface, f);
+                        dirty[static_cast<std::size_t>(r.surface)].push_back(face_box(mesh, f));
+                    }
+                }
+            }
+            rep_.deviation_repairs += repaired;
+        }
+        if (repaired == 0 && !low_floor) {
+            low_floor = true;  // on to the lower floor for what is left
+            stalled = 0;
+            continue;
+        }
+        if (repaired == 0) {
+            rep_.deviation_left = beyond.size();
+            std::vector<Vec3> listed;
+            for (const Beyond& b : beyond) {
+                rep_.deviation_left_max = std::max(rep_.deviation_left_max, b.distance);
+                rep_.deviation_bound = std::max(rep_.deviation_bound, b.bound);
+                const Vec3& x = b.from_input ? b.target : b.at;
+                if (listed.size() == 5 ||
+                    std::find(listed.begin(), listed.end(), x) != listed.end()) {
+                    continue;  // the same point from two faces
+                }
+                listed.push_back(x);
+                char where[192];
+                std::snprintf(where, sizeof where, "%s at (%.3f, %.3f, %.3f), %.3f from the %s",
+                              b.from_input ? "a point of the input" : "a point of the result", x[0],
+                              x[1], x[2], b.distance, b.from_input ? "result" : "input");
+                std::string text = where;
+                if (b.unsettled) text += " (not settled: no bound within the tolerance found)";
+                rep_.deviation_left_examples.push_back("surface '" + S(b.surface).name +
+                                                       "': " + text);
+            }
+            return;
+        }
+    }
+}
+
+}  // namespace geomesh::remesh_detail
