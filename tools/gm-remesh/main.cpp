@@ -1,6 +1,9 @@
 // gm-remesh: remeshes every surface of a model to the requested spacing (paper sec. 4), keeping
 // boundaries, ridges, corners and shared curves, so a conforming model stays conforming.
 
+#include <cmath>
+#include <cstdio>
+
 #include "../common/cli.h"
 #include "../common/model_io.h"
 #include "geomesh/core/error.h"
@@ -75,8 +78,19 @@ int main(int argc, char** argv) {
             const bool crossed = r.new_crossing_pairs > 0;
             if (!crossed) write_output(model, output, out_fmt);
             if (!crossed) {
+                std::string deviation;
+                if (std::isfinite(r.deviation_bound)) {
+                    char b[160];
+                    std::snprintf(b, sizeof b, ", deviation at most %.6g at every point%s",
+                                  r.deviation_bound,
+                                  r.deviation_left ? " (places beyond the tolerance left: see the "
+                                                     "report's deviation)"
+                                                   : "");
+                    deviation = b;
+                }
                 log(common, "gm-remesh: " + std::to_string(r.output_triangles) + " triangles in " +
-                                std::to_string(r.seconds_total) + " s -> " + output);
+                                std::to_string(r.seconds_total) + " s" + deviation + " -> " +
+                                output);
             }
             if (!common.report.empty()) {
                 QualityParams qp;
