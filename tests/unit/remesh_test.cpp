@@ -368,20 +368,22 @@ TEST(RemeshTest, last_pass_gives_the_same_result_on_any_number_of_threads) {
     EXPECT_EQ(points[0], points[2]);
 }
 
-// points_beyond against brute force: a coarse flat sheet (32 triangles, half through the
-// egg box's waves and half 1 above them) against the egg box,
+// points_beyond against brute force: a coarse sheet (32 triangles) through the egg box's waves,
 // each triangle sampled on a barycentric grid and every sample's distance taken to every
-// triangle. A triangle it leaves out is within the tolerance (times 1 + slack) at every sample;
-// one it returns has a point farther than the tolerance, at the distance it says, and no sample
-// beyond its bound.
+// triangle; each triangle's tolerance 3% below or above its sampled largest distance, so that
+// a bound too small, or a proof too eager, shows. A triangle left out is within its tolerance
+// (times 1 + slack) at every sample; one returned has a point beyond its tolerance at the
+// distance it says and no sample beyond its bound. With a budget of one piece, the triangles it
+// cannot settle come back unsettled with a bound no sample exceeds.
 TEST(RemeshTest, points_beyond_agrees_with_brute_force) {
     const Model box = egg_box(5.0);
     std::vector<std::array<Vec3, 3>> to;
     for (auto f : box.surfaces[0].mesh.faces()) {
         std::array<Vec3, 3> t;
         int k = 0;
-        for (auto v : box.surfaces[0].mesh.fv_range(f))
+        for (auto v : box.surfaces[0].mesh.fv_range(f)) {
             t[static_cast<std::size_t>(k++)] = box.surfaces[0].mesh.point(v);
+        }
         to.push_back(t);
     }
     const TriangleGrid grid(to);
@@ -390,51 +392,77 @@ TEST(RemeshTest, points_beyond_agrees_with_brute_force) {
     const double step = 20.0 / n;
     for (int j = 0; j < n; ++j) {
         for (int i = 0; i < n; ++i) {
-            const double z = i < n / 2 ? 0.0 : 1.0;  // half through the waves, half above
-            const Vec3 a(i * step, j * step, z), b((i + 1) * step, j * step, z),
-                c((i + 1) * step, (j + 1) * step, z), d(i * step, (j + 1) * step, z);
+            const double z = 0.1 * (i + j);  // a tilted sheet through the waves
+            const Vec3 a(i * step, j * step, z), b((i + 1) * step, j * step, z + 0.1),
+                c((i + 1) * step, (j + 1) * step, z + 0.2), d(i * step, (j + 1) * step, z + 0.1);
             from.push_back({a, b, c});
             from.push_back({a, c, d});
         }
     }
-    const double tol = 0.45, slack = 0.01;
-    const std::vector<double> tols(from.size(), tol);
-    double upper = 0.0;
-    const std::vector<FarPoint> far = points_beyond(from, tols, grid, 1u << 20, slack, &upper);
     auto exact = [&](const Vec3& x) {
         double best = std::numeric_limits<double>::infinity();
-        for (const auto& t : to)
+        for (const auto& t : to) {
             best = std::min(best, (closest_on_triangle(x, t[0], t[1], t[2]).point - x).norm());
+        }
         return best;
     };
-    std::size_t proven = 0;
+    std::vector<double> sampled(from.size(), 0.0), tols(from.size());
     for (std::size_t i = 0; i < from.size(); ++i) {
         const auto& t = from[i];
-        double sampled = 0.0;
         const int m = 24;
         for (int u = 0; u <= m; ++u) {
             for (int v = 0; u + v <= m; ++v) {
-                sampled = std::max(sampled, exact(t[0] + (t[1] - t[0]) * (double(u) / m) +
-                                                  (t[2] - t[0]) * (double(v) / m)));
+                sampled[i] = std::max(sampled[i], exact(t[0] + (t[1] - t[0]) * (double(u) / m) +
+                                                        (t[2] - t[0]) * (double(v) / m)));
             }
         }
+        tols[i] = sampled[i] * (i % 2 ? 0.97 : 1.03);
+    }
+    const double slack = 0.01;
+    double upper = 0.0;
+    const std::vector<FarPoint> far = points_beyond(from, tols, grid, 1u << 16, slack, &upper);
+    std::size_t proven = 0;
+    for (std::size_t i = 0; i < from.size(); ++i) {
         auto it = std::find_if(far.begin(), far.end(),
                                [&](const FarPoint& p) { return p.triangle == i; });
         if (it == far.end()) {
             ++proven;
-            EXPECT_LE(sampled, tol * (1.0 + slack) + 1e-12) << "triangle " << i;
-            EXPECT_LE(sampled, upper + 1e-12);
+            EXPECT_LE(sampled[i], tols[i] * (1.0 + slack) + 1e-12) << "triangle " << i;
+            EXPECT_LE(sampled[i], upper + 1e-12);
             continue;
         }
-        EXPECT_FALSE(it->unsettled);
-        EXPECT_GT(it->distance, tol);
+        EXPECT_FALSE(it->unsettled) << "triangle " << i;
+        EXPECT_GT(it->distance, tols[i]);
         EXPECT_NEAR(exact(it->at), it->distance, 1e-12);
-        EXPECT_LE(sampled, it->bound + 1e-12) << "triangle " << i;
-        EXPECT_LE(it->bound, it->distance * (1.0 + slack) + 1e-12);
+        EXPECT_LE(sampled[i], it->bound + 1e-12) << "triangle " << i;
+        EXPECT_LE(it->distance, it->bound);
     }
-    // Both kinds occur: the test can fail either way.
+    // Those 3% below their largest distance are all beyond (a proof there would be false);
+    // some 3% above are proven.
+    for (std::size_t i = 1; i < from.size(); i += 2) {
+        EXPECT_TRUE(
+            std::any_of(far.begin(), far.end(), [&](const FarPoint& p) { return p.triangle == i; }))
+            << "triangle " << i;
+    }
     EXPECT_GT(proven, 0u);
-    EXPECT_GT(far.size(), 0u);
+    // One piece each: unsettled where the first bound does not settle, never proven wrongly.
+    const std::vector<FarPoint> rough = points_beyond(from, tols, grid, 1, slack);
+    std::size_t unsettled = 0;
+    for (const FarPoint& p : rough) {
+        unsettled += p.unsettled;
+        EXPECT_LE(sampled[p.triangle], p.bound + 1e-12) << "triangle " << p.triangle;
+    }
+    for (std::size_t i = 0; i < from.size(); ++i) {
+        if (std::none_of(rough.begin(), rough.end(),
+                         [&](const FarPoint& p) { return p.triangle == i; })) {
+            EXPECT_LE(sampled[i], tols[i] * (1.0 + slack) + 1e-12) << "triangle " << i;
+        }
+    }
+    EXPECT_GT(unsettled, 0u);
+    // Nothing to be near: every triangle back, unsettled.
+    const TriangleGrid none(std::vector<std::array<Vec3, 3>>{});
+    const std::vector<FarPoint> all = points_beyond(from, tols, none, 16, slack);
+    EXPECT_EQ(all.size(), from.size());
 }
 
 // The Hausdorff guard: no operation may leave a node or face centroid of the input farther

@@ -189,6 +189,7 @@ class TriangleGrid;
 /// proven: no point of it is farther than tol[i] (1 + slack) from `to`. `upper`, when
 /// given, is raised to the largest bound of the pieces settled and of those left when a triangle is
 /// unsettled (a triangle with a point beyond its tolerance has its own bound, FarPoint::bound).
+/// With `to` empty every triangle is returned, unsettled, its distance and bound infinite.
 std::vector<FarPoint> points_beyond(const std::vector<std::array<Vec3, 3>>& from,
                                     const std::vector<double>& tol,
                                     const TriangleGrid& to,

@@ -303,7 +303,15 @@ std::vector<FarPoint> points_beyond(const std::vector<std::array<Vec3, 3>>& from
                                     double slack,
                                     double* upper) {
     std::vector<FarPoint> out;
-    if (to.size() == 0) {
+    if (to.size() == 0) {  // nothing to be near: nothing is proven
+        for (std::size_t i = 0; i < from.size(); ++i) {
+            FarPoint far;
+            far.triangle = static_cast<std::uint32_t>(i);
+            far.at = (from[i][0] + from[i][1] + from[i][2]) / 3.0;
+            far.distance = far.bound = std::numeric_limits<double>::infinity();
+            far.unsettled = true;
+            out.push_back(far);
+        }
         if (upper && !from.empty()) *upper = std::numeric_limits<double>::infinity();
         return out;
     }
@@ -327,6 +335,7 @@ std::vector<FarPoint> points_beyond(const std::vector<std::array<Vec3, 3>>& from
         FarPoint far;
         far.triangle = static_cast<std::uint32_t>(i);
         double found2 = -1.0;
+        double proven_bound = 0.0;  // the largest bound of this triangle's pieces settled
         auto hit = [&](const Vec3& p) {
             const TriangleGrid::Hit h = to.closest(p);
             if (h.distance2 > found2) found2 = h.distance2, far.at = p;
@@ -340,6 +349,7 @@ std::vector<FarPoint> points_beyond(const std::vector<std::array<Vec3, 3>>& from
             double b = corner_bound(to, q, h);
             if (!(b <= settled)) b = std::min(b, piece_bound(to, q, h, m, hit(m)));
             if (b <= settled) {  // proven
+                proven_bound = std::max(proven_bound, b);
                 if (upper) *upper = std::max(*upper, b);
                 return;
             }
@@ -414,7 +424,7 @@ std::vector<FarPoint> points_beyond(const std::vector<std::array<Vec3, 3>>& from
         }
         if (found2 > t * t || far.unsettled) {
             far.distance = std::sqrt(std::max(found2, 0.0));
-            far.bound = std::max(far.bound, far.distance);
+            far.bound = std::max({far.bound, far.distance, proven_bound});
             out.push_back(far);
         }
     }

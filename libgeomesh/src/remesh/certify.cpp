@@ -96,7 +96,9 @@ std::vector<Remesher::Beyond> Remesher::find_beyond(const std::vector<std::vecto
     for (std::size_t si = 0; si < n; ++si) {
         const int s = static_cast<int>(si);
         const TriMesh& mesh = S(s).mesh;
-        if (input_grids_[si]->size() == 0 || mesh.n_faces() == 0) continue;
+        // A surface with no triangles on one side cannot be near the other: its triangles
+        // come back unsettled (points_beyond with nothing to be near), never proven.
+        if (mesh.n_faces() == 0 && ref_->triangles(s).empty()) continue;
         // After the first round only what the repairs changed is looked at again: the faces
         // they made, and the input's triangles whose distance they may have changed (within the
         // tolerance of those faces). Other proofs still hold: the input does not change, and
@@ -123,7 +125,6 @@ std::vector<Remesher::Beyond> Remesher::find_beyond(const std::vector<std::vecto
             w.faces.push_back(f);
             w.tol.push_back(deviation_tolerance(h));
         }
-        if (w.live.empty()) continue;
         w.result = std::make_unique<TriangleGrid>(w.live);
         for (const auto& t : ref_->triangles(s)) {
             const double r = deviation_tolerance(field_.at(s, (t[0] + t[1] + t[2]) / 3.0, 0.0));
@@ -179,7 +180,7 @@ std::vector<Remesher::Beyond> Remesher::find_beyond(const std::vector<std::vecto
     for (std::size_t i = 1; i < threads; ++i) {
         try {
             pool.emplace_back(worker);
-        } catch (const std::system_error&) {
+        } catch (...) {
             break;  // no more threads to be had: fewer do the same work
         }
     }
@@ -199,6 +200,11 @@ std::vector<Remesher::Beyond> Remesher::find_beyond(const std::vector<std::vecto
                                p.distance, p.bound, p.unsettled, false});
             } else {
                 // The input's point beyond the result: it goes in, splitting the nearest face.
+                if (w.live.empty()) {  // nothing to split (unsettled: not mended)
+                    out.push_back(
+                        {s, FaceHandle(), {}, p.at, p.at, p.distance, p.bound, true, true});
+                    continue;
+                }
                 const TriangleGrid::Hit h = w.result->closest(p.at);
                 out.push_back({s, w.live_faces[h.triangle], w.live[h.triangle], h.point, p.at,
                                p.distance, p.bound, p.unsettled, true});
@@ -379,7 +385,7 @@ bool Remesher::split_normals_ok(int s, EdgeHandle e, const Vec3& at) {
                 for (std::size_t i = 0; i < 3; ++i) {
                     if (nn[i] == drop) t[i] = at;
                 }
-                if (!turn_ok(s, t, o)) return false;
+                if (!turn_ok(r.surface, t, o)) return false;
             }
         }
     }
@@ -427,18 +433,25 @@ void Remesher::certify_pass() {
                 if (nd < 0) {
                     // Looked at again next round (with anything a later repair changes there).
                     Box3 box;
-                    for (const Vec3& q : b.corners) box.extend(q);
+                    if (b.face.is_valid()) {
+                        for (const Vec3& q : b.corners) box.extend(q);
+                    }
                     box.extend(b.target);
                     dirty[static_cast<std::size_t>(b.surface)].push_back(box);
                     continue;
                 }
                 ++repaired;
+                // The faces around the node, as one box: it holds the faces the change
+                // replaced too (their corners are the new faces' corners), which no single new
+                // face's box may (the old face's centroid, for a face split off its plane).
                 for (const NodeRef& r : m_.links.occurrences(nd)) {
                     const TriMesh& mesh = S(r.surface).mesh;
+                    Box3 around;
                     for (auto f : mesh.vf_range(r.vertex)) {
                         store(r.surface, f);
-                        dirty[static_cast<std::size_t>(r.surface)].push_back(face_box(mesh, f));
+                        around.extend(face_box(mesh, f));
                     }
+                    dirty[static_cast<std::size_t>(r.surface)].push_back(around);
                 }
             }
             rep_.deviation_repairs += repaired;
