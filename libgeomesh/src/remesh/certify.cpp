@@ -230,6 +230,10 @@ int Remesher::repair_beyond(const Beyond& b) {
     // projected onto the input, then the projected midpoint. Near an end of the edge the target
     // would make a small face turn steeply; a split nearer the middle still halves the faces
     // that deviate, and the next round looks again.
+    const ShapeCheck shape_ok = [this](int sf, const std::array<Vec3, 3>& t,
+                                       const std::array<Vec3, 3>& old) {
+        return turn_ok(sf, t, old);
+    };
     auto split_toward = [&](EdgeHandle e) -> int {
         auto hh = mesh.halfedge_handle(e, 0);
         const Vec3 pa = mesh.point(mesh.from_vertex_handle(hh)),
@@ -247,9 +251,9 @@ int Remesher::repair_beyond(const Beyond& b) {
             if (i > 0 && at == tries[i - 1]) continue;
             // Not at (or beyond) an end of the edge: that would make a degenerate face.
             const double t = OpenMesh::dot(at - pa, ab) / std::max(ab.sqrnorm(), 1e-300);
-            if (!(t > 0.05 && t < 0.95) || !split_normals_ok(s, e, at)) continue;
+            if (!(t > 0.05 && t < 0.95)) continue;
             staged_.clear();
-            if (!split_allowed(s, e, at, b.distance)) continue;
+            if (!split_allowed(s, e, at, b.distance, shape_ok)) continue;
             const int nd = split_edge(m_, s, e, at);
             commit_bounds();
             audit("certify", {nd});
@@ -368,28 +372,6 @@ bool Remesher::turn_ok(int s, const std::array<Vec3, 3>& t, const std::array<Vec
     };
     // Within the limit of the input's orientation, or no farther from it than the old face.
     return across(t, n) >= std::min(kRepairCosNormal, across(old, n_old));
-}
-
-bool Remesher::split_normals_ok(int s, EdgeHandle e, const Vec3& at) {
-    const TriMesh& mesh = S(s).mesh;
-    auto h = mesh.halfedge_handle(e, 0);
-    const int na = node(s, mesh.from_vertex_handle(h)), nb = node(s, mesh.to_vertex_handle(h));
-    for (const NodeRef& r : m_.links.occurrences(na)) {
-        const TriMesh& mm = S(r.surface).mesh;
-        for (auto f : mm.vf_range(r.vertex)) {
-            std::array<int, 3> nn;
-            const std::array<Vec3, 3> o = corners(r.surface, f, &nn);
-            if (std::find(nn.begin(), nn.end(), nb) == nn.end()) continue;
-            for (int drop : {na, nb}) {
-                std::array<Vec3, 3> t = o;
-                for (std::size_t i = 0; i < 3; ++i) {
-                    if (nn[i] == drop) t[i] = at;
-                }
-                if (!turn_ok(r.surface, t, o)) return false;
-            }
-        }
-    }
-    return true;
 }
 
 void Remesher::certify_pass() {

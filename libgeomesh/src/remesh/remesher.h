@@ -277,10 +277,15 @@ private:
     // -- split -----------------------------------------------------------------------------
     void split_pass();
 
+    // A test of a new face (surface, corners) against the face it replaces (corners).
+    using ShapeCheck =
+        std::function<bool(int, const std::array<Vec3, 3>&, const std::array<Vec3, 3>&)>;
     // Whether splitting edge `e` of surface `s` at p keeps the input's nodes close (the faces
     // at the edge in every surface that holds it become two each) and makes no intersection;
-    // the guard's tolerance at least `tol_floor` (certify_pass: what is already there).
-    bool split_allowed(int s, EdgeHandle e, const Vec3& p, double tol_floor = 0.0);
+    // the guard's tolerance at least `tol_floor` (certify_pass: what is already there), and
+    // every new face passing `shape` when given (before the guard).
+    bool split_allowed(
+        int s, EdgeHandle e, const Vec3& p, double tol_floor = 0.0, const ShapeCheck& shape = {});
 
     // -- collapse --------------------------------------------------------------------------
     struct Candidate {
@@ -407,8 +412,6 @@ private:
     // and within 75 deg of the orientation of the input nearest to it (or no farther from it
     // than `old`).
     bool turn_ok(int s, const std::array<Vec3, 3>& t, const std::array<Vec3, 3>& old);
-    // Whether splitting edge e at `at` passes turn_ok for every new face.
-    bool split_normals_ok(int s, EdgeHandle e, const Vec3& at);
     // Repairs rounds of find_beyond() until nothing is found or a round repairs nothing.
     void certify_pass();
 

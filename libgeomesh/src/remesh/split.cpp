@@ -65,7 +65,8 @@ void Remesher::split_pass() {
     }
 }
 
-bool Remesher::split_allowed(int s, EdgeHandle e, const Vec3& p, double tol_floor) {
+bool Remesher::split_allowed(
+    int s, EdgeHandle e, const Vec3& p, double tol_floor, const ShapeCheck& shape) {
     const TriMesh& mesh = S(s).mesh;
     auto h = mesh.halfedge_handle(e, 0);
     const int na = node(s, mesh.from_vertex_handle(h)), nb = node(s, mesh.to_vertex_handle(h));
@@ -104,6 +105,11 @@ bool Remesher::split_allowed(int s, EdgeHandle e, const Vec3& p, double tol_floo
                 new_nodes.push_back(tn);
                 new_surface.push_back(r.surface);
             }
+        }
+    }
+    if (shape) {
+        for (std::size_t i = 0; i < new_tris.size(); ++i) {  // two new faces per old one
+            if (!shape(new_surface[i], new_tris[i], old_tris[i / 2])) return false;
         }
     }
     std::sort(replaced.begin(), replaced.end());
