@@ -12,7 +12,8 @@
 # - the minimum dihedral angle and the share of tets below 30 deg.
 # Usage: bench/ring_sweep.sh BUILD_DIR   (Markdown on stdout)
 # Environment: GEOMESH_SHARED_DATA (default ../shared/data), MODELS (default "A1 A2 A4"),
-# SPACINGS (default "150 200 300 400 600").
+# SPACINGS (default "150 200 300 400 600"), REMESH_ARGS (more gm-remesh options, e.g.
+# "--thickness 1").
 set -euo pipefail
 build=${1:-build}
 here=$(cd "$(dirname "$0")" && pwd)
@@ -20,6 +21,7 @@ bin=$(cd "$build/bin" && pwd)
 data=${GEOMESH_SHARED_DATA:-$here/../../shared/data}
 models=${MODELS:-A1 A2 A4}
 spacings=${SPACINGS:-150 200 300 400 600}
+read -r -a remesh_args <<< "${REMESH_ARGS:-}"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 ring=$data/ringmesh-models
@@ -95,7 +97,8 @@ for model in $models; do
   for h in $spacings; do
     surf=$tmp/${model}_$h.inp
     t0=$(date +%s.%N)
-    "$bin/gm-remesh" "$ring/model$model.ml" --spacing "$h" -o "$surf" --report "$tmp/r.json" -q
+    "$bin/gm-remesh" "$ring/model$model.ml" --spacing "$h" "${remesh_args[@]}" -o "$surf" \
+      --report "$tmp/r.json" -q
     s=$(echo "$(date +%s.%N) - $t0" | bc)
     for mode in default spacing; do
       args=()

@@ -229,6 +229,7 @@ for name, argv in [
     ("min > max", [plate, "-o", os.path.join(tmp, "r.inp"), "--spacing", "1", "--curvature-tolerance", "0.1", "--min-spacing", "3", "--max-spacing", "2"]),
     ("unknown config key", [plate, "-o", os.path.join(tmp, "r.inp"), "--config", bad_cfg]),
     ("bad relaxation", [plate, "-o", os.path.join(tmp, "r.inp"), "--spacing", "1", "--relaxation", "7"]),
+    ("negative thickness", [plate, "-o", os.path.join(tmp, "r.inp"), "--spacing", "1", "--thickness", "-1"]),
 ]:
     rc, _, err = run("gm-remesh", *argv)
     check(f"gm-remesh {name}: exit 2", rc == 2, f"rc={rc} {err.strip()}")

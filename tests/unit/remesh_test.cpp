@@ -148,6 +148,7 @@ TEST(RemeshTest, report_json_has_every_key_with_its_value) {
                                            "below_10_deg_by_reason",
                                            "below_10_deg_examples",
                                            "max_spacing_ratio",
+                                           "thickness",
                                            "hausdorff",
                                            "deviation",
                                            "input_self_intersecting_pairs",
@@ -177,6 +178,38 @@ TEST(RemeshTest, report_json_has_every_key_with_its_value) {
     EXPECT_EQ(ex["reason"], "not_forced");
     EXPECT_DOUBLE_EQ(ex["at"][2].get<double>(), 3.0);
     EXPECT_DOUBLE_EQ(ex["min_angle_deg"].get<double>(), 7.5);
+}
+
+// With the thickness control, two plates 50 m apart are remeshed at 50 m, one 350 m from them
+// at the uniform 200 m; the report names the thinnest place.
+TEST(RemeshTest, thickness_control_meshes_a_thin_layer_at_its_thickness) {
+    RawModel raw;
+    raw.source = "layer";
+    test::add_grid(raw, "low", 10, 1000.0, 0.0, SurfaceKind::horizon);
+    test::add_grid(raw, "high", 10, 1000.0, 50.0, SurfaceKind::horizon);
+    test::add_grid(raw, "far", 10, 1000.0, 400.0, SurfaceKind::horizon);
+    Model m = assemble(std::move(raw));
+    RemeshParams p = uniform(200.0);
+    p.sizing.thickness = 1.0;
+    const RemeshReport r = remesh(m, p);
+    test::expect_valid(m);
+    for (std::size_t s = 0; s < 3; ++s) {
+        const TriMesh& mesh = m.surfaces[s].mesh;
+        const double h = s < 2 ? 50.0 : 200.0;
+        std::size_t in_band = 0;
+        for (auto e : mesh.edges()) {
+            const double l = mesh.calc_edge_length(e) / h;
+            in_band += l >= std::sqrt(0.5) && l <= std::sqrt(2.0);
+        }
+        EXPECT_GE(static_cast<double>(in_band) / static_cast<double>(mesh.n_edges()), 0.9)
+            << m.surfaces[s].name;
+    }
+    EXPECT_GT(r.thickness_limited, 0u);
+    EXPECT_NEAR(r.thickness_min_spacing, 50.0, 1e-9);
+    EXPECT_NE(r.thickness_thinnest.find("facing"), std::string::npos) << r.thickness_thinnest;
+    const auto j = to_json(r);
+    EXPECT_EQ(j["thickness"]["limited"], r.thickness_limited);
+    EXPECT_EQ(j["thickness"]["thinnest"], r.thickness_thinnest);
 }
 
 TEST(RemeshTest, preserves_surface_ids_patches_and_names) {

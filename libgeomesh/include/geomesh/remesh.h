@@ -100,7 +100,13 @@ struct RemeshReport {
     std::map<std::string, std::size_t> below_10_by_reason;
     std::vector<PoorTriangle> below_10_examples;
     double max_spacing_ratio = 1.0;  ///< largest spacing ratio between neighbours (gradation)
-    double hausdorff = 0.0;          ///< [model units] symmetric, sampled at nodes and centroids
+    /// The thickness control (SizingParams::thickness; zero when off): the input points where
+    /// it measured the thickness, those where it lowered the spacing, the smallest spacing it
+    /// set [model units] and where ("SURFACE facing OTHER at (x, y, z)"), and its seconds.
+    std::size_t thickness_samples = 0, thickness_limited = 0;
+    double thickness_min_spacing = 0.0, thickness_seconds = 0.0;
+    std::string thickness_thinnest;
+    double hausdorff = 0.0;  ///< [model units] symmetric, sampled at nodes and centroids
     /// The last pass (with the guard on): every point of the result and of the input proven
     /// within the tolerance of the other (1% more: the bound of a point just within it may not
     /// settle), surface by surface (branch and bound, as hausdorff_sample's `upper`); where a

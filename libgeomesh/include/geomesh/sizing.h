@@ -5,8 +5,10 @@
 /// (principal curvatures from a least-squares quadric at each node; Menger curvature along
 /// ridges and boundaries) clamped to [min_spacing, max_spacing], point/line/sphere sources with
 /// an inner radius of constant spacing and a growth outside it (FLITE style), and a background
-/// mesh with spacing at its nodes, interpolated linearly. Gradation then limits how fast the
-/// spacing grows between adjacent nodes.
+/// mesh with spacing at its nodes, interpolated linearly, and (when asked) the thickness: a
+/// multiple of the distance to the nearest facing surface, so that a thin layer or fault block
+/// is meshed at its own scale. Gradation then limits how fast the spacing grows between
+/// adjacent nodes.
 
 #include <map>
 #include <memory>
@@ -41,7 +43,22 @@ struct SizingParams {
     int gradation_passes = 10;         ///< Gauss-Seidel passes of the gradation
     std::vector<Source> sources;
     std::string background;  ///< .vtu (tets or triangles, point data "spacing")
+    /// >= 0: the spacing on a surface is at most this times the local thickness: the distance
+    /// to the nearest point of the input that faces it (normals within kThicknessFacingDeg of
+    /// parallel or antiparallel) across from it (within kThicknessAcrossDeg of its normal): of
+    /// another surface (a thin layer, a pinch-out, a thin fault block), of another fault block
+    /// of the same horizon (across a fault of small throw), or of the same surface across a
+    /// fold; a surface beside it (coplanar patches) or its own neighbourhood is not across.
+    /// Not below min_spacing, or an eighth of the surface's spacing when min_spacing is 0.
+    /// 0 = off.
+    double thickness = 0.0;
 };
+/// Two surfaces face each other where their normals are within this of parallel (either way);
+/// where they meet at a wider angle, the wedge between them is not a thin layer.
+constexpr double kThicknessFacingDeg = 30.0;
+/// A point is across from q when the direction to it is within this of q's normal: across a
+/// fault dipping 30 deg or more from the other block of a horizon, not along the surface.
+constexpr double kThicknessAcrossDeg = 60.0;
 void validate(const SizingParams& params);
 
 /// JSON keys of SizingParams (also: "surface_spacing" {name: h}, "sources" [...]).
@@ -72,6 +89,18 @@ public:
     bool uses_curvature() const;
     /// Largest spacing that can be requested anywhere (for search radii).
     double max_spacing() const;
+
+    /// What the thickness control found on the input (all zero when it is off): the points
+    /// where it measured the thickness, those where it lowered the spacing, the smallest
+    /// spacing it set and where (the point, its surface and the surface facing it), and the
+    /// seconds it took.
+    struct ThicknessSummary {
+        std::size_t samples = 0, limited = 0;
+        double min_spacing = 0.0, seconds = 0.0;
+        Vec3 at{0.0, 0.0, 0.0};
+        std::string surface, facing;
+    };
+    ThicknessSummary thickness_summary() const;
 
 private:
     struct Impl;

@@ -117,6 +117,7 @@ struct ReportField {
                                 int R::*,
                                 double R::*,
                                 std::map<std::string, std::size_t> R::*,
+                                std::string R::*,
                                 std::vector<std::string> R::*,
                                 std::vector<R::PoorTriangle> R::*>;
     const char* key;
@@ -155,6 +156,11 @@ const std::vector<ReportField>& report_fields() {
         {"below_10_deg_by_reason", &R::below_10_by_reason},
         {"below_10_deg_examples", &R::below_10_examples},
         {"max_spacing_ratio", &R::max_spacing_ratio},
+        {"thickness/samples", &R::thickness_samples},
+        {"thickness/limited", &R::thickness_limited},
+        {"thickness/min_spacing", &R::thickness_min_spacing},
+        {"thickness/thinnest", &R::thickness_thinnest},
+        {"thickness/seconds", &R::thickness_seconds},
         {"hausdorff", &R::hausdorff},
         {"deviation/certified", &R::deviation_certified},
         {"deviation/repairs", &R::deviation_repairs},

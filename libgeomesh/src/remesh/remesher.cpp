@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <queue>
 
@@ -91,6 +92,17 @@ void Remesher::run() {
     FeatureParams fp;
     fp.ridge_angle_deg = p_.ridge_angle_deg;
     fp.corner_angle_deg = p_.corner_angle_deg;
+    const SizingField::ThicknessSummary thick = field_.thickness_summary();
+    rep_.thickness_samples = thick.samples;
+    rep_.thickness_limited = thick.limited;
+    rep_.thickness_min_spacing = thick.min_spacing;
+    rep_.thickness_seconds = thick.seconds;
+    if (thick.limited > 0) {
+        char where[96];
+        std::snprintf(where, sizeof where, " at (%.3f, %.3f, %.3f)", thick.at[0], thick.at[1],
+                      thick.at[2]);
+        rep_.thickness_thinnest = "'" + thick.surface + "' facing '" + thick.facing + "'" + where;
+    }
     const FeatureReport fr = detect_features(m_, fp);
     rep_.feature_edges = fr.boundary_edges + fr.ridge_edges + fr.shared_edges;
     std::size_t n_curves = 0;

@@ -2,15 +2,19 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <limits>
+#include <numbers>
 #include <regex>
 #include <set>
 #include <sstream>
 
 #include "geomesh/core/analysis.h"
 #include "geomesh/core/error.h"
+#include "geomesh/core/geometry.h"
 #include "geomesh/core/spatial_index.h"
 
 namespace geomesh {
@@ -55,6 +59,7 @@ void validate(const SizingParams& p) {
     positive_or_zero(p.min_spacing, "min_spacing");
     positive_or_zero(p.max_spacing, "max_spacing");
     positive_or_zero(p.gradation, "gradation");
+    positive_or_zero(p.thickness, "thickness");
     if (p.max_spacing > 0.0 && p.min_spacing > p.max_spacing) {
         throw InvalidInput("min_spacing (" + std::to_string(p.min_spacing) +
                            ") is larger than max_spacing (" + std::to_string(p.max_spacing) + ")");
@@ -97,6 +102,9 @@ const std::vector<ParamField<SizingParams>>& sizing_fields() {
         {"gradation_passes", &SizingParams::gradation_passes, "passes of the gradation"},
         {"background", &SizingParams::background,
          "background mesh (.vtu, tets or triangles, point data 'spacing')"},
+        {"thickness", &SizingParams::thickness,
+         "spacing at most this times the distance to the nearest facing surface (normals within "
+         "30 deg), not below min_spacing (0: spacing/8); 0 = off"},
     };
     return kFields;
 }
@@ -343,10 +351,270 @@ double Background::at(const Vec3& p) const {
 
 }  // namespace
 
+// ---------------------------------------------------------------------------------------------
+// Thickness
+
+namespace {
+
+// The thickness control: the spacing it allows at points of each input surface, measured at
+// the corners of sampling triangles (the input's, split where longer than half the surface's
+// spacing) and interpolated linearly on them at the closest point.
+struct Thickness {
+    std::vector<std::unique_ptr<TriangleGrid>> grids;         // per surface (null: none)
+    std::vector<std::vector<std::array<double, 3>>> corners;  // spacing at the corners
+    SizingField::ThicknessSummary summary;
+
+    double at(int s, const Vec3& p) const {
+        if (s < 0 || static_cast<std::size_t>(s) >= grids.size()) return kInf;
+        const TriangleGrid* g = grids[static_cast<std::size_t>(s)].get();
+        if (!g || g->size() == 0) return kInf;
+        const TriangleGrid::Hit hit = g->closest(p);
+        const auto& t = g->triangle(hit.triangle);
+        const auto& h = corners[static_cast<std::size_t>(s)][hit.triangle];
+        // Barycentric coordinates of the closest point, by sub-areas (it lies in the triangle).
+        const Vec3 n = OpenMesh::cross(t[1] - t[0], t[2] - t[0]);
+        const double area = n.sqrnorm();
+        if (!(area > 0.0)) return std::min({h[0], h[1], h[2]});
+        const double w1 = OpenMesh::dot(OpenMesh::cross(hit.point - t[0], t[2] - t[0]), n) / area;
+        const double w2 = OpenMesh::dot(OpenMesh::cross(t[1] - t[0], hit.point - t[0]), n) / area;
+        const double a = std::clamp(w1, 0.0, 1.0), b = std::clamp(w2, 0.0, 1.0 - a);
+        return (1.0 - a - b) * h[0] + a * h[1] + b * h[2];
+    }
+};
+
+std::unique_ptr<Thickness> measure_thickness(const Model& model,
+                                             double factor,
+                                             double min_spacing,
+                                             const std::vector<double>& spacing) {
+    // Every input triangle, with its unit normal, surface and face, in a search tree.
+    struct Tri {
+        std::array<Vec3, 3> p;
+        Vec3 n;
+        int surface, face;
+    };
+    std::vector<Tri> tris;
+    std::vector<Box3> boxes;
+    for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+        const TriMesh& m = model.surfaces[si].mesh;
+        for (auto f : m.faces()) {
+            Tri t;
+            int k = 0;
+            for (auto v : m.fv_range(f)) t.p[static_cast<std::size_t>(k++)] = m.point(v);
+            t.n = OpenMesh::cross(t.p[1] - t.p[0], t.p[2] - t.p[0]);
+            const double len = t.n.norm();
+            if (!(len > 0.0) || !std::isfinite(len)) continue;  // no direction to face
+            t.n /= len;
+            t.surface = static_cast<int>(si);
+            t.face = f.idx();
+            Box3 b;
+            for (const Vec3& q : t.p) b.extend(q);
+            tris.push_back(t);
+            boxes.push_back(b);
+        }
+    }
+    const BoxTree tree(boxes);
+    const double facing = std::cos(kThicknessFacingDeg * std::numbers::pi / 180.0);
+    const double across = std::cos(kThicknessAcrossDeg * std::numbers::pi / 180.0);
+    // Whether face `target` of a surface is reached from the faces `seed` through faces within
+    // r of q, each sharing a node with the last: then it is q's own neighbourhood (a fold-over,
+    // the inside of a bend), not the other limb of a fold, reached only the long way round.
+    // A search that meets more than kMaxFaces faces gives up and says so too (the candidate is
+    // not counted: the spacing stays the larger).
+    constexpr std::size_t kMaxFaces = 4096;
+    std::vector<std::uint32_t> stamp;
+    std::uint32_t round = 0;
+    std::vector<FaceHandle> stack;
+    auto nearby = [&](const TriMesh& m, const std::vector<FaceHandle>& seed, int target,
+                      const Vec3& q, double r) {
+        stamp.resize(std::max(stamp.size(), m.n_faces()), 0);
+        if (++round == 0) {
+            std::fill(stamp.begin(), stamp.end(), 0);
+            round = 1;
+        }
+        stack.clear();
+        for (FaceHandle f : seed) {
+            stamp[static_cast<std::size_t>(f.idx())] = round;
+            stack.push_back(f);
+        }
+        std::size_t met = 0;
+        while (!stack.empty()) {
+            const FaceHandle f = stack.back();
+            stack.pop_back();
+            if (f.idx() == target || ++met > kMaxFaces) return true;
+            for (auto w : m.fv_range(f)) {
+                for (auto g : m.vf_range(w)) {
+                    std::uint32_t& st = stamp[static_cast<std::size_t>(g.idx())];
+                    if (st == round) continue;
+                    st = round;
+                    std::array<Vec3, 3> p;
+                    int k = 0;
+                    for (auto v : m.fv_range(g)) p[static_cast<std::size_t>(k++)] = m.point(v);
+                    if ((closest_on_triangle(q, p[0], p[1], p[2]).point - q).sqrnorm() <= r * r) {
+                        stack.push_back(g);
+                    }
+                }
+            }
+        }
+        return false;
+    };
+    auto out = std::make_unique<Thickness>();
+    SizingField::ThicknessSummary& sum = out->summary;
+    sum.min_spacing = kInf;
+    // The spacing allowed at q (unit normal n; on the faces `seed` of surface s, whose own
+    // spacing is hs): the nearest point of the input facing q across from it, searched in
+    // boxes doubling up to the distance beyond which the thickness would not bind. On s itself,
+    // a point q's neighbourhood reaches within twice its distance does not count.
+    std::vector<std::pair<double, int>> own;
+    auto allowed = [&](int s, const std::vector<FaceHandle>& seed, const Vec3& q, const Vec3& n,
+                       double hs, double floor) {
+        ++sum.samples;
+        const TriMesh& m = model.surfaces[static_cast<std::size_t>(s)].mesh;
+        const double reach = hs / factor;
+        double best2 = kInf;
+        int best_surface = -1;
+        own.clear();
+        for (double r = reach / 16.0;; r *= 2.0) {
+            Box3 box;
+            box.extend(q);
+            box.inflate(std::min(r, reach));
+            tree.visit(box, [&](std::uint32_t i) {
+                const Tri& t = tris[i];
+                if (std::abs(OpenMesh::dot(t.n, n)) < facing) return false;
+                const Vec3 d = closest_on_triangle(q, t.p[0], t.p[1], t.p[2]).point - q;
+                const double d2 = d.sqrnorm();
+                if (!(d2 > 0.0) || std::abs(OpenMesh::dot(d, n)) < across * std::sqrt(d2) ||
+                    !(d2 < best2)) {
+                    return false;
+                }
+                if (t.surface == s) {
+                    own.emplace_back(d2, t.face);
+                } else {
+                    best2 = d2;
+                    best_surface = t.surface;
+                }
+                return false;
+            });
+            // The nearest of s's own candidates that its neighbourhood does not reach.
+            std::sort(own.begin(), own.end());
+            for (const auto& [d2, face] : own) {
+                if (!(d2 < best2)) break;
+                if (!nearby(m, seed, face, q, 2.0 * std::sqrt(d2))) {
+                    best2 = d2;
+                    best_surface = s;
+                    break;
+                }
+            }
+            own.clear();
+            if (best2 <= r * r || r >= reach) break;
+        }
+        const double h = factor * std::sqrt(best2);
+        if (!(h < hs)) return hs;
+        const double limited = std::max(floor, h);
+        ++sum.limited;
+        if (limited < sum.min_spacing) {
+            sum.min_spacing = limited;
+            sum.at = q;
+            sum.surface = model.surfaces[static_cast<std::size_t>(s)].name;
+            sum.facing = model.surfaces[static_cast<std::size_t>(best_surface)].name;
+        }
+        return limited;
+    };
+    for (std::size_t si = 0; si < model.surfaces.size(); ++si) {
+        const int s = static_cast<int>(si);
+        const TriMesh& m = model.surfaces[si].mesh;
+        const double hs = spacing[si];
+        const double floor = min_spacing > 0.0 ? std::min(min_spacing, hs) : hs / 8.0;
+        // At the vertices, with the area-weighted normal of their faces.
+        std::vector<double> at_vertex(m.n_vertices(), hs);
+        std::vector<FaceHandle> seed;
+        for (auto v : m.vertices()) {
+            Vec3 n(0.0, 0.0, 0.0);
+            for (auto f : m.vf_range(v)) {
+                std::array<Vec3, 3> p;
+                int k = 0;
+                for (auto w : m.fv_range(f)) p[static_cast<std::size_t>(k++)] = m.point(w);
+                n += OpenMesh::cross(p[1] - p[0], p[2] - p[0]);
+            }
+            const double len = n.norm();
+            if (len > 0.0 && std::isfinite(len)) {
+                seed.clear();
+                for (auto f : m.vf_range(v)) seed.push_back(f);
+                at_vertex[static_cast<std::size_t>(v.idx())] =
+                    allowed(s, seed, m.point(v), n / len, hs, floor);
+            }
+        }
+        // The sampling triangles: each input triangle, split into k x k where its longest edge
+        // exceeds half the spacing (the new corners with the triangle's normal).
+        std::vector<std::array<Vec3, 3>> sample;
+        std::vector<std::array<double, 3>> values;
+        for (auto f : m.faces()) {
+            std::array<Vec3, 3> p;
+            std::array<double, 3> h;
+            int k = 0;
+            for (auto w : m.fv_range(f)) {
+                p[static_cast<std::size_t>(k)] = m.point(w);
+                h[static_cast<std::size_t>(k++)] = at_vertex[static_cast<std::size_t>(w.idx())];
+            }
+            const double longest =
+                std::max({(p[1] - p[0]).norm(), (p[2] - p[1]).norm(), (p[0] - p[2]).norm()});
+            const Vec3 cross = OpenMesh::cross(p[1] - p[0], p[2] - p[0]);
+            const double len = cross.norm();
+            const int parts =
+                len > 0.0 && std::isfinite(len)
+                    ? static_cast<int>(std::clamp(std::ceil(longest / (0.5 * hs)), 1.0, 16.0))
+                    : 1;
+            if (parts == 1) {
+                sample.push_back(p);
+                values.push_back(h);
+                continue;
+            }
+            const Vec3 n = cross / len;
+            seed.assign(1, f);
+            // Grid points (i, j) at p0 + i/k (p1 - p0) + j/k (p2 - p0), i + j <= k.
+            auto index = [&](int i, int j) {
+                return static_cast<std::size_t>(j * (parts + 1) - j * (j - 1) / 2 + i);
+            };
+            std::vector<Vec3> gp;
+            std::vector<double> gh;
+            for (int j = 0; j <= parts; ++j) {
+                for (int i = 0; i + j <= parts; ++i) {
+                    const Vec3 q = p[0] + (static_cast<double>(i) / parts) * (p[1] - p[0]) +
+                                   (static_cast<double>(j) / parts) * (p[2] - p[0]);
+                    gp.push_back(q);
+                    gh.push_back(i == 0 && j == 0       ? h[0]
+                                 : i == parts && j == 0 ? h[1]
+                                 : i == 0 && j == parts ? h[2]
+                                                        : allowed(s, seed, q, n, hs, floor));
+                }
+            }
+            for (int j = 0; j < parts; ++j) {
+                for (int i = 0; i + j < parts; ++i) {
+                    const std::size_t a = index(i, j), b = index(i + 1, j), c = index(i, j + 1);
+                    sample.push_back({gp[a], gp[b], gp[c]});
+                    values.push_back({gh[a], gh[b], gh[c]});
+                    if (i + j + 1 < parts) {
+                        const std::size_t d = index(i + 1, j + 1);
+                        sample.push_back({gp[b], gp[d], gp[c]});
+                        values.push_back({gh[b], gh[d], gh[c]});
+                    }
+                }
+            }
+        }
+        out->grids.push_back(sample.empty() ? nullptr
+                                            : std::make_unique<TriangleGrid>(std::move(sample)));
+        out->corners.push_back(std::move(values));
+    }
+    if (sum.limited == 0) sum.min_spacing = 0.0;
+    return out;
+}
+
+}  // namespace
+
 struct SizingField::Impl {
     SizingParams params;
     std::vector<double> uniform;  // per surface index
     std::unique_ptr<Background> background;
+    std::unique_ptr<Thickness> thickness;
 };
 
 SizingField::SizingField(const SizingParams& params, const Model& model)
@@ -378,6 +646,21 @@ SizingField::SizingField(const SizingParams& params, const Model& model)
     if (!params.background.empty()) {
         impl_->background = read_background(params.background);
     }
+    if (params.thickness > 0.0) {
+        // Against each surface's own spacing (the largest one where it has none).
+        std::vector<double> h = impl_->uniform;
+        for (double& u : h) {
+            if (!std::isfinite(u)) u = max_spacing();
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+        impl_->thickness = measure_thickness(model, params.thickness, params.min_spacing, h);
+        impl_->thickness->summary.seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+}
+
+SizingField::ThicknessSummary SizingField::thickness_summary() const {
+    return impl_->thickness ? impl_->thickness->summary : ThicknessSummary{};
 }
 
 SizingField::~SizingField() = default;
@@ -433,6 +716,9 @@ double SizingField::at(int s, const Vec3& p, double curvature) const {
     }
     if (impl_->background) {
         h = std::min(h, impl_->background->at(p));
+    }
+    if (impl_->thickness) {
+        h = std::min(h, impl_->thickness->at(s, p));
     }
     if (!std::isfinite(h)) {
         h = max_spacing();
