@@ -465,17 +465,10 @@ std::unique_ptr<Thickness> measure_thickness(const Model& model,
         // At the vertices, with the area-weighted normal of their faces.
         std::vector<double> at_vertex(m.n_vertices(), hs);
         for (auto v : m.vertices()) {
-            Vec3 n(0.0, 0.0, 0.0);
-            for (auto f : m.vf_range(v)) {
-                std::array<Vec3, 3> p;
-                int k = 0;
-                for (auto w : m.fv_range(f)) p[static_cast<std::size_t>(k++)] = m.point(w);
-                n += OpenMesh::cross(p[1] - p[0], p[2] - p[0]);
-            }
+            const Vec3 n = vertex_normal(model, s, v);
             const double len = n.norm();
             if (len > 0.0 && std::isfinite(len)) {
-                at_vertex[static_cast<std::size_t>(v.idx())] =
-                    allowed(s, m.point(v), n / len, hs, floor);
+                at_vertex[static_cast<std::size_t>(v.idx())] = allowed(s, m.point(v), n, hs, floor);
             }
         }
         // The sampling triangles: each input triangle, split into k x k where its longest edge
