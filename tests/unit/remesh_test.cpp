@@ -139,6 +139,7 @@ TEST(RemeshTest, report_json_has_every_key_with_its_value) {
                                            "refused_by_intersection",
                                            "refused_by_intersection_by_operator",
                                            "refused_by_intersection_by_kind",
+                                           "refused_splits_by_angle",
                                            "refused_by_deviation",
                                            "feature_edges",
                                            "corners",

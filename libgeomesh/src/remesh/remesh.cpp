@@ -147,6 +147,7 @@ const std::vector<ReportField>& report_fields() {
         {"refused_by_intersection", &R::refused_by_intersection},
         {"refused_by_intersection_by_operator", &R::refused_by_intersection_by_operator},
         {"refused_by_intersection_by_kind", &R::refused_by_intersection_by_kind},
+        {"refused_splits_by_angle", &R::refused_splits_by_angle},
         {"refused_by_deviation", &R::refused_by_deviation},
         {"feature_edges", &R::feature_edges},
         {"corners", &R::corners},

@@ -49,6 +49,13 @@ constexpr double kCollapseLong = 2.0;
 constexpr double kGoodAngle = 35.0;
 // Smallest angle a collapse may create where its neighbourhood had none as small.
 constexpr double kPoorAngle = 10.0;
+// A split may leave a face whose smallest angle is below kPoorAngle only when that is at
+// least this share of the smallest angle of the face it replaces. Halving the longest edge
+// of a face keeps its smallest angle or more (a cap's or a needle's as well); halving a
+// shorter edge of a poor face, when its longest edge could not be split, halves the face's
+// height over the longest edge, and again at every split after it: without this the split
+// pass drives a node onto that edge in some fifty splits and leaves faces of 1e-14 deg.
+constexpr double kSplitKeepsAngle = 0.75;
 
 inline double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -25,6 +25,16 @@ void Remesher::split_pass() {
         const double l = nlen(s, e);
         if (l > kHi) queue.emplace(l, s, e.idx());
     });
+    // No new face poorer than both kPoorAngle and most of the face it replaces.
+    const ShapeCheck keeps_angles = [this](int, const std::array<Vec3, 3>& t,
+                                           const std::array<Vec3, 3>& old) {
+        const double before = min_angle_deg(old[0], old[1], old[2]);
+        if (min_angle_deg(t[0], t[1], t[2]) >= std::min(kSplitKeepsAngle * before, kPoorAngle)) {
+            return true;
+        }
+        ++rep_.refused_splits_by_angle;
+        return false;
+    };
     std::size_t guard = 0;
     while (!queue.empty() && guard++ < 20'000'000) {
         auto [l0, s, ei] = queue.top();
@@ -45,11 +55,11 @@ void Remesher::split_pass() {
         Vec3 p = project_split(s, e, mid, 0.5 * (a - b).norm());
         if ((p - mid).norm() > 0.25 * (a - b).norm()) p = mid;  // projection went astray
         staged_.clear();
-        if (p != mid && !split_allowed(s, e, p)) p = mid;
+        if (p != mid && !split_allowed(s, e, p, 0.0, keeps_angles)) p = mid;
         // The mid-point keeps the geometry and every distance bound, but the new node and
         // the centroids of the halves must still be close to the input; and the rounded
         // mid-point may lie off the edge by a rounding error, so it is checked too.
-        if (p == mid && !split_allowed(s, e, p)) continue;
+        if (p == mid && !split_allowed(s, e, p, 0.0, keeps_angles)) continue;
         const int nd = split_edge(m_, s, e, p);
         commit_bounds();
         ++rep_.splits;
