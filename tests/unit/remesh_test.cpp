@@ -638,6 +638,31 @@ TEST_P(RemeshRingTest, model_a2_stays_conforming) {
     }
 }
 
+// Real data: RING A4 at 300 m with the thickness control, which there asks for 40-75 m on
+// long input triangles of the horizons near the model's top and faults. Before the split pass
+// refused splits that halve a poor triangle's height over an edge it could not split, it drove
+// nodes onto such edges some fifty times over and left triangles of 1e-14 deg (and TetGen
+// crashed on them); what stays below 10 deg now is a handful, the smallest the 3.1-deg corner
+// where two curves meet on F2.
+TEST(RemeshRealDataTest, thickness_control_on_ring_a4_leaves_no_degenerate_triangles) {
+    GM_REQUIRE_DATA("ringmesh-models/modelA4.ml");
+    Model m = read_model((test::shared_data() / "ringmesh-models/modelA4.ml").string());
+    RemeshParams p = uniform(300.0);
+    p.sizing.thickness = 1.0;
+    const RemeshReport r = remesh(m, p);
+    test::expect_valid(m);
+    EXPECT_GT(r.thickness_limited, 0u);
+    EXPECT_GT(r.refused_splits_by_angle, 0u);
+    EXPECT_EQ(count_self_intersections(m), 0u);
+    const QualityReport q = measure_quality(m, QualityParams{});
+    EXPECT_GE(q.overall.min_angle_deg.min, 3.0);
+    std::size_t below_10 = 0;
+    for (const auto& [reason, n] : r.below_10_by_reason) below_10 += n;
+    EXPECT_LE(below_10, 20u);
+    EXPECT_LE(r.below_10_by_reason.count("not_forced") ? r.below_10_by_reason.at("not_forced") : 0u,
+              6u);
+}
+
 INSTANTIATE_TEST_SUITE_P(Spacings,
                          RemeshRingTest,
                          ::testing::Values(800.0, 1200.0),

@@ -177,16 +177,21 @@ TEST(SizingTest, thickness_is_the_distance_to_the_nearest_facing_surface) {
     EXPECT_EQ(off.thickness_summary().samples, 0u);
 }
 
-// Two surfaces side by side, 30 m apart and 20 m offset (56 deg off the normal: across), a
-// surface folded back over itself 50 m above (a U on its side) and two coplanar surfaces
-// sharing a border: 36 m at the first two's facing borders; the uniform 200 m on the fold (a
-// surface does not count against itself) and beside the shared border (not across).
-TEST(SizingTest, thickness_is_across_other_surfaces_not_beside) {
+// One surface in two blocks (a horizon on both sides of a fault, 30 m apart and 20 m offset:
+// across, 56 deg off the normal), one surface folded back over itself 50 m above (a U on its
+// side) and two coplanar surfaces side by side: 36 m at the blocks' borders, 50 m on the fold
+// away from its bend, the uniform 200 m at the bend (the other limb is reached from there
+// within twice its distance), on the fold's wall (which faces nothing: its own neighbourhood is
+// along it, not across) and beside the shared border.
+TEST(SizingTest, thickness_is_across_blocks_and_folds_not_beside) {
     RawModel raw;
-    raw.source = "across";
-    test::add_grid(raw, "west", 10, 1000.0, 0.0);
-    test::add_grid(raw, "east", 10, 1000.0, 20.0);
-    for (std::size_t k = 121; k < 242; ++k) raw.points[k][0] += 1030.0;
+    raw.source = "parts";
+    test::add_grid(raw, "blocks", 10, 1000.0, 0.0);
+    test::add_grid(raw, "other", 10, 1000.0, 20.0);
+    for (std::size_t k = 121; k < 242; ++k) raw.points[k][0] += 1030.0;  // 30 m beside it
+    RawSurface& a = raw.surfaces[0];
+    for (const auto& t : raw.surfaces[1].triangles) a.triangles.push_back(t);
+    raw.surfaces.pop_back();
     // The U: columns at u along bottom (z = 0), wall (x = 1000) and top (z = 50), back over it.
     std::vector<double> us;
     for (int i = 0; i <= 10; ++i) us.push_back(100.0 * i);
@@ -212,27 +217,34 @@ TEST(SizingTest, thickness_is_across_other_surfaces_not_beside) {
         }
     }
     raw.surfaces.push_back(fold);
-    test::add_grid(raw, "left", 10, 1000.0, 9000.0);
-    test::add_grid(raw, "right", 10, 1000.0, 9000.0);
+    // Two coplanar surfaces side by side, sharing a border: beside each other, not across.
+    test::add_grid(raw, "west", 10, 1000.0, 9000.0);
+    test::add_grid(raw, "east", 10, 1000.0, 9000.0);
     for (std::size_t k = raw.points.size() - 121; k < raw.points.size(); ++k) {
         raw.points[k][0] += 1000.0;
     }
     Model m = assemble(std::move(raw));
-    ASSERT_EQ(m.surfaces.size(), 5u);
+    ASSERT_EQ(m.surfaces.size(), 4u);
     SizingParams p;
     p.spacing = 200.0;
     p.thickness = 1.0;
     SizingField f(p, m);
+    // The blocks' facing borders are sqrt(30^2 + 20^2) apart, off the normal: another part.
     EXPECT_NEAR(f.at(0, Vec3(1000, 500, 0), 0.0), std::sqrt(1300.0), 1e-9);
-    EXPECT_NEAR(f.at(1, Vec3(1030, 500, 20), 0.0), std::sqrt(1300.0), 1e-9);
+    EXPECT_NEAR(f.at(0, Vec3(1030, 500, 20), 0.0), std::sqrt(1300.0), 1e-9);
     EXPECT_DOUBLE_EQ(f.at(0, Vec3(500, 500, 0), 0.0), 200.0);
-    EXPECT_DOUBLE_EQ(f.at(2, Vec3(500, 500, 5000), 0.0), 200.0);
-    EXPECT_DOUBLE_EQ(f.at(3, Vec3(990, 500, 9000), 0.0), 200.0);
-    EXPECT_DOUBLE_EQ(f.at(4, Vec3(1000, 500, 9000), 0.0), 200.0);
+    EXPECT_NEAR(f.at(1, Vec3(500, 500, 5000), 0.0), 50.0, 1e-9);
+    EXPECT_NEAR(f.at(1, Vec3(700, 300, 5050), 0.0), 50.0, 1e-9);
+    // Near the bend (within twice the distance), the other limb is the bend's own inside.
+    EXPECT_DOUBLE_EQ(f.at(1, Vec3(1000, 300, 5050), 0.0), 200.0);
+    EXPECT_DOUBLE_EQ(f.at(1, Vec3(1000, 500, 5025), 0.0), 200.0);
+    EXPECT_DOUBLE_EQ(f.at(2, Vec3(990, 500, 9000), 0.0), 200.0);
+    EXPECT_DOUBLE_EQ(f.at(3, Vec3(1000, 500, 9000), 0.0), 200.0);
 }
 
 // A plate with a node pulled over its neighbour, 1 m up: the triangles around it fold over the
-// next ones, across from them 1 m away, but on the same surface: no thin layer there.
+// next ones. They lie across from those, 1 m away, but are the plate's own neighbourhood: no
+// thin layer there.
 TEST(SizingTest, thickness_ignores_a_fold_over_of_the_surface_itself) {
     RawModel raw;
     raw.source = "fold-over";

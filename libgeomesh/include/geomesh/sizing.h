@@ -44,11 +44,11 @@ struct SizingParams {
     std::vector<Source> sources;
     std::string background;  ///< .vtu (tets or triangles, point data "spacing")
     /// >= 0: the spacing on a surface is at most this times the local thickness: the distance
-    /// to the nearest point of another surface of the input that faces it (normals within
-    /// kThicknessFacingDeg of parallel or antiparallel) across from it (within
-    /// kThicknessAcrossDeg of its normal): a thin layer, a pinch-out, a thin fault block, the
-    /// next patch of a horizon across a fault of small throw; a surface beside it (coplanar
-    /// patches) is not across. A surface does not count against itself (its own folds).
+    /// to the nearest point of the input that faces it (normals within kThicknessFacingDeg of
+    /// parallel or antiparallel) across from it (within kThicknessAcrossDeg of its normal): of
+    /// another surface (a thin layer, a pinch-out, a thin fault block), of another fault block
+    /// of the same horizon (across a fault of small throw), or of the same surface across a
+    /// fold; a surface beside it (coplanar patches) or its own neighbourhood is not across.
     /// Not below min_spacing, or an eighth of the surface's spacing when min_spacing is 0.
     /// 0 = off.
     double thickness = 0.0;
@@ -57,7 +57,7 @@ struct SizingParams {
 /// where they meet at a wider angle, the wedge between them is not a thin layer.
 constexpr double kThicknessFacingDeg = 30.0;
 /// A point is across from q when the direction to it is within this of q's normal: across a
-/// fault dipping 30 deg or more from a horizon's patch on the other side, not along the surface.
+/// fault dipping 30 deg or more from the other block of a horizon, not along the surface.
 constexpr double kThicknessAcrossDeg = 60.0;
 void validate(const SizingParams& params);
 

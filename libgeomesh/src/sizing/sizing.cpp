@@ -103,8 +103,9 @@ const std::vector<ParamField<SizingParams>>& sizing_fields() {
         {"background", &SizingParams::background,
          "background mesh (.vtu, tets or triangles, point data 'spacing')"},
         {"thickness", &SizingParams::thickness,
-         "spacing at most this times the distance to the nearest other surface facing it "
-         "(normals within 30 deg) across from it (within 60 deg of the normal), not below "
+         "spacing at most this times the distance to the nearest point of the input facing it "
+         "(normals within 30 deg) across from it (within 60 deg of the normal): another surface, "
+         "another block of the same surface, the same surface across a fold; not below "
          "min_spacing (0: spacing/8); 0 = off"},
     };
     return kFields;
@@ -387,11 +388,11 @@ std::unique_ptr<Thickness> measure_thickness(const Model& model,
                                              double factor,
                                              double min_spacing,
                                              const std::vector<double>& spacing) {
-    // Every input triangle, with its unit normal and surface, in a search tree.
+    // Every input triangle, with its unit normal, surface and face, in a search tree.
     struct Tri {
         std::array<Vec3, 3> p;
         Vec3 n;
-        int surface;
+        int surface, face;
     };
     std::vector<Tri> tris;
     std::vector<Box3> boxes;
@@ -406,6 +407,7 @@ std::unique_ptr<Thickness> measure_thickness(const Model& model,
             if (!(len > 0.0) || !std::isfinite(len)) continue;  // no direction to face
             t.n /= len;
             t.surface = static_cast<int>(si);
+            t.face = f.idx();
             Box3 b;
             for (const Vec3& q : t.p) b.extend(q);
             tris.push_back(t);
@@ -415,34 +417,96 @@ std::unique_ptr<Thickness> measure_thickness(const Model& model,
     const BoxTree tree(boxes);
     const double facing = std::cos(kThicknessFacingDeg * std::numbers::pi / 180.0);
     const double across = std::cos(kThicknessAcrossDeg * std::numbers::pi / 180.0);
+    // Whether face `target` of a surface is reached from the faces `seed` through faces within
+    // r of q, each sharing a node with the last: then it is q's own neighbourhood (a fold-over,
+    // the inside of a bend), not the other limb of a fold, reached only the long way round.
+    // A search that meets more than kMaxFaces faces gives up and says so too (the candidate is
+    // not counted: the spacing stays the larger).
+    constexpr std::size_t kMaxFaces = 4096;
+    std::vector<std::uint32_t> stamp;
+    std::uint32_t round = 0;
+    std::vector<FaceHandle> stack;
+    auto nearby = [&](const TriMesh& m, const std::vector<FaceHandle>& seed, int target,
+                      const Vec3& q, double r) {
+        stamp.resize(std::max(stamp.size(), m.n_faces()), 0);
+        if (++round == 0) {
+            std::fill(stamp.begin(), stamp.end(), 0);
+            round = 1;
+        }
+        stack.clear();
+        for (FaceHandle f : seed) {
+            stamp[static_cast<std::size_t>(f.idx())] = round;
+            stack.push_back(f);
+        }
+        std::size_t met = 0;
+        while (!stack.empty()) {
+            const FaceHandle f = stack.back();
+            stack.pop_back();
+            if (f.idx() == target || ++met > kMaxFaces) return true;
+            for (auto w : m.fv_range(f)) {
+                for (auto g : m.vf_range(w)) {
+                    std::uint32_t& st = stamp[static_cast<std::size_t>(g.idx())];
+                    if (st == round) continue;
+                    st = round;
+                    std::array<Vec3, 3> p;
+                    int k = 0;
+                    for (auto v : m.fv_range(g)) p[static_cast<std::size_t>(k++)] = m.point(v);
+                    if ((closest_on_triangle(q, p[0], p[1], p[2]).point - q).sqrnorm() <= r * r) {
+                        stack.push_back(g);
+                    }
+                }
+            }
+        }
+        return false;
+    };
     auto out = std::make_unique<Thickness>();
     SizingField::ThicknessSummary& sum = out->summary;
     sum.min_spacing = kInf;
-    // The spacing allowed at q (unit normal n) on surface s, whose own spacing is hs: the
-    // nearest point of another surface facing q across from it, searched in boxes doubling up
-    // to the distance beyond which the thickness would not bind.
-    auto allowed = [&](int s, const Vec3& q, const Vec3& n, double hs, double floor) {
+    // The spacing allowed at q (unit normal n; on the faces `seed` of surface s, whose own
+    // spacing is hs): the nearest point of the input facing q across from it, searched in
+    // boxes doubling up to the distance beyond which the thickness would not bind. On s itself,
+    // a point q's neighbourhood reaches within twice its distance does not count.
+    std::vector<std::pair<double, int>> own;
+    auto allowed = [&](int s, const std::vector<FaceHandle>& seed, const Vec3& q, const Vec3& n,
+                       double hs, double floor) {
         ++sum.samples;
+        const TriMesh& m = model.surfaces[static_cast<std::size_t>(s)].mesh;
         const double reach = hs / factor;
         double best2 = kInf;
         int best_surface = -1;
+        own.clear();
         for (double r = reach / 16.0;; r *= 2.0) {
             Box3 box;
             box.extend(q);
             box.inflate(std::min(r, reach));
             tree.visit(box, [&](std::uint32_t i) {
                 const Tri& t = tris[i];
-                if (t.surface == s || std::abs(OpenMesh::dot(t.n, n)) < facing) return false;
+                if (std::abs(OpenMesh::dot(t.n, n)) < facing) return false;
                 const Vec3 d = closest_on_triangle(q, t.p[0], t.p[1], t.p[2]).point - q;
                 const double d2 = d.sqrnorm();
                 if (!(d2 > 0.0) || std::abs(OpenMesh::dot(d, n)) < across * std::sqrt(d2) ||
                     !(d2 < best2)) {
                     return false;
                 }
-                best2 = d2;
-                best_surface = t.surface;
+                if (t.surface == s) {
+                    own.emplace_back(d2, t.face);
+                } else {
+                    best2 = d2;
+                    best_surface = t.surface;
+                }
                 return false;
             });
+            // The nearest of s's own candidates that its neighbourhood does not reach.
+            std::sort(own.begin(), own.end());
+            for (const auto& [d2, face] : own) {
+                if (!(d2 < best2)) break;
+                if (!nearby(m, seed, face, q, 2.0 * std::sqrt(d2))) {
+                    best2 = d2;
+                    best_surface = s;
+                    break;
+                }
+            }
+            own.clear();
             if (best2 <= r * r || r >= reach) break;
         }
         const double h = factor * std::sqrt(best2);
@@ -464,11 +528,15 @@ std::unique_ptr<Thickness> measure_thickness(const Model& model,
         const double floor = min_spacing > 0.0 ? std::min(min_spacing, hs) : hs / 8.0;
         // At the vertices, with the area-weighted normal of their faces.
         std::vector<double> at_vertex(m.n_vertices(), hs);
+        std::vector<FaceHandle> seed;
         for (auto v : m.vertices()) {
             const Vec3 n = vertex_normal(model, s, v);
             const double len = n.norm();
             if (len > 0.0 && std::isfinite(len)) {
-                at_vertex[static_cast<std::size_t>(v.idx())] = allowed(s, m.point(v), n, hs, floor);
+                seed.clear();
+                for (auto f : m.vf_range(v)) seed.push_back(f);
+                at_vertex[static_cast<std::size_t>(v.idx())] =
+                    allowed(s, seed, m.point(v), n, hs, floor);
             }
         }
         // The sampling triangles: each input triangle, split into k x k where its longest edge
@@ -497,6 +565,7 @@ std::unique_ptr<Thickness> measure_thickness(const Model& model,
                 continue;
             }
             const Vec3 n = cross / len;
+            seed.assign(1, f);
             // Grid points (i, j) at p0 + i/k (p1 - p0) + j/k (p2 - p0), i + j <= k.
             auto index = [&](int i, int j) {
                 return static_cast<std::size_t>(j * (parts + 1) - j * (j - 1) / 2 + i);
@@ -511,7 +580,7 @@ std::unique_ptr<Thickness> measure_thickness(const Model& model,
                     gh.push_back(i == 0 && j == 0       ? h[0]
                                  : i == parts && j == 0 ? h[1]
                                  : i == 0 && j == parts ? h[2]
-                                                        : allowed(s, q, n, hs, floor));
+                                                        : allowed(s, seed, q, n, hs, floor));
                 }
             }
             for (int j = 0; j < parts; ++j) {
