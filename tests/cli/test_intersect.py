@@ -308,10 +308,17 @@ def drogon_remesh(model):
         # The diagnosis at 200 m: every operation's faces checked against all faces near them.
         diag = ["--check-every-operation"] if h == "200" else []
         rc, _, err = run("gm-remesh", model, "--spacing", h, "-o", out, "--report", rep, "--strict", *diag)
-        check(f"drogon {h} m: gm-remesh exit 0 (--strict: no warning)", rc == 0, err[-500:])
-        if rc != 0:
+        # --strict: no warning but the one that says where the last pass left places beyond the
+        # deviation tolerance (exit 5, the result written).
+        r = json.load(open(rep)) if os.path.exists(rep) else {}
+        warnings = r.get("remesh", {}).get("warnings", [])
+        others = [w for w in warnings if "deviation tolerance" not in w]
+        left = r.get("remesh", {}).get("deviation", {}).get("left", 0)
+        check(f"drogon {h} m: gm-remesh exit 0, or 5 for the deviation warning alone (--strict)",
+              (rc == 0 and not warnings) or (rc == 5 and not others and left > 0 and len(warnings) == 1),
+              (rc, warnings, err[-500:]))
+        if rc not in (0, 5) or others:
             continue
-        r = json.load(open(rep))
         rc, qout, err = run("gm-quality", out, "--spacing", h)
         q = json.loads(qout) if rc == 0 else {}
         pairs = q.get("self_intersecting_pairs", -1)

@@ -717,6 +717,14 @@ TEST(RemeshRealDataTest, cfm_faults_at_1000m) {
     // holds against gm-quality's own branch and bound.
     EXPECT_LE(r.deviation_bound, 0.053 * 1000.0);
     EXPECT_LE(r.deviation_left, 15u);
+    // Places left beyond the tolerance are a warning (gm-remesh --strict exits 5), and only they.
+    ASSERT_EQ(r.warnings.size(), r.deviation_left > 0 ? 1u : 0u);
+    if (r.deviation_left > 0) {
+        EXPECT_NE(r.warnings[0].find("deviation tolerance"), std::string::npos) << r.warnings[0];
+        EXPECT_NE(r.warnings[0].find(std::to_string(r.deviation_left) + " places"),
+                  std::string::npos)
+            << r.warnings[0];
+    }
     EXPECT_GT(r.deviation_repairs, 100u);
     const HausdorffSample d = hausdorff_sample(m, input, 4, 0.01);
     EXPECT_LE(d.distance, d.upper);

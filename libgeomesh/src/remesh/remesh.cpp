@@ -363,6 +363,18 @@ RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& 
             " (all between surfaces that already crossed in the input: run gm-intersect to make "
             "them conform)");
     }
+    if (rep.deviation_left > 0) {
+        // The last pass could not mend every place beyond the guard's tolerance: the result
+        // keeps its proven bound, but not the one asked for; said, so that --strict refuses it.
+        char text[160];
+        std::snprintf(text, sizeof text,
+                      "%zu places where the result and the input are farther apart than the "
+                      "deviation tolerance (--max-deviation-rel), up to %.6g, e.g. ",
+                      rep.deviation_left, rep.deviation_left_max);
+        rep.warnings.push_back(text + (rep.deviation_left_examples.empty()
+                                           ? std::string("(no example)")
+                                           : rep.deviation_left_examples.front()));
+    }
     rep.output_triangles = model.face_count();
     // Triangles below 15 degrees: forced by a boundary, ridge or corner (a node of the face lies
     // on one), or in the interior where nothing forces them.
