@@ -71,8 +71,9 @@ struct RemeshReport {
     /// surfaces": the fans of a shared node), or a face of the same or another surface, apart
     /// or sharing a node or an edge with them.
     std::map<std::string, std::size_t> refused_by_intersection_by_kind;
-    /// Splits refused because a new face would be poorer than 10 deg and than 3/4 of the
-    /// smallest angle of the face it replaces (a shorter edge of a poor face)
+    /// Split points refused (the projected one and the mid-point each count) because a new
+    /// face would be poorer than 10 deg and than 3/4 of the smallest angle of the face it
+    /// replaces (a shorter edge of a poor face)
     std::size_t refused_splits_by_angle = 0;
     std::size_t refused_by_deviation = 0;  ///< Hausdorff-guard checks refused (a collapse is
                                            ///< checked once per candidate position)

@@ -51,7 +51,8 @@ constexpr double kGoodAngle = 35.0;
 constexpr double kPoorAngle = 10.0;
 // A split may leave a face whose smallest angle is below kPoorAngle only when that is at
 // least this share of the smallest angle of the face it replaces. Halving the longest edge
-// of a face keeps its smallest angle or more (a cap's or a needle's as well); halving a
+// of a face seldom costs much of its smallest angle (a cap and a needle keep theirs; at worst
+// it is halved, and then the split waits for the collapses and swaps); halving a
 // shorter edge of a poor face, when its longest edge could not be split, halves the face's
 // height over the longest edge, and again at every split after it: without this the split
 // pass drives a node onto that edge in some fifty splits and leaves faces of 1e-14 deg.
