@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <queue>
 
@@ -98,10 +97,8 @@ void Remesher::run() {
     rep_.thickness_min_spacing = thick.min_spacing;
     rep_.thickness_seconds = thick.seconds;
     if (thick.limited > 0) {
-        char where[96];
-        std::snprintf(where, sizeof where, " at (%.3f, %.3f, %.3f)", thick.at[0], thick.at[1],
-                      thick.at[2]);
-        rep_.thickness_thinnest = "'" + thick.surface + "' facing '" + thick.facing + "'" + where;
+        rep_.thickness_thinnest =
+            "'" + thick.surface + "' facing '" + thick.facing + "' at " + format_point(thick.at);
     }
     const FeatureReport fr = detect_features(m_, fp);
     rep_.feature_edges = fr.boundary_edges + fr.ridge_edges + fr.shared_edges;

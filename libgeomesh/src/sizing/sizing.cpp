@@ -400,8 +400,7 @@ std::unique_ptr<Thickness> measure_thickness(const Model& model,
         const TriMesh& m = model.surfaces[si].mesh;
         for (auto f : m.faces()) {
             Tri t;
-            int k = 0;
-            for (auto v : m.fv_range(f)) t.p[static_cast<std::size_t>(k++)] = m.point(v);
+            t.p = face_corners(m, f);
             t.n = OpenMesh::cross(t.p[1] - t.p[0], t.p[2] - t.p[0]);
             const double len = t.n.norm();
             if (!(len > 0.0) || !std::isfinite(len)) continue;  // no direction to face
@@ -448,9 +447,7 @@ std::unique_ptr<Thickness> measure_thickness(const Model& model,
                     std::uint32_t& st = stamp[static_cast<std::size_t>(g.idx())];
                     if (st == round) continue;
                     st = round;
-                    std::array<Vec3, 3> p;
-                    int k = 0;
-                    for (auto v : m.fv_range(g)) p[static_cast<std::size_t>(k++)] = m.point(v);
+                    const std::array<Vec3, 3> p = face_corners(m, g);
                     if ((closest_on_triangle(q, p[0], p[1], p[2]).point - q).sqrnorm() <= r * r) {
                         stack.push_back(g);
                     }
