@@ -469,6 +469,61 @@ TEST(TetOptimiseTest, rejects_invalid_input) {
     EXPECT_EQ(vm.tets, two_tets(0.1).tets);  // untouched by the failed calls
 }
 
+// The check of the whole mesh pairs its faces on several threads when the mesh is large: a
+// face of three tets is still found, and the one named is the one a single thread finds first
+// (here two such faces, in the first and the last of the point ranges).
+TEST(TetOptimiseTest, faces_of_three_tets_are_found_on_any_number_of_threads) {
+    const Cube cube = jittered_cube(20, 0.0, 1);  // 9261 points: several ranges
+    ASSERT_GT(cube.vm.points.size(), 2u * 4096u);
+    VolumeMesh vm = cube.vm;
+    // A tet over face (a, b, c) of tet t, on the side of t's fourth point: the face then has three.
+    auto overlap = [&](std::size_t t) {
+        const Tet c = vm.tets[t];
+        const auto at = [&](int k) {
+            return vm.points[static_cast<std::size_t>(c[static_cast<std::size_t>(k)])];
+        };
+        const Vec3 centre = (at(0) + at(1) + at(2)) / 3.0;
+        vm.points.push_back(centre + 0.5 * (at(3) - centre));
+        vm.tets.push_back({c[0], c[1], c[2], static_cast<int>(vm.points.size() - 1)});
+        vm.tet_region.push_back(vm.tet_region[t]);
+    };
+    // An interior face with a small smallest point and one with a large one.
+    std::size_t low = 0, high = 0;
+    auto face_min = [&](std::size_t t) {
+        return std::min({vm.tets[t][0], vm.tets[t][1], vm.tets[t][2]});
+    };
+    auto interior = [&](std::size_t t) {
+        return std::min({vm.tets[t][0], vm.tets[t][1], vm.tets[t][2]}) >=
+               static_cast<int>(vm.surface_points);
+    };
+    for (std::size_t t = 0; t < vm.tets.size(); ++t) {
+        if (!interior(t)) continue;
+        if (!interior(low) || face_min(t) < face_min(low)) low = t;
+        if (!interior(high) || face_min(t) > face_min(high)) high = t;
+    }
+    ASSERT_GT(face_min(high), face_min(low) + 4096);
+    overlap(high);
+    overlap(low);
+    std::vector<std::string> messages;
+    for (const int threads : {1, 2, 3}) {
+        VolumeMesh copy = vm;
+        TetOptimiseParams p;
+        p.threads = threads;
+        try {
+            optimise_tets(copy, cube.fixed_faces, p);
+            ADD_FAILURE() << "no error on " << threads << " threads";
+        } catch (const InvalidInput& e) {
+            messages.emplace_back(e.what());
+        }
+    }
+    ASSERT_EQ(messages.size(), 3u);
+    EXPECT_NE(messages[0].find("is shared by 3 tets"), std::string::npos) << messages[0];
+    EXPECT_NE(messages[0].find("(" + std::to_string(face_min(low))), std::string::npos)
+        << messages[0];
+    EXPECT_EQ(messages[1], messages[0]);
+    EXPECT_EQ(messages[2], messages[0]);
+}
+
 TEST(TetOptimiseTest, jittered_cube_improves_and_keeps_invariants) {
     Cube cube = jittered_cube(6, 0.45, 42);
     const VolumeMesh before = cube.vm;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <exception>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <queue>
@@ -128,6 +129,12 @@ struct FaceRef {
     }
 };
 
+// Threads as asked (0: one per core).
+std::size_t thread_count(const TetOptimiseParams& p) {
+    return p.threads > 0 ? static_cast<std::size_t>(p.threads)
+                         : std::max<std::size_t>(1, std::thread::hardware_concurrency());
+}
+
 class Optimiser {
 public:
     Optimiser(VolumeMesh& vm, const TetOptimiseParams& params, std::vector<double>* target)
@@ -157,7 +164,8 @@ public:
 private:
     // Setup.
     void check_input(const VolumeMesh& vm) const;
-    void build_adjacency(const std::vector<Tri>& fixed_faces);
+    // On up to `threads` threads (the pairing of faces).
+    void build_adjacency(const std::vector<Tri>& fixed_faces, std::size_t threads = 1);
     void mark_movable(std::size_t surface_points, const std::vector<int>& fixed_points);
 
     // Queries.
@@ -357,7 +365,7 @@ void Optimiser::check_input(const VolumeMesh& vm) const {
     }
 }
 
-void Optimiser::build_adjacency(const std::vector<Tri>& fixed_faces) {
+void Optimiser::build_adjacency(const std::vector<Tri>& fixed_faces, std::size_t threads) {
     const std::size_t np = pts_.size();
     const std::size_t nt = tets_.size();
     // Faces bucketed by their smallest point and sorted inside the bucket: linear memory, no
@@ -395,26 +403,58 @@ void Optimiser::build_adjacency(const std::vector<Tri>& fixed_faces) {
         }
     }
     adj_.assign(nt, Tet{kNone, kNone, kNone, kNone});
-    for (std::size_t v = 0; v < np; ++v) {
-        const auto first = entries.begin() + static_cast<std::ptrdiff_t>(start[v]);
-        const auto last = entries.begin() + static_cast<std::ptrdiff_t>(start[v + 1]);
-        std::sort(first, last);
-        for (auto it = first; it != last;) {
-            auto end = it + 1;
-            while (end != last && end->b == it->b && end->c == it->c) {
-                ++end;
+    // The buckets of points [v0, v1): each face's entries sorted, the pairs made neighbours. A
+    // bucket touches only its own faces' slots of adj_, so ranges of buckets may go on threads
+    // of their own; the first range's first error is the one a single pass would have thrown.
+    auto pair_buckets = [&](std::size_t v0, std::size_t v1, std::string& error) {
+        for (std::size_t v = v0; v < v1; ++v) {
+            const auto first = entries.begin() + static_cast<std::ptrdiff_t>(start[v]);
+            const auto last = entries.begin() + static_cast<std::ptrdiff_t>(start[v + 1]);
+            std::sort(first, last);
+            for (auto it = first; it != last;) {
+                auto end = it + 1;
+                while (end != last && end->b == it->b && end->c == it->c) {
+                    ++end;
+                }
+                if (end - it > 2) {
+                    error = "face " + tri_text({static_cast<int>(v), it->b, it->c}) +
+                            " is shared by " + std::to_string(end - it) + " tets";
+                    return;
+                }
+                if (end - it == 2) {
+                    const int f0 = it->tf;
+                    const int f1 = (it + 1)->tf;
+                    adj_[static_cast<std::size_t>(f0 >> 2)][static_cast<std::size_t>(f0 & 3)] = f1;
+                    adj_[static_cast<std::size_t>(f1 >> 2)][static_cast<std::size_t>(f1 & 3)] = f0;
+                }
+                it = end;
             }
-            if (end - it > 2) {
-                throw InvalidInput("face " + tri_text({static_cast<int>(v), it->b, it->c}) +
-                                   " is shared by " + std::to_string(end - it) + " tets");
-            }
-            if (end - it == 2) {
-                const int f0 = it->tf;
-                const int f1 = (it + 1)->tf;
-                adj_[static_cast<std::size_t>(f0 >> 2)][static_cast<std::size_t>(f0 & 3)] = f1;
-                adj_[static_cast<std::size_t>(f1 >> 2)][static_cast<std::size_t>(f1 & 3)] = f0;
-            }
-            it = end;
+        }
+    };
+    const std::size_t ranges = std::max<std::size_t>(1, std::min(threads, np / 4096 + 1));
+    std::vector<std::size_t> cut(ranges + 1, np);
+    cut[0] = 0;
+    for (std::size_t k = 1; k < ranges; ++k) {  // about as many entries in each range
+        cut[k] = static_cast<std::size_t>(
+            std::lower_bound(start.begin(), start.end(), start[np] * k / ranges) - start.begin());
+        cut[k] = std::clamp(cut[k], cut[k - 1], np);
+    }
+    std::vector<std::string> errors(ranges);
+    std::vector<std::thread> pool;
+    for (std::size_t k = 1; k < ranges; ++k) {
+        try {
+            pool.emplace_back(pair_buckets, cut[k], cut[k + 1], std::ref(errors[k]));
+        } catch (const std::system_error&) {
+            pair_buckets(cut[k], cut[k + 1], errors[k]);  // no thread to be had: here
+        }
+    }
+    pair_buckets(cut[0], cut[1], errors[0]);
+    for (std::thread& t : pool) {
+        t.join();
+    }
+    for (const std::string& e : errors) {
+        if (!e.empty()) {
+            throw InvalidInput(e);
         }
     }
     fixed_mask_.assign(nt, 0);
@@ -531,7 +571,8 @@ void Optimiser::setup(const VolumeMesh& vm,
             }
         }
     }
-    build_adjacency(fixed_faces);
+    // The check of the whole mesh runs before the regions go on their threads: it has them.
+    build_adjacency(fixed_faces, check_only ? thread_count(params_) : 1);
     mark_movable(vm.surface_points, fixed_points);
     pinned_ = std::max(static_cast<int>(vm.surface_points) - 1, keep_up_to);
     for (const Tri& f : fixed_faces) {
@@ -2351,9 +2392,20 @@ void validate(const TetOptimiseParams& p) {
 
 namespace {
 
-// Share of the edges of `vm`'s tets within [1/sqrt(2), sqrt(2)] of their target (the mean of their
-// ends'), each edge once.
-double edges_in_band(const VolumeMesh& vm, const std::vector<double>& target) {
+// The edges of `vm`'s tets against `target` (in the band: within [1/sqrt(2), sqrt(2)] of the mean
+// of their ends' targets): how many, how many in the band, and apart (not counted)
+// those between two points that `shared` marks, as (a, b, in band) in the numbering of `global`
+// with a < b. A region's mesh sets apart the edges between points its tets share with other
+// regions' tets: only those may be edges of two regions. Without `shared`, every edge counts.
+struct BandCount {
+    std::size_t edges = 0, inside = 0;
+    std::vector<std::array<int, 3>> apart;
+};
+
+BandCount count_band(const VolumeMesh& vm,
+                     const std::vector<double>& target,
+                     const std::vector<int>* global = nullptr,
+                     const std::vector<std::uint8_t>* shared = nullptr) {
     // Bucketed by the smaller point (counting sort), deduplicated per bucket.
     const std::size_t np = vm.points.size();
     std::vector<std::size_t> start(np + 1, 0);
@@ -2376,18 +2428,56 @@ double edges_in_band(const VolumeMesh& vm, const std::vector<double>& target) {
             other[cursor[static_cast<std::size_t>(std::min(a, b))]++] = std::max(a, b);
         }
     }
-    std::size_t edges = 0, inside = 0;
+    // The caller's index of local point v when `shared` marks it, else -1.
+    auto shared_index = [&](std::size_t v) {
+        if (!shared || v >= global->size()) {
+            return -1;
+        }
+        const int g = (*global)[v];
+        return (*shared)[static_cast<std::size_t>(g)] ? g : -1;
+    };
+    BandCount count;
     for (std::size_t v = 0; v < np; ++v) {
         const auto first = other.begin() + static_cast<std::ptrdiff_t>(start[v]);
         const auto last = other.begin() + static_cast<std::ptrdiff_t>(start[v + 1]);
         std::sort(first, last);
         const auto end = std::unique(first, last);
+        const int gv = shared_index(v);
         for (auto it = first; it != end; ++it) {
             const auto w = static_cast<std::size_t>(*it);
             const double r = (vm.points[v] - vm.points[w]).norm() / (0.5 * (target[v] + target[w]));
-            ++edges;
-            inside += out_of_band(r) ? 0 : 1;
+            const int in = out_of_band(r) ? 0 : 1;
+            const int gw = gv < 0 ? -1 : shared_index(w);
+            if (gw >= 0) {
+                count.apart.push_back({std::min(gv, gw), std::max(gv, gw), in});
+                continue;
+            }
+            ++count.edges;
+            count.inside += static_cast<std::size_t>(in);
         }
+    }
+    return count;
+}
+
+// The share of edges in the band over the counts of all regions, each edge set apart counted
+// once.
+double share_in_band(const std::vector<const BandCount*>& counts) {
+    std::size_t edges = 0, inside = 0;
+    std::vector<std::array<int, 3>> apart;
+    for (const BandCount* c : counts) {
+        edges += c->edges;
+        inside += c->inside;
+        apart.insert(apart.end(), c->apart.begin(), c->apart.end());
+    }
+    std::sort(apart.begin(), apart.end());
+    apart.erase(std::unique(apart.begin(), apart.end(),
+                            [](const std::array<int, 3>& x, const std::array<int, 3>& y) {
+                                return x[0] == y[0] && x[1] == y[1];
+                            }),
+                apart.end());
+    for (const std::array<int, 3>& e : apart) {
+        ++edges;
+        inside += static_cast<std::size_t>(e[2]);
     }
     return edges == 0 ? 1.0 : static_cast<double>(inside) / static_cast<double>(edges);
 }
@@ -2403,9 +2493,11 @@ struct RegionPart {
     std::vector<int> fixed_points;
     std::vector<double> target;
     int keep_up_to = -1;  // local index of the last point that keeps its index
+    const std::vector<std::uint8_t>* shared = nullptr;  // the caller's points of two regions
     // Results.
     TetOptimiseReport report;
-    std::vector<int> removed;  // local indices, before compaction
+    std::vector<int> removed;           // local indices, before compaction
+    BandCount band_before, band_after;  // with a target
     std::exception_ptr error;
 };
 
@@ -2413,7 +2505,9 @@ std::vector<RegionPart> take_apart(const VolumeMesh& vm,
                                    const std::vector<std::uint8_t>& fixed_mask,
                                    const std::vector<int>& fixed_points,
                                    const std::vector<double>* target,
-                                   int pinned) {
+                                   int pinned,
+                                   std::size_t threads,
+                                   std::vector<std::uint8_t>& shared) {
     const std::size_t np = vm.points.size();
     std::vector<int> ids(vm.tet_region.begin(), vm.tet_region.end());
     std::sort(ids.begin(), ids.end());
@@ -2422,7 +2516,8 @@ std::vector<RegionPart> take_apart(const VolumeMesh& vm,
     // caller's fixed points.
     std::vector<std::vector<std::size_t>> tets_of(ids.size());
     std::vector<int> first_region(np, 0);
-    std::vector<std::uint8_t> seen(np, 0), fixed(np, 0);
+    std::vector<std::uint8_t> seen(np, 0);
+    shared.assign(np, 0);
     for (std::size_t t = 0; t < vm.tets.size(); ++t) {
         const int region = vm.tet_region[t];
         tets_of[static_cast<std::size_t>(std::lower_bound(ids.begin(), ids.end(), region) -
@@ -2434,18 +2529,20 @@ std::vector<RegionPart> take_apart(const VolumeMesh& vm,
                 seen[vs] = 1;
                 first_region[vs] = region;
             } else if (first_region[vs] != region) {
-                fixed[vs] = 1;
+                shared[vs] = 1;
             }
         }
     }
+    std::vector<std::uint8_t> fixed = shared;
     for (int v : fixed_points) {
         fixed[static_cast<std::size_t>(v)] = 1;
     }
     std::vector<RegionPart> parts(ids.size());
-    std::vector<int> local(np, kNone);
-    for (std::size_t r = 0; r < ids.size(); ++r) {
+    // Region r's part; `local` (all kNone, and so again after) maps the caller's points to it.
+    auto make_part = [&](std::size_t r, std::vector<int>& local) {
         RegionPart& part = parts[r];
         part.region = ids[r];
+        part.shared = &shared;
         for (std::size_t t : tets_of[r]) {
             for (int v : vm.tets[t]) {
                 local[static_cast<std::size_t>(v)] = 0;
@@ -2494,6 +2591,38 @@ std::vector<RegionPart> take_apart(const VolumeMesh& vm,
         for (int v : part.global) {
             local[static_cast<std::size_t>(v)] = kNone;
         }
+    };
+    // Each part on its own, on as many threads as the regions will go on.
+    std::atomic<std::size_t> next{0};
+    std::vector<std::exception_ptr> errors(parts.size());
+    auto worker = [&] {
+        std::vector<int> local;
+        for (std::size_t r; (r = next.fetch_add(1)) < parts.size();) {
+            try {
+                local.resize(np, kNone);
+                make_part(r, local);
+            } catch (...) {
+                errors[r] = std::current_exception();
+                local.clear();  // no longer all kNone
+            }
+        }
+    };
+    std::vector<std::thread> pool;
+    for (std::size_t i = 1; i < std::min(threads, parts.size()); ++i) {
+        try {
+            pool.emplace_back(worker);
+        } catch (const std::system_error&) {
+            break;  // fewer threads do the same work
+        }
+    }
+    worker();
+    for (std::thread& t : pool) {
+        t.join();
+    }
+    for (const std::exception_ptr& e : errors) {
+        if (e) {
+            std::rethrow_exception(e);
+        }
     }
     return parts;
 }
@@ -2501,11 +2630,31 @@ std::vector<RegionPart> take_apart(const VolumeMesh& vm,
 void optimise_part(RegionPart& part, const TetOptimiseParams& params) {
     try {
         std::vector<double>* target = part.target.empty() ? nullptr : &part.target;
+        if (target) {
+            part.band_before = count_band(part.vm, part.target, &part.global, part.shared);
+        }
         Optimiser opt(part.vm, params, target);
         opt.setup(part.vm, part.fixed_faces, part.fixed_points, part.keep_up_to);
         part.report = opt.run();
         part.removed = opt.removed();
         opt.compact(part.vm);
+        if (target) {
+            // The caller's index of each kept point of the caller's (they come first).
+            std::vector<std::uint8_t> gone(part.global.size(), 0);
+            for (const int v : part.removed) {
+                if (static_cast<std::size_t>(v) < gone.size()) {
+                    gone[static_cast<std::size_t>(v)] = 1;
+                }
+            }
+            std::vector<int> kept;
+            kept.reserve(part.global.size());
+            for (std::size_t v = 0; v < part.global.size(); ++v) {
+                if (!gone[v]) {
+                    kept.push_back(part.global[v]);
+                }
+            }
+            part.band_after = count_band(part.vm, part.target, &kept, part.shared);
+        }
     } catch (...) {
         part.error = std::current_exception();
     }
@@ -2529,14 +2678,14 @@ TetOptimiseReport optimise_tets(VolumeMesh& vm,
         pinned = check.pinned();
         fixed_mask = check.fixed_mask();
     }
-    if (target_spacing) {
-        report.in_band_before = edges_in_band(vm, *target_spacing);
-    }
     // No operation crosses from one region into another (a flip combines tets of one region,
     // a moved or removed point is inside one), so each region is optimised on its own, on as
     // many threads as asked: the result does not depend on their number.
-    std::vector<RegionPart> parts =
-        take_apart(vm, fixed_mask, fixed_points, target_spacing, pinned);
+    // Each region also counts its edges in the band before and after (on its thread); the edges
+    // of two regions are set apart and counted once.
+    std::vector<std::uint8_t> shared;
+    std::vector<RegionPart> parts = take_apart(vm, fixed_mask, fixed_points, target_spacing, pinned,
+                                               thread_count(params), shared);
     std::vector<std::size_t> order(parts.size());
     for (std::size_t r = 0; r < parts.size(); ++r) {
         order[r] = r;
@@ -2544,10 +2693,7 @@ TetOptimiseReport optimise_tets(VolumeMesh& vm,
     std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
         return parts[x].vm.tets.size() > parts[y].vm.tets.size();  // largest first
     });
-    std::size_t threads = params.threads > 0
-                              ? static_cast<std::size_t>(params.threads)
-                              : std::max<std::size_t>(1, std::thread::hardware_concurrency());
-    threads = std::min(threads, parts.size());
+    const std::size_t threads = std::min(thread_count(params), parts.size());
     std::atomic<std::size_t> next{0};
     auto worker = [&] {
         for (std::size_t k; (k = next.fetch_add(1)) < order.size();) {
@@ -2661,7 +2807,13 @@ TetOptimiseReport optimise_tets(VolumeMesh& vm,
     vm.tet_region = std::move(tet_region);
     if (target_spacing) {
         *target_spacing = std::move(target);
-        report.in_band_after = edges_in_band(vm, *target_spacing);
+        std::vector<const BandCount*> before, after;
+        for (const RegionPart& part : parts) {
+            before.push_back(&part.band_before);
+            after.push_back(&part.band_after);
+        }
+        report.in_band_before = share_in_band(before);
+        report.in_band_after = share_in_band(after);
     }
     return report;
 }
