@@ -18,12 +18,17 @@ using namespace geomesh;
 
 namespace {
 
-double brute_force(const std::vector<std::array<Vec3, 3>>& tris, const Vec3& p) {
+// The nearest squared distance and the first triangle at it.
+std::pair<double, std::uint32_t> brute_force(const std::vector<std::array<Vec3, 3>>& tris,
+                                             const Vec3& p) {
     double best = std::numeric_limits<double>::infinity();
-    for (const auto& t : tris) {
-        best = std::min(best, (closest_on_triangle(p, t[0], t[1], t[2]).point - p).sqrnorm());
+    std::uint32_t at = 0;
+    for (std::size_t i = 0; i < tris.size(); ++i) {
+        const auto& t = tris[i];
+        const double d2 = (closest_on_triangle(p, t[0], t[1], t[2]).point - p).sqrnorm();
+        if (d2 < best) best = d2, at = static_cast<std::uint32_t>(i);
     }
-    return best;
+    return {best, at};
 }
 
 // A wavy sheet of small triangles, a few huge ones across it (the grid's list of large
@@ -75,11 +80,42 @@ TEST(TriangleGridTest, closest_matches_brute_force) {
                 break;  // outside
         }
         const TriangleGrid::Hit hit = grid.closest(p);
-        ASSERT_EQ(hit.distance2, brute_force(tris, p)) << "query " << k;
-        ASSERT_LT(hit.triangle, tris.size());
+        const auto [best, at] = brute_force(tris, p);
+        ASSERT_EQ(hit.distance2, best) << "query " << k;
+        ASSERT_EQ(hit.triangle, at) << "query " << k;  // ties: the first
         ASSERT_EQ((hit.point - p).sqrnorm(), hit.distance2);
     }
     EXPECT_TRUE(std::isinf(TriangleGrid({}).closest(o).distance2));
+}
+
+// What TriangleGrid and the remesher's reference skip triangles by: a closest point computed by
+// closest_on_triangle lies in the triangle's closest_point_box, so the box's distance never
+// exceeds the computed one; for triangles from metres to kilometres at UTM-like coordinates,
+// slivers and needles among them, and points on, near and far from them.
+TEST(TriangleGridTest, closest_points_lie_in_their_boxes) {
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const Vec3 o(3.7e6, 4.1e5, -8000.0);
+    for (int k = 0; k < 20000; ++k) {
+        const double size = std::pow(10.0, -1.0 + 4.0 * u(rng));
+        const Vec3 a = o + 1e4 * Vec3(u(rng), u(rng), u(rng));
+        Vec3 e1 = size * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+        Vec3 e2 = size * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+        if (k % 3 == 0) e2 = e1 * (1.0 + 1e-7 * u(rng)) + 1e-9 * size * Vec3(0, 0, 1);  // sliver
+        const std::array<Vec3, 3> t{a, a + e1, a + e2};
+        const Box3 box = closest_point_box(t);
+        const double reach = std::pow(10.0, -3.0 + 6.0 * u(rng));
+        const Vec3 p =
+            a + 0.5 * (e1 + e2) * u(rng) + reach * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+        const Vec3 c = closest_on_triangle(p, t[0], t[1], t[2]).point;
+        ASSERT_TRUE(box.contains(c)) << "triangle " << k;
+        ASSERT_LE(box_distance2(box, p), (c - p).sqrnorm()) << "triangle " << k;
+    }
+    Box3 unit;
+    unit.extend(Vec3(0, 0, 0));
+    unit.extend(Vec3(1, 1, 1));
+    EXPECT_EQ(box_distance2(unit, Vec3(0.5, 0.5, 0.5)), 0.0);
+    EXPECT_EQ(box_distance2(unit, Vec3(3, 0.5, -2)), 4.0 + 4.0);
 }
 
 // BoxIndex under inserts, moves and removals of boxes from centimetres to kilometres: both

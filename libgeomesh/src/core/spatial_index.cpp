@@ -247,6 +247,17 @@ void BoxTree::build(std::uint32_t node,
     build(left + 1, mid, end, boxes, depth + 1);
 }
 
+Box3 closest_point_box(const std::array<Vec3, 3>& t) {
+    Box3 b;
+    for (const Vec3& q : t) b.extend(q);
+    // A computed closest point lies within a few units in the last place of its coordinates
+    // of the exact one, which lies in the box.
+    double size = 1.0;
+    for (int d = 0; d < 3; ++d) size = std::max({size, std::abs(b.lo[d]), std::abs(b.hi[d])});
+    b.inflate(1e-9 * size);
+    return b;
+}
+
 TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles)
     : tris_(std::move(triangles)) {
     if (tris_.empty()) return;
@@ -267,9 +278,11 @@ TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles)
             static_cast<std::int64_t>(std::floor((all.hi[d] - all.lo[d]) / cell_)) + 1;
     }
     std::vector<std::pair<std::uint64_t, std::uint32_t>> entries;
+    boxes_.resize(tris_.size());
     for (std::size_t t = 0; t < tris_.size(); ++t) {
         Box3 b;
         for (const Vec3& q : tris_[t]) b.extend(q);
+        boxes_[t] = closest_point_box(tris_[t]);
         const auto lo = cell_of(b.lo), hi = cell_of(b.hi);
         const double n = static_cast<double>(hi[0] - lo[0] + 1) *
                          static_cast<double>(hi[1] - lo[1] + 1) *
@@ -309,6 +322,7 @@ std::array<std::int64_t, 3> TriangleGrid::cell_of(const Vec3& p) const {
 
 void TriangleGrid::visit(const Vec3& p, double r, Hit& best) const {
     auto test = [&](std::uint32_t t) {
+        if (box_distance2(boxes_[t], p) > best.distance2) return;  // farther than the nearest
         const auto& q = tris_[t];
         const Vec3 c = closest_on_triangle(p, q[0], q[1], q[2]).point;
         const double d2 = (c - p).sqrnorm();

@@ -36,27 +36,23 @@ struct OneWay {
     double upper = 0.0;  // not squared: no point of `from` is farther (when certified)
 };
 
-// An upper bound of the distance to `grid` of every point of piece p, from the hits of its
-// corners (h) and of its centroid m (hm): the smaller of the two bounds above.
-double piece_bound(const TriangleGrid& grid,
-                   const Tri& p,
-                   const std::array<TriangleGrid::Hit, 3>& h,
-                   const Vec3& m,
-                   const TriangleGrid::Hit& hm) {
-    double r = 0.0;
-    for (const Vec3& q : p) r = std::max(r, (q - m).norm());
-    double out = std::sqrt(hm.distance2) + r;
-    const std::array<std::uint32_t, 4> near{h[0].triangle, h[1].triangle, h[2].triangle,
-                                            hm.triangle};
-    for (std::uint32_t t : near) {
-        const Tri& o = grid.triangle(t);
-        double worst = 0.0;
-        for (const Vec3& q : p) {
-            worst = std::max(worst, (closest_on_triangle(q, o[0], o[1], o[2]).point - q).sqrnorm());
-        }
-        out = std::min(out, std::sqrt(worst));
+// The largest squared distance of the corners of piece p to triangle t of `grid` (the convex
+// bound of the piece's distance to it); the corners' hits h give it for a corner whose nearest
+// triangle t is.
+double corners_to(const TriangleGrid& grid,
+                  const Tri& p,
+                  const std::array<TriangleGrid::Hit, 3>& h,
+                  std::uint32_t t) {
+    const Tri& o = grid.triangle(t);
+    double worst = 0.0;
+    for (std::size_t k = 0; k < 3; ++k) {
+        const Vec3& q = p[k];
+        worst =
+            std::max(worst, h[k].triangle == t
+                                ? h[k].distance2
+                                : (closest_on_triangle(q, o[0], o[1], o[2]).point - q).sqrnorm());
     }
-    return out;
+    return worst;
 }
 
 // The convex bound alone, with the triangles nearest the corners of piece p (hits h).
@@ -69,14 +65,25 @@ double corner_bound(const TriangleGrid& grid,
             (h[k].triangle == h[0].triangle || (k == 2 && h[2].triangle == h[1].triangle))) {
             continue;  // the same triangle again
         }
-        const Tri& o = grid.triangle(h[k].triangle);
-        double worst = 0.0;
-        for (const Vec3& q : p) {
-            worst = std::max(worst, (closest_on_triangle(q, o[0], o[1], o[2]).point - q).sqrnorm());
-        }
-        out = std::min(out, worst);
+        out = std::min(out, corners_to(grid, p, h, h[k].triangle));
     }
     return std::sqrt(out);
+}
+
+// An upper bound of the distance to `grid` of every point of piece p, from the hits of its
+// corners (h) and of its centroid m (hm): the smaller of the Lipschitz bound from the centroid
+// and the convex bounds with the corners' triangles (`corners`: corner_bound()'s) and the
+// centroid's.
+double piece_bound(const TriangleGrid& grid,
+                   const Tri& p,
+                   const std::array<TriangleGrid::Hit, 3>& h,
+                   double corners,
+                   const Vec3& m,
+                   const TriangleGrid::Hit& hm) {
+    double r = 0.0;
+    for (const Vec3& q : p) r = std::max(r, (q - m).norm());
+    return std::min(
+        {std::sqrt(hm.distance2) + r, corners, std::sqrt(corners_to(grid, p, h, hm.triangle))});
 }
 
 class Bounder {
@@ -143,7 +150,7 @@ private:
     // An upper bound of the distance of every point of piece p (corner hits h).
     double bound(const Surface* s, const Tri& p, const std::array<TriangleGrid::Hit, 3>& h) {
         const Vec3 m = (p[0] + p[1] + p[2]) / 3.0;
-        return piece_bound(grid_, p, h, m, hit(s, m));
+        return piece_bound(grid_, p, h, corner_bound(grid_, p, h), m, hit(s, m));
     }
 
     double threshold() const {
@@ -347,7 +354,7 @@ std::vector<FarPoint> points_beyond(const std::vector<std::array<Vec3, 3>>& from
             // The convex bound from the corners' own triangles first: it settles most pieces
             // without a search for the centroid.
             double b = corner_bound(to, q, h);
-            if (!(b <= settled)) b = std::min(b, piece_bound(to, q, h, m, hit(m)));
+            if (!(b <= settled)) b = piece_bound(to, q, h, b, m, hit(m));
             if (b <= settled) {  // proven
                 proven_bound = std::max(proven_bound, b);
                 if (upper) *upper = std::max(*upper, b);

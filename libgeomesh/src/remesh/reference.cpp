@@ -150,6 +150,7 @@ void Reference::index_samples() {
     }
     sample_tree_.resize(n);
     tri_tree_.resize(n);
+    tri_boxes_.resize(n);
     std::vector<Box3> boxes;
     for (std::size_t si = 0; si < n; ++si) {
         const std::size_t first = first_sample_[si], count = first_sample_[si + 1] - first;
@@ -169,8 +170,11 @@ void Reference::index_samples() {
         }
         tri_tree_[si] = BoxTree(boxes);
         const std::vector<std::array<Vec3, 3>> as_read = corners;
+        auto& closest_boxes = tri_boxes_[si];
+        closest_boxes.resize(corners.size());
         for (std::size_t slot = 0; slot < corners.size(); ++slot) {
             corners[slot] = as_read[tri_tree_[si].order()[slot]];
+            closest_boxes[slot] = closest_point_box(corners[slot]);
         }
     }
 }

@@ -109,8 +109,9 @@ public:
         if (tri_corners_[static_cast<std::size_t>(s)].empty()) return true;
         const double tol2 = tol * tol;
         bool near = false;
-        for_triangles(s, p, tol, [&](const std::array<Vec3, 3>& t) {
-            near = (closest_on_triangle(p, t[0], t[1], t[2]).point - p).sqrnorm() <= tol2;
+        for_triangles(s, p, tol, [&](const std::array<Vec3, 3>& t, const Box3& b) {
+            near = box_distance2(b, p) <= tol2 &&
+                   (closest_on_triangle(p, t[0], t[1], t[2]).point - p).sqrnorm() <= tol2;
             return near;
         });
         return near;
@@ -121,7 +122,8 @@ public:
     double distance_below(int s, const Vec3& p, double r) const {
         if (tri_corners_[static_cast<std::size_t>(s)].empty()) return 0.0;
         double best2 = r * r;
-        for_triangles(s, p, r, [&](const std::array<Vec3, 3>& t) {
+        for_triangles(s, p, r, [&](const std::array<Vec3, 3>& t, const Box3& b) {
+            if (box_distance2(b, p) > best2) return false;  // farther than the nearest
             best2 = std::min(best2, (closest_on_triangle(p, t[0], t[1], t[2]).point - p).sqrnorm());
             return best2 == 0.0;
         });
@@ -151,16 +153,17 @@ public:
     }
 
 private:
-    // Calls f(corners) for the input triangles of surface s whose box may be within r of p,
-    // until f returns true.
+    // Calls f(corners, closest_point_box) for the input triangles of surface s whose box may be
+    // within r of p, until f returns true.
     template <class F>
     void for_triangles(int s, const Vec3& p, double r, F f) const {
         const auto& corners = tri_corners_[static_cast<std::size_t>(s)];
+        const auto& boxes = tri_boxes_[static_cast<std::size_t>(s)];
         Box3 box;
         box.extend(p);
         box.inflate(r);
         tri_tree_[static_cast<std::size_t>(s)].visit_slots(
-            box, [&](std::uint32_t slot) { return f(corners[slot]); });
+            box, [&](std::uint32_t slot) { return f(corners[slot], boxes[slot]); });
     }
 
     struct Seg {
@@ -175,6 +178,7 @@ private:
     // (a search reads them in sequence).
     void index_samples();
     std::vector<std::vector<std::array<Vec3, 3>>> tri_corners_;  // per surface
+    std::vector<std::vector<Box3>> tri_boxes_;  // closest_point_box() of each, the same order
     std::vector<Sample> samples_;
     std::vector<std::uint32_t> first_sample_;      // per surface: its samples from there on
     std::vector<BoxTree> sample_tree_, tri_tree_;  // per surface

@@ -41,6 +41,22 @@ struct Box3 {
     double diagonal() const;
 };
 
+/// Squared distance from p to box b (0 inside it).
+inline double box_distance2(const Box3& b, const Vec3& p) {
+    double d2 = 0.0;
+    for (int d = 0; d < 3; ++d) {
+        const double g = p[d] < b.lo[d] ? b.lo[d] - p[d] : (p[d] > b.hi[d] ? p[d] - b.hi[d] : 0.0);
+        d2 += g * g;
+    }
+    return d2;
+}
+
+/// Triangle t's box grown by 1e-9 of the magnitude of its coordinates: a millionfold margin over
+/// how far a closest point computed by closest_on_triangle() (geometry.h) may stray from the
+/// triangle by rounding. So when box_distance2() of this box to p exceeds some d2, the squared
+/// distance that computation gives exceeds it too, and the triangle need not be looked at.
+Box3 closest_point_box(const std::array<Vec3, 3>& t);
+
 class BoxIndex {
 public:
     /// \param cell edge of the finest grid cell [model units], > 0; a typical small item size.
@@ -173,6 +189,9 @@ private:
     void visit(const Vec3& p, double r, Hit& best) const;
 
     std::vector<std::array<Vec3, 3>> tris_;
+    // Each triangle's closest_point_box(): a triangle whose box is farther than the nearest
+    // found is not looked at.
+    std::vector<Box3> boxes_;
     std::vector<std::uint32_t> large_;
     IdMap<std::pair<std::uint32_t, std::uint32_t>> cells_;
     std::vector<std::uint32_t> ids_;  // cells_ ranges index this
