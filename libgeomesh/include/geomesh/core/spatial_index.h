@@ -54,7 +54,10 @@ inline double box_distance2(const Box3& b, const Vec3& p) {
 /// Triangle t's box grown by 1e-9 of the magnitude of its coordinates: a millionfold margin over
 /// how far a closest point computed by closest_on_triangle() (geometry.h) may stray from the
 /// triangle by rounding. So when box_distance2() of this box to p exceeds some d2, the squared
-/// distance that computation gives exceeds it too, and the triangle need not be looked at.
+/// distance that computation gives exceeds it too, and the triangle need not be looked at. (On a
+/// triangle so nearly degenerate that the computation's barycentric coordinates come out of
+/// [0, 1], its point may lie outside the box: its distance is then none to the triangle, whose
+/// own distance exceeds the box's, and skipping it is right.)
 Box3 closest_point_box(const std::array<Vec3, 3>& t);
 
 class BoxIndex {
