@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdint>
 #include <exception>
-#include <functional>
 #include <limits>
 #include <numbers>
 #include <queue>
@@ -133,6 +132,41 @@ struct FaceRef {
 std::size_t thread_count(const TetOptimiseParams& p) {
     return p.threads > 0 ? static_cast<std::size_t>(p.threads)
                          : std::max<std::size_t>(1, std::thread::hardware_concurrency());
+}
+
+// Calls f(k) for each k in [0, count), on up to `threads` threads (this one among them) that
+// take the next k as they finish one; fewer when no more threads are to be had. An exception
+// thrown by f is rethrown once all are done: that of the smallest k.
+template <class F>
+void for_each_on_threads(std::size_t count, std::size_t threads, F f) {
+    std::atomic<std::size_t> next{0};
+    std::vector<std::exception_ptr> errors(count);
+    auto worker = [&] {
+        for (std::size_t k; (k = next.fetch_add(1)) < count;) {
+            try {
+                f(k);
+            } catch (...) {
+                errors[k] = std::current_exception();
+            }
+        }
+    };
+    std::vector<std::thread> pool;
+    for (std::size_t i = 1; i < std::min(threads, count); ++i) {
+        try {
+            pool.emplace_back(worker);
+        } catch (const std::system_error&) {
+            break;  // no more threads to be had (a resource limit): fewer do the same work
+        }
+    }
+    worker();
+    for (std::thread& t : pool) {
+        t.join();
+    }
+    for (const std::exception_ptr& e : errors) {
+        if (e) {
+            std::rethrow_exception(e);
+        }
+    }
 }
 
 class Optimiser {
@@ -406,7 +440,7 @@ void Optimiser::build_adjacency(const std::vector<Tri>& fixed_faces, std::size_t
     // The buckets of points [v0, v1): each face's entries sorted, the pairs made neighbours. A
     // bucket touches only its own faces' slots of adj_, so ranges of buckets may go on threads
     // of their own; the first range's first error is the one a single pass would have thrown.
-    auto pair_buckets = [&](std::size_t v0, std::size_t v1, std::string& error) {
+    auto pair_buckets = [&](std::size_t v0, std::size_t v1) {
         for (std::size_t v = v0; v < v1; ++v) {
             const auto first = entries.begin() + static_cast<std::ptrdiff_t>(start[v]);
             const auto last = entries.begin() + static_cast<std::ptrdiff_t>(start[v + 1]);
@@ -417,9 +451,8 @@ void Optimiser::build_adjacency(const std::vector<Tri>& fixed_faces, std::size_t
                     ++end;
                 }
                 if (end - it > 2) {
-                    error = "face " + tri_text({static_cast<int>(v), it->b, it->c}) +
-                            " is shared by " + std::to_string(end - it) + " tets";
-                    return;
+                    throw InvalidInput("face " + tri_text({static_cast<int>(v), it->b, it->c}) +
+                                       " is shared by " + std::to_string(end - it) + " tets");
                 }
                 if (end - it == 2) {
                     const int f0 = it->tf;
@@ -439,24 +472,7 @@ void Optimiser::build_adjacency(const std::vector<Tri>& fixed_faces, std::size_t
             std::lower_bound(start.begin(), start.end(), start[np] * k / ranges) - start.begin());
         cut[k] = std::clamp(cut[k], cut[k - 1], np);
     }
-    std::vector<std::string> errors(ranges);
-    std::vector<std::thread> pool;
-    for (std::size_t k = 1; k < ranges; ++k) {
-        try {
-            pool.emplace_back(pair_buckets, cut[k], cut[k + 1], std::ref(errors[k]));
-        } catch (const std::system_error&) {
-            pair_buckets(cut[k], cut[k + 1], errors[k]);  // no thread to be had: here
-        }
-    }
-    pair_buckets(cut[0], cut[1], errors[0]);
-    for (std::thread& t : pool) {
-        t.join();
-    }
-    for (const std::string& e : errors) {
-        if (!e.empty()) {
-            throw InvalidInput(e);
-        }
-    }
+    for_each_on_threads(ranges, ranges, [&](std::size_t k) { pair_buckets(cut[k], cut[k + 1]); });
     fixed_mask_.assign(nt, 0);
     std::vector<std::pair<int, int>> edges;
     edges.reserve(6 * fixed_faces.size());
@@ -2538,8 +2554,9 @@ std::vector<RegionPart> take_apart(const VolumeMesh& vm,
         fixed[static_cast<std::size_t>(v)] = 1;
     }
     std::vector<RegionPart> parts(ids.size());
-    // Region r's part; `local` (all kNone, and so again after) maps the caller's points to it.
-    auto make_part = [&](std::size_t r, std::vector<int>& local) {
+    // Region r's part, on the threads the regions will go on.
+    for_each_on_threads(parts.size(), threads, [&](std::size_t r) {
+        std::vector<int> local(np, kNone);  // the caller's points -> the part's
         RegionPart& part = parts[r];
         part.region = ids[r];
         part.shared = &shared;
@@ -2588,42 +2605,7 @@ std::vector<RegionPart> take_apart(const VolumeMesh& vm,
         std::sort(part.fixed_faces.begin(), part.fixed_faces.end());
         part.fixed_faces.erase(std::unique(part.fixed_faces.begin(), part.fixed_faces.end()),
                                part.fixed_faces.end());
-        for (int v : part.global) {
-            local[static_cast<std::size_t>(v)] = kNone;
-        }
-    };
-    // Each part on its own, on as many threads as the regions will go on.
-    std::atomic<std::size_t> next{0};
-    std::vector<std::exception_ptr> errors(parts.size());
-    auto worker = [&] {
-        std::vector<int> local;
-        for (std::size_t r; (r = next.fetch_add(1)) < parts.size();) {
-            try {
-                local.resize(np, kNone);
-                make_part(r, local);
-            } catch (...) {
-                errors[r] = std::current_exception();
-                local.clear();  // no longer all kNone
-            }
-        }
-    };
-    std::vector<std::thread> pool;
-    for (std::size_t i = 1; i < std::min(threads, parts.size()); ++i) {
-        try {
-            pool.emplace_back(worker);
-        } catch (const std::system_error&) {
-            break;  // fewer threads do the same work
-        }
-    }
-    worker();
-    for (std::thread& t : pool) {
-        t.join();
-    }
-    for (const std::exception_ptr& e : errors) {
-        if (e) {
-            std::rethrow_exception(e);
-        }
-    }
+    });
     return parts;
 }
 
@@ -2693,26 +2675,8 @@ TetOptimiseReport optimise_tets(VolumeMesh& vm,
     std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
         return parts[x].vm.tets.size() > parts[y].vm.tets.size();  // largest first
     });
-    const std::size_t threads = std::min(thread_count(params), parts.size());
-    std::atomic<std::size_t> next{0};
-    auto worker = [&] {
-        for (std::size_t k; (k = next.fetch_add(1)) < order.size();) {
-            optimise_part(parts[order[k]], params);
-        }
-    };
-    std::vector<std::thread> pool;
-    pool.reserve(threads);
-    for (std::size_t i = 1; i < threads; ++i) {
-        try {
-            pool.emplace_back(worker);
-        } catch (const std::system_error&) {
-            break;  // no more threads to be had (a resource limit): fewer do the same work
-        }
-    }
-    worker();
-    for (std::thread& t : pool) {
-        t.join();
-    }
+    for_each_on_threads(order.size(), thread_count(params),
+                        [&](std::size_t k) { optimise_part(parts[order[k]], params); });
     for (const RegionPart& part : parts) {
         if (part.error) {
             std::rethrow_exception(part.error);
