@@ -19,26 +19,8 @@ cases=${CASES:-cake box A1 A2 A4}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-surface() {  # surface CASE -> prints "INP H"
-  case $1 in
-    cake)
-      "$bin/gm-intersect" "$here/../examples/layered/horizons.ts" "$here/../examples/layered/fault.ts" \
-        --box 100,100,-1900,3900,2900,-600 --spacing 60 -o "$tmp/cake.inp" -q
-      "$bin/gm-remesh" "$tmp/cake.inp" --spacing 60 -o "$tmp/cake_60.inp" -q
-      echo "$tmp/cake_60.inp 60" ;;
-    box)
-      "$bin/gm-remesh" "$here/../examples/box/layers.inp" --spacing 150 -o "$tmp/box_150.inp" -q
-      echo "$tmp/box_150.inp 150" ;;
-    A*)
-      local model=$data/ringmesh-models/model$1.ml
-      if [[ ! -f $model ]]; then
-        echo "tet_time.sh: $model is absent" >&2
-        return 1
-      fi
-      "$bin/gm-remesh" "$model" --spacing 300 -o "$tmp/$1_300.inp" -q
-      echo "$tmp/$1_300.inp 300" ;;
-  esac
-}
+# shellcheck source=bench/issue18_surfaces.sh
+source "$here/issue18_surfaces.sh"
 
 echo "Machine: $(nproc) cores. A: \`$a\`, B: \`$b\`; median of $runs alternated runs each."
 echo
