@@ -47,7 +47,7 @@ struct TetOptimiseParams {
                             ///< points towards the target lengths; then remove slivers, and adapt
                             ///< again without going below the sliver target
     int size_passes = 12;   ///< rounds of size operations per adaptation at most, >= 0
-    double size_floor_deg = 20.0;  ///< a split or collapse may lower the smallest minimum
+    double size_floor_deg = 15.0;  ///< a split or collapse may lower the smallest minimum
                                    ///< dihedral angle of the tets it changes, but not below
                                    ///< min(their worst before, this) [deg], [0, 60]
     int threads = 0;  ///< threads, each optimising one region at a time (no operation crosses

@@ -1,12 +1,13 @@
 // The TetGen engine (TetGen 1.5 library, Debian's libtet1.5-dev): constrained Delaunay
 // tetrahedralisation of the surface triangles with -pY (no Steiner point on the surface),
-// quality refinement -q, optimisation -O, and sizing -m from a background mesh.
+// quality refinement -q, optimisation -O, and sizing -m.
 //
 // TetGen runs in a child process (run_isolated): its assertions abort the process, and its
 // errors are thrown as bare ints. Sizing takes two passes in the child: a first constrained
-// tetrahedralisation without refinement becomes the background mesh, its nodes get the target
-// spacing (surface nodes: their local edge length; the volume: sources, background, uniform
-// spacing), graded by a Dijkstra sweep over its edges, and the second pass refines to it.
+// tetrahedralisation without refinement, over whose edges the surface nodes' target spacing
+// (their local edge length, capped by the volume's: sources, background, uniform spacing) is
+// graded by a Dijkstra sweep; the second pass refines to it, TetGen interpolating it at the
+// points it inserts.
 
 #define TETLIBRARY
 #include <tetgen.h>
@@ -88,26 +89,29 @@ public:
         auto job = [&](std::FILE* out) -> int {
             tetgenio plc, pass1, result;
             fill_plc(plc, in);
-            tetgenio* bgm = nullptr;
             if (sized) {
                 std::string s1 = switches(params, false, false) + "Q";
+                // The surface nodes' spacing graded over a first, unrefined tetrahedralization
+                // (a node's spacing no larger than a neighbour's plus the gradation times their
+                // distance), given to TetGen at the nodes; TetGen interpolates it at each point
+                // it inserts from the tet that holds it. That first mesh is not passed as
+                // TetGen's background mesh: locating every new point in it (scoutpoint) took
+                // most of the engine's time, 15.6 of 24.8 s on the Claudius example (3.5 s
+                // without it, for 3% fewer tets), for edges in band within 0.15% of it on the
+                // issue-18 surfaces.
                 tetrahedralize(s1.data(), &plc, &pass1);
                 const std::vector<double> h = detail::graded_spacing(
                     pass1.pointlist, static_cast<std::size_t>(pass1.numberofpoints),
                     pass1.tetrahedronlist, static_cast<std::size_t>(pass1.numberoftetrahedra), in,
                     params.gradation);
-                pass1.numberofpointmtrs = 1;
-                pass1.pointmtrlist = new REAL[h.size()];
                 plc.numberofpointmtrs = 1;
                 plc.pointmtrlist = new REAL[in.points.size()];
-                for (std::size_t i = 0; i < h.size(); ++i) {
-                    pass1.pointmtrlist[i] = scale * h[i];
-                    if (i < in.points.size()) plc.pointmtrlist[i] = pass1.pointmtrlist[i];
+                for (std::size_t i = 0; i < in.points.size(); ++i) {
+                    plc.pointmtrlist[i] = scale * h[i];
                 }
-                bgm = &pass1;
             }
             std::string s2 = final_switches + "Q";
-            tetrahedralize(s2.data(), &plc, &result, nullptr, bgm);
+            tetrahedralize(s2.data(), &plc, &result);
             const std::uint64_t np = static_cast<std::uint64_t>(result.numberofpoints);
             const std::uint64_t nt = static_cast<std::uint64_t>(result.numberoftetrahedra);
             const std::uint64_t nm = result.numberofpointmtrs == 1 && result.pointmtrlist ? np : 0;
