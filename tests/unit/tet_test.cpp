@@ -5,9 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
+#include <numbers>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -206,6 +208,57 @@ TEST(Tetrahedralize, sizing_refines_the_volume) {
     // Edges of the interior near the requested spacing (the surface keeps its 0.5 edges).
     EXPECT_LT(b.quality.edge_length.mean, 1.6);
     EXPECT_NEAR(b.quality.volume, 1.0, 1e-12);
+}
+
+// A point source inside a layer, away from every surface (issue 18: sources drive the volume,
+// not only where the surface nodes carry them). The edges by it follow the source's spacing;
+// with the uniform spacing alone they are three times as long there.
+TEST(Tetrahedralize, a_source_inside_the_volume_refines_the_tets_by_it) {
+    const Vec3 centre(0.5, 0.5, 0.25);  // 0.25 from the middle horizon and the bottom
+    auto median_edge_by_centre = [&](const Model& m) {
+        const VolumeMesh& vm = m.volume;
+        std::vector<double> lengths;
+        for (const auto& t : vm.tets) {
+            for (int i = 0; i < 4; ++i) {
+                for (int j = i + 1; j < 4; ++j) {
+                    const Vec3& a =
+                        vm.points[static_cast<std::size_t>(t[static_cast<std::size_t>(i)])];
+                    const Vec3& b =
+                        vm.points[static_cast<std::size_t>(t[static_cast<std::size_t>(j)])];
+                    if (((a + b) / 2.0 - centre).norm() < 0.06) lengths.push_back((a - b).norm());
+                }
+            }
+        }
+        if (lengths.empty()) return 0.0;
+        std::sort(lengths.begin(), lengths.end());
+        return lengths[lengths.size() / 2];
+    };
+    SizingParams sp;
+    sp.spacing = 0.125;  // the surface's own edges
+    Model uniform = layered_box(true, 8);
+    const SizingField plain(sp, uniform);
+    TetParams params;
+    tetrahedralize(uniform, params, &plain);
+    Source src;
+    src.a = centre;
+    src.spacing = 0.03;
+    src.inner_radius = 0.06;
+    src.outer_radius = 0.12;  // 0.27 at the nearest surface: the surface nodes ask for 0.125
+    sp.sources = {src};
+    Model sourced = layered_box(true, 8);
+    const SizingField field(sp, sourced);
+    ASSERT_TRUE(field.volume_varies());
+    ASSERT_FALSE(plain.volume_varies());
+    const TetReport r = tetrahedralize(sourced, params, &field);
+    const double by_source = median_edge_by_centre(sourced);
+    const double without = median_edge_by_centre(uniform);
+    EXPECT_GT(by_source, 0.03 / std::numbers::sqrt2);
+    EXPECT_LT(by_source, 0.03 * std::numbers::sqrt2);
+    EXPECT_GT(without, 3.0 * by_source);
+    // The report's share in band is against the field asked, the source's included.
+    ASSERT_TRUE(r.quality.normalised);
+    EXPECT_GT(r.quality.edge_length.share_in_band(), 0.95);
+    EXPECT_NEAR(r.quality.volume, 1.0, 1e-12);
 }
 
 TEST(SurfaceCheck, an_open_region_is_named) {

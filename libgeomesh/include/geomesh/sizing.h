@@ -82,6 +82,9 @@ public:
     /// Spacing requested in the volume at p: uniform spacing, sources, background (+inf when
     /// none of them is set).
     double volume_at(const Vec3& p) const;
+    /// Whether volume_at varies inside the volume (sources or a background are set), not only
+    /// the uniform spacing.
+    bool volume_varies() const;
     /// Spacing from curvature alone (+inf when curvature control is off).
     double from_curvature(double curvature) const;
     /// Uniform spacing of surface index `s` (+inf when none).

@@ -136,6 +136,9 @@ struct PlcInput {
     /// Target spacing in the volume (+inf where the surface spacing alone decides); empty
     /// function = none.
     std::function<double(const Vec3&)> volume_spacing;
+    /// Whether volume_spacing varies inside the volume (sources, a background), so that the
+    /// engine must refine to it there and not only where the surface nodes carry it.
+    bool volume_spacing_varies = false;
     /// Patches and regions, for engines that mesh region by region (HXT): the patch of each
     /// triangle, and per region the patches bounding it once and those inside it (both sides).
     std::vector<int> triangle_patch;

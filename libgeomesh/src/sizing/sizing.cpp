@@ -664,6 +664,10 @@ double SizingField::uniform(int s) const { return impl_->uniform[static_cast<std
 
 bool SizingField::uses_curvature() const { return impl_->params.curvature_tolerance > 0.0; }
 
+bool SizingField::volume_varies() const {
+    return !impl_->params.sources.empty() || impl_->background != nullptr;
+}
+
 double SizingField::from_curvature(double k) const {
     const SizingParams& p = impl_->params;
     if (p.curvature_tolerance <= 0.0) {

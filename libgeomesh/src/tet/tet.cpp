@@ -766,6 +766,7 @@ TetReport tetrahedralize(Model& model,
         }
         if (sizing) {
             plc.volume_spacing = [sizing](const Vec3& p) { return sizing->volume_at(p); };
+            plc.volume_spacing_varies = sizing->volume_varies();
         }
     }
     plc.triangle_patch.reserve(tris.size());
@@ -1026,6 +1027,13 @@ TetReport tetrahedralize(Model& model,
         target = detail::graded_spacing(vm.points.data()->data(), vm.points.size(),
                                         vm.tets.data()->data(), vm.tets.size(), plc,
                                         run_params.gradation);
+    } else if (plc.volume_spacing_varies && target.size() == vm.points.size()) {
+        // The engine's target interpolates the surface nodes' and misses what sources or a
+        // background ask inside the volume: the optimiser's adaptation and the report's share
+        // in band go by the field asked at every point.
+        for (std::size_t i = 0; i < target.size(); ++i) {
+            target[i] = std::min(target[i], plc.volume_spacing(vm.points[i]));
+        }
     }
     rep.seconds_label = seconds_since(t2);
     if (params.optimise) {

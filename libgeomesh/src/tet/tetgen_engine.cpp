@@ -7,7 +7,8 @@
 // tetrahedralisation without refinement, over whose edges the surface nodes' target spacing
 // (their local edge length, capped by the volume's: sources, background, uniform spacing) is
 // graded by a Dijkstra sweep; the second pass refines to it, TetGen interpolating it at the
-// points it inserts.
+// points it inserts. Where sources or a background make the volume's spacing vary inside the
+// volume, TetGen also asks it of each tet it checks (tetunsuitable).
 
 #define TETLIBRARY
 #include <tetgen.h>
@@ -16,6 +17,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <sstream>
 
@@ -57,6 +59,27 @@ void fill_plc(tetgenio& io, const PlcInput& in) {
             f.polygonlist[0].vertexlist[k] = in.triangles[t][static_cast<std::size_t>(k)];
         io.facetmarkerlist[t] = t < in.triangle_marker.size() ? in.triangle_marker[t] + 1 : 1;
     }
+}
+
+// The volume's spacing for tetunsuitable, a plain function TetGen calls: set in the engine's
+// child process, which runs one tetrahedralisation.
+const std::function<double(const Vec3&)>* g_volume_spacing = nullptr;
+double g_volume_scale = 1.0;
+
+// A tet is refined where its circumradius exceeds the volume's spacing at its centroid (times
+// the scale the metric gets): TetGen's own test for the metric at its corners (-m), asked of
+// the field between them.
+bool larger_than_volume_spacing(REAL* pa, REAL* pb, REAL* pc, REAL* pd, REAL*, REAL) {
+    const Vec3 a(pa[0], pa[1], pa[2]), b(pb[0], pb[1], pb[2]), c(pc[0], pc[1], pc[2]),
+        d(pd[0], pd[1], pd[2]);
+    const Vec3 u = b - a, v = c - a, w = d - a;
+    const double det = 2.0 * OpenMesh::dot(u, OpenMesh::cross(v, w));
+    if (!(std::abs(det) > 0.0)) return false;  // flat: not for the size to judge
+    const Vec3 centre = (u.sqrnorm() * OpenMesh::cross(v, w) + v.sqrnorm() * OpenMesh::cross(w, u) +
+                         w.sqrnorm() * OpenMesh::cross(u, v)) /
+                        det;
+    const double h = (*g_volume_spacing)((a + b + c + d) / 4.0);
+    return std::isfinite(h) && h > 0.0 && centre.norm() > g_volume_scale * h;
 }
 
 class TetGenEngine : public TetEngine {
@@ -109,6 +132,11 @@ public:
                 for (std::size_t i = 0; i < in.points.size(); ++i) {
                     plc.pointmtrlist[i] = scale * h[i];
                 }
+            }
+            if (sized && in.volume_spacing_varies && in.volume_spacing) {
+                g_volume_spacing = &in.volume_spacing;
+                g_volume_scale = scale;
+                plc.tetunsuitable = larger_than_volume_spacing;
             }
             std::string s2 = final_switches + "Q";
             tetrahedralize(s2.data(), &plc, &result);
