@@ -371,6 +371,10 @@ TEST(RemeshTest, last_pass_proves_the_deviation_at_every_point) {
         test::expect_valid(on);
         EXPECT_TRUE(r.deviation_certified);
         EXPECT_GT(r.deviation_repairs, 0u);
+        // Some places lie within a quarter of the spacing of a corner, which moves there
+        // (egg box: 7 of 125 repairs; bumpy sheet: 1 of 2).
+        EXPECT_GT(r.deviation_moves, 0u);
+        EXPECT_LE(r.deviation_moves, r.deviation_repairs);
         EXPECT_EQ(r.deviation_left, 0u);
         EXPECT_LE(r.deviation_bound, tol * 1.01 * (1.0 + 1e-12));
         const HausdorffSample d = hausdorff_sample(on, c.input, 4, 0.01);

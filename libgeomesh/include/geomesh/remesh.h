@@ -116,7 +116,8 @@ struct RemeshReport {
     /// settle), surface by surface (branch and bound, as hausdorff_sample's `upper`); where a
     /// point beyond it was found, a node put onto the input there (or an edge swapped).
     bool deviation_certified = false;
-    std::size_t deviation_repairs = 0;  ///< splits and swaps made by that pass
+    std::size_t deviation_repairs = 0;  ///< splits, swaps and corner moves made by that pass
+    std::size_t deviation_moves = 0;    ///< of those, corners moved onto the input (no new node)
     std::size_t deviation_left = 0;     ///< places still not proven within the tolerance
     double deviation_left_max = 0.0;    ///< the largest distance found at those [model units]
     /// [model units] no point of the result is farther from the input, nor of the input from

@@ -165,6 +165,7 @@ const std::vector<ReportField>& report_fields() {
         {"hausdorff", &R::hausdorff},
         {"deviation/certified", &R::deviation_certified},
         {"deviation/repairs", &R::deviation_repairs},
+        {"deviation/moves", &R::deviation_moves},
         {"deviation/left", &R::deviation_left},
         {"deviation/bound", &R::deviation_bound},
         {"deviation/left_max", &R::deviation_left_max},
