@@ -482,12 +482,16 @@ void Remesher::certify_pass() {
                 // The faces around the node, as one box: it holds the faces the change
                 // replaced too (their corners are the new faces' corners), which no single new
                 // face's box may (the old face's centroid, for a face split off its plane).
+                // For a corner moved, the old face's corners as well: they hold where it was.
                 for (const NodeRef& r : m_.links.occurrences(nd)) {
                     const TriMesh& mesh = S(r.surface).mesh;
                     Box3 around;
                     for (auto f : mesh.vf_range(r.vertex)) {
                         store(r.surface, f);
                         around.extend(face_box(mesh, f));
+                    }
+                    if (r.surface == b.surface && b.face.is_valid()) {
+                        for (const Vec3& q : b.corners) around.extend(q);
                     }
                     dirty[static_cast<std::size_t>(r.surface)].push_back(around);
                 }
