@@ -259,6 +259,16 @@ TEST(Tetrahedralize, a_source_inside_the_volume_refines_the_tets_by_it) {
     ASSERT_TRUE(r.quality.normalised);
     EXPECT_GT(r.quality.edge_length.share_in_band(), 0.95);
     EXPECT_NEAR(r.quality.volume, 1.0, 1e-12);
+    // The engine alone (no optimiser) refines toward the source too, part of the way: TetGen
+    // asks the field of each tet it checks (it refuses points closer than half the size it
+    // interpolates from the surface nodes, so the adaptation does the rest): 0.076 against 0.180.
+    TetParams engine_only;
+    engine_only.optimise = false;
+    Model plain_engine = layered_box(true, 8);
+    tetrahedralize(plain_engine, engine_only, &plain);
+    Model sourced_engine = layered_box(true, 8);
+    tetrahedralize(sourced_engine, engine_only, &field);
+    EXPECT_LT(median_edge_by_centre(sourced_engine), 0.6 * median_edge_by_centre(plain_engine));
 }
 
 TEST(SurfaceCheck, an_open_region_is_named) {

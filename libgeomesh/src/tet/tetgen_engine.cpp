@@ -68,7 +68,12 @@ double g_volume_scale = 1.0;
 
 // A tet is refined where its circumradius exceeds the volume's spacing at its centroid (times
 // the scale the metric gets): TetGen's own test for the metric at its corners (-m), asked of
-// the field between them.
+// the field between them. TetGen gets only part of the way with it: under -m it refuses a new
+// point closer than half the size its neighbours carry, and those sizes are interpolated from
+// the surface nodes, not the field (a 40 m source in the 150 m demo box: 58 m edges by it from
+// the engine, 85 m without this test); the size adaptation, whose target the field caps at
+// every point, does the rest (41 m). With quality refinement off (-q dropped for a surface with
+// near-degenerate triangles) TetGen refines for neither; the adaptation still does.
 bool larger_than_volume_spacing(REAL* pa, REAL* pb, REAL* pc, REAL* pd, REAL*, REAL) {
     const Vec3 a(pa[0], pa[1], pa[2]), b(pb[0], pb[1], pb[2]), c(pc[0], pc[1], pc[2]),
         d(pd[0], pd[1], pd[2]);
