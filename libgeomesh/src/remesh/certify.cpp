@@ -312,29 +312,13 @@ int Remesher::repair_beyond(const Beyond& b) {
             m_.links.is_linked(nd)) {
             return -1;
         }
-        std::vector<std::array<Vec3, 3>> old_tris, new_tris;
-        std::vector<std::array<int, 3>> nodes;
-        std::vector<int> surfaces;
-        std::vector<std::uint64_t> replaced;
-        for (auto f : mesh.vf_range(x)) {
-            std::array<Vec3, 3> o, n;
-            std::array<int, 3> ids{};
-            std::size_t i = 0;
-            for (auto y : mesh.fv_range(f)) {
-                o[i] = mesh.point(y);
-                n[i] = y == x ? b.target : o[i];
-                ids[i++] = node(s, y);
-            }
-            if (!turn_ok(s, n, o)) return -1;
-            old_tris.push_back(o);
-            new_tris.push_back(n);
-            nodes.push_back(ids);
-            surfaces.push_back(s);
-            replaced.push_back(face_key(s, f));
+        const MovedStar star = moved_star(nd, b.target);
+        for (std::size_t i = 0; i < star.old_tris.size(); ++i) {
+            if (!turn_ok(s, star.new_tris[i], star.old_tris[i])) return -1;
         }
-        std::sort(replaced.begin(), replaced.end());
-        if (!change_allowed("certify", old_tris, nodes, surfaces, new_tris, nodes, surfaces,
-                            replaced, std::max(deviation_tolerance(h), b.distance), moved)) {
+        if (!change_allowed("certify", star.old_tris, star.nodes, star.surfaces, star.new_tris,
+                            star.nodes, star.surfaces, star.replaced,
+                            std::max(deviation_tolerance(h), b.distance), moved)) {
             return -1;
         }
         move_node(m_, nd, b.target);

@@ -472,6 +472,17 @@ private:
     // improves what `accept` asks, and it passes the Hausdorff guard and the intersection check.
     bool move_improves(int nd, const Vec3& q, Accept accept = Accept::angle);
 
+    // The faces around node `nd` on every surface holding it, as they are (old_tris) and with
+    // the node at q (new_tris), their nodes and surfaces (the same before and after), and their
+    // keys, sorted: what change_allowed() takes for a move.
+    struct MovedStar {
+        std::vector<std::array<Vec3, 3>> old_tris, new_tris;
+        std::vector<std::array<int, 3>> nodes;
+        std::vector<int> surfaces;
+        std::vector<std::uint64_t> replaced;
+    };
+    MovedStar moved_star(int nd, const Vec3& q);
+
     Model& m_;
     const RemeshParams& p_;
     RemeshReport& rep_;

@@ -190,52 +190,51 @@ bool Remesher::move_improves(int nd, const Vec3& q, Accept accept) {
         }
         if (!lengths && accept == Accept::lengths) return false;
     }
+    const MovedStar star = moved_star(nd, q);
     double before = 180.0, after = 180.0;
-    std::vector<std::array<Vec3, 3>> new_tris, old_tris;
-    std::vector<std::array<int, 3>> new_nodes;
-    std::vector<int> new_surface;
-    for (const NodeRef& r : m_.links.occurrences(nd)) {
-        const TriMesh& mesh = S(r.surface).mesh;
-        for (auto f : mesh.vf_range(r.vertex)) {
-            std::array<Vec3, 3> o, n;
-            int k = 0;
-            for (auto w : mesh.fv_range(f)) {
-                o[static_cast<std::size_t>(k)] = mesh.point(w);
-                n[static_cast<std::size_t>(k)] = w == r.vertex ? q : mesh.point(w);
-                ++k;
-            }
-            const Vec3 no = unit_normal(o[0], o[1], o[2]), nn = unit_normal(n[0], n[1], n[2]);
-            if (nn.sqrnorm() == 0.0 || (no.sqrnorm() > 0.0 && OpenMesh::dot(no, nn) < cos_normal_))
-                return false;
-            before = std::min(before, min_angle_deg(o[0], o[1], o[2]));
-            after = std::min(after, min_angle_deg(n[0], n[1], n[2]));
-            std::array<int, 3> nn_ids;
-            k = 0;
-            for (auto w : mesh.fv_range(f))
-                nn_ids[static_cast<std::size_t>(k++)] = node(r.surface, w);
-            old_tris.push_back(o);
-            new_tris.push_back(n);
-            new_nodes.push_back(nn_ids);
-            new_surface.push_back(r.surface);
-        }
+    for (std::size_t i = 0; i < star.old_tris.size(); ++i) {
+        const std::array<Vec3, 3>& o = star.old_tris[i];
+        const std::array<Vec3, 3>& n = star.new_tris[i];
+        const Vec3 no = unit_normal(o[0], o[1], o[2]), nn = unit_normal(n[0], n[1], n[2]);
+        if (nn.sqrnorm() == 0.0 || (no.sqrnorm() > 0.0 && OpenMesh::dot(no, nn) < cos_normal_))
+            return false;
+        before = std::min(before, min_angle_deg(o[0], o[1], o[2]));
+        after = std::min(after, min_angle_deg(n[0], n[1], n[2]));
     }
     const bool angle_ok = accept != Accept::lengths && after >= before - 1e-9;
     if (!angle_ok && !(lengths && after >= std::min(before, kGoodAngle) - 1e-9)) return false;
-    std::vector<std::uint64_t> replaced;
     double h = 0.0;
-    for (const NodeRef& r : m_.links.occurrences(nd)) {
-        for (auto f : S(r.surface).mesh.vf_range(r.vertex)) {
-            replaced.push_back(face_key(r.surface, f));
-        }
-        h = std::max(h, spacing(r.surface, r.vertex));
-    }
-    std::sort(replaced.begin(), replaced.end());
+    for (const NodeRef& r : m_.links.occurrences(nd)) h = std::max(h, spacing(r.surface, r.vertex));
     const auto& refs = m_.links.occurrences(nd);
     const double moved = refs.empty() ? std::numeric_limits<double>::infinity()
                                       : (S(refs[0].surface).mesh.point(refs[0].vertex) - q).norm();
     // A move keeps the faces' nodes and surfaces.
-    return change_allowed("move", old_tris, new_nodes, new_surface, new_tris, new_nodes,
-                          new_surface, replaced, deviation_tolerance(h), moved);
+    return change_allowed("move", star.old_tris, star.nodes, star.surfaces, star.new_tris,
+                          star.nodes, star.surfaces, star.replaced, deviation_tolerance(h), moved);
+}
+
+Remesher::MovedStar Remesher::moved_star(int nd, const Vec3& q) {
+    MovedStar star;
+    for (const NodeRef& r : m_.links.occurrences(nd)) {
+        const TriMesh& mesh = S(r.surface).mesh;
+        for (auto f : mesh.vf_range(r.vertex)) {
+            std::array<Vec3, 3> o, n;
+            std::array<int, 3> ids{};
+            std::size_t k = 0;
+            for (auto w : mesh.fv_range(f)) {
+                o[k] = mesh.point(w);
+                n[k] = w == r.vertex ? q : o[k];
+                ids[k++] = node(r.surface, w);
+            }
+            star.old_tris.push_back(o);
+            star.new_tris.push_back(n);
+            star.nodes.push_back(ids);
+            star.surfaces.push_back(r.surface);
+            star.replaced.push_back(face_key(r.surface, f));
+        }
+    }
+    std::sort(star.replaced.begin(), star.replaced.end());
+    return star;
 }
 
 }  // namespace geomesh::remesh_detail
