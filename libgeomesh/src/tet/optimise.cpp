@@ -315,6 +315,7 @@ private:
     bool smooth_point(int v);
     void collect_ball(int v);
     double ball_min_moved(const Vec3& x, double floor) const;
+    void order_ball();
     bool ascent_direction(const Vec3& x, double current_min, double h, Vec3& dir) const;
 
     // Results.
@@ -341,7 +342,10 @@ private:
     std::size_t fixed_face_bits_ = 0;
 
     std::vector<std::pair<int, int>> ball_;  // (tet, corner index of the point)
-    std::vector<int> link_;                  // the ball's other points
+    // Positions in ball_, its worst tets first (order_ball), or empty: the order in which
+    // ball_min_moved() looks, so that a move making the worst tet worse is refused at once.
+    std::vector<std::uint32_t> ball_order_;
+    std::vector<int> link_;  // the ball's other points
     std::vector<std::uint32_t> point_mark_;
 
     struct Outer {
@@ -995,6 +999,7 @@ void Optimiser::collect_ball(int v) {
     }
     ball_.clear();
     link_.clear();
+    ball_order_.clear();
     const int t0 = vert_tet_[static_cast<std::size_t>(v)];
     if (t0 == kNone || !alive(t0) || index_in(t0, v) == kNone) {
         throw InvariantViolation("point " + std::to_string(v) + ": stale incident tet");
@@ -1029,12 +1034,29 @@ void Optimiser::collect_ball(int v) {
     }
 }
 
+// Fills ball_order_: the positions in ball_ by the quality of their tets, worst first (ties by
+// position).
+void Optimiser::order_ball() {
+    ball_order_.resize(ball_.size());
+    for (std::size_t i = 0; i < ball_.size(); ++i) {
+        ball_order_[i] = static_cast<std::uint32_t>(i);
+    }
+    std::sort(ball_order_.begin(), ball_order_.end(), [&](std::uint32_t i, std::uint32_t j) {
+        const double qi = q_[static_cast<std::size_t>(ball_[i].first)];
+        const double qj = q_[static_cast<std::size_t>(ball_[j].first)];
+        return qi != qj ? qi < qj : i < j;
+    });
+}
+
 // Smallest quality of the ball with its centre at x, or -inf when a tet is not above `floor`
-// or not positively oriented.
+// or not positively oriented. Looks at the tets in ball_order_ when it holds the ball (the
+// same answer in any order; a refusal comes sooner worst first).
 double Optimiser::ball_min_moved(const Vec3& x, double floor) const {
     const double ceiling = deg_to_cos(floor);
     double worst = -1.0;
-    for (const auto& [t, iv] : ball_) {
+    const bool ordered = ball_order_.size() == ball_.size();
+    for (std::size_t k = 0; k < ball_.size(); ++k) {
+        const auto& [t, iv] = ball_[ordered ? ball_order_[k] : k];
         const double c = cos_moved(tets_[static_cast<std::size_t>(t)], iv, x);
         if (!(c < ceiling)) {
             return -kInf;
@@ -1104,6 +1126,7 @@ bool Optimiser::ascent_direction(const Vec3& x, double current_min, double h, Ve
 
 bool Optimiser::smooth_point(int v) {
     collect_ball(v);
+    order_ball();
     const auto vs = static_cast<std::size_t>(v);
     Vec3 x = pts_[vs];
     double cur = kInf;
@@ -1166,6 +1189,7 @@ bool Optimiser::smooth_point(int v) {
             q_[ts] = quality(tets_[ts]);
             cur = std::min(cur, q_[ts]);
         }
+        order_ball();
         ++report_.moves;
         moved = true;
     }
