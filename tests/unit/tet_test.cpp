@@ -210,6 +210,62 @@ TEST(Tetrahedralize, sizing_refines_the_volume) {
     EXPECT_NEAR(b.quality.volume, 1.0, 1e-12);
 }
 
+// The report's figures per region, against a brute-force count over each region's own tets:
+// an edge on the boundary between two regions counts in both.
+TEST(Tetrahedralize, quality_per_region_counts_each_regions_tets_and_edges) {
+    Model model = layered_box(true, 8);
+    SizingParams sp;
+    sp.spacing = 0.15;
+    const SizingField field(sp, model);
+    tetrahedralize(model, TetParams{}, &field);
+    const VolumeMesh& vm = model.volume;
+    const double h = 0.2;  // a uniform target other than the one meshed to: some edges out
+    const VolumeQuality q = measure_volume(model, std::vector<double>(vm.points.size(), h));
+    ASSERT_EQ(q.regions.size(), 2U);
+    std::size_t edges = 0, below_30 = 0;
+    for (const RegionVolume& r : q.regions) {
+        std::set<std::pair<int, int>> own;
+        double worst = 180.0;
+        std::size_t tets = 0, poor = 0;
+        for (std::size_t t = 0; t < vm.tets.size(); ++t) {
+            if (vm.tet_region[t] != r.id) continue;
+            const auto& c = vm.tets[t];
+            ++tets;
+            const double m = tet_min_dihedral_deg(vm.points[static_cast<std::size_t>(c[0])],
+                                                  vm.points[static_cast<std::size_t>(c[1])],
+                                                  vm.points[static_cast<std::size_t>(c[2])],
+                                                  vm.points[static_cast<std::size_t>(c[3])]);
+            worst = std::min(worst, m);
+            poor += m < 30.0 ? 1 : 0;
+            for (int i = 0; i < 4; ++i) {
+                for (int j = i + 1; j < 4; ++j) {
+                    own.insert(std::minmax(c[static_cast<std::size_t>(i)],
+                                           c[static_cast<std::size_t>(j)]));
+                }
+            }
+        }
+        std::size_t in_band = 0;
+        for (const auto& [a, b] : own) {
+            const double l =
+                (vm.points[static_cast<std::size_t>(a)] - vm.points[static_cast<std::size_t>(b)])
+                    .norm() /
+                h;
+            in_band += l >= std::numbers::sqrt2 / 2.0 && l <= std::numbers::sqrt2 ? 1 : 0;
+        }
+        EXPECT_EQ(r.tets, tets) << r.name;
+        EXPECT_EQ(r.edges, own.size()) << r.name;
+        EXPECT_EQ(r.edges_in_band, in_band) << r.name;
+        EXPECT_GT(in_band, 0U) << r.name;
+        EXPECT_LT(in_band, own.size()) << r.name;
+        EXPECT_DOUBLE_EQ(r.min_dihedral_deg, worst) << r.name;
+        EXPECT_EQ(r.below_30, poor) << r.name;
+        edges += r.edges;
+        below_30 += r.below_30;
+    }
+    EXPECT_GT(edges, q.edge_length.count);  // the edges on the middle plane, twice
+    EXPECT_EQ(below_30, q.below_30);
+}
+
 // A point source inside a layer, away from every surface (issue 18: sources drive the volume,
 // not only where the surface nodes carry them). The edges by it follow the source's spacing;
 // with the uniform spacing alone they are three times as long there.

@@ -76,8 +76,14 @@ struct RegionVolume {
     int id = 0;
     std::string name;
     std::size_t tets = 0;
-    double volume = 0.0;           ///< sum of the region's tetrahedra
-    double surface_volume = -1.0;  ///< enclosed by the region's patch sides; < 0 when unknown
+    double volume = 0.0;            ///< sum of the region's tetrahedra
+    double surface_volume = -1.0;   ///< enclosed by the region's patch sides; < 0 when unknown
+    double min_dihedral_deg = 0.0;  ///< of the region's tets
+    std::size_t below_30 = 0;       ///< tets below 30 deg
+    /// Edges of the region's tets (an edge on the region's boundary counts in each region
+    /// holding it), and of those within [1/sqrt(2), sqrt(2)] of the target spacing when the
+    /// edge lengths are normalised (else 0).
+    std::size_t edges = 0, edges_in_band = 0;
 };
 /// The checks a simulator makes before it runs (issue 19): what PyLith, SeisSol, GEOS and others
 /// refuse or solve badly.

@@ -521,10 +521,14 @@ VolumeQuality measure_volume(const Model& model, const std::vector<double>& targ
         const double vol = signed_volume6(a, b, d, e) / 6.0;
         q.volume += vol;
         const int r = t < vm.tet_region.size() ? vm.tet_region[t] : kNoRegion;
-        RegionVolume& rv = by_region[r];
+        auto [it, first] = by_region.try_emplace(r);
+        RegionVolume& rv = it->second;
+        if (first) rv.min_dihedral_deg = m;
         rv.id = r;
         ++rv.tets;
         rv.volume += vol;
+        rv.min_dihedral_deg = std::min(rv.min_dihedral_deg, m);
+        rv.below_30 += m < 30.0 ? 1 : 0;
     }
     q.min_dihedral_deg = dihedral.finish();
     // Edges, normalised by the target spacing when known.
@@ -532,21 +536,39 @@ VolumeQuality measure_volume(const Model& model, const std::vector<double>& targ
     DistributionBuilder lengths(q.normalised ? std::numbers::sqrt2 / 2.0 : 0.0,
                                 q.normalised ? std::numbers::sqrt2 : kInf, 0.0,
                                 q.normalised ? 2.0 : 1.0, 20);
-    std::vector<std::uint64_t> edges;
+    // Each tet's edges with the position of its region in by_region, sorted by edge, then
+    // region: an edge once for the mesh, once for each region holding it.
+    std::map<int, std::uint32_t> region_pos;
+    for (const auto& [rid, rv] : by_region)
+        region_pos.emplace(rid, static_cast<std::uint32_t>(region_pos.size()));
+    struct TetEdge {
+        std::uint64_t key;
+        std::uint32_t region;
+        bool operator<(const TetEdge& o) const {
+            return key != o.key ? key < o.key : region < o.region;
+        }
+        bool operator==(const TetEdge& o) const { return key == o.key && region == o.region; }
+    };
+    std::vector<TetEdge> edges;
     edges.reserve(vm.tets.size() * 6);
-    for (const auto& c : vm.tets) {
+    for (std::size_t t = 0; t < vm.tets.size(); ++t) {
+        const auto& c = vm.tets[t];
+        const std::uint32_t r = region_pos[t < vm.tet_region.size() ? vm.tet_region[t] : kNoRegion];
         for (int i = 0; i < 4; ++i) {
             for (int j = i + 1; j < 4; ++j)
                 edges.push_back(
-                    edge_key(c[static_cast<std::size_t>(i)], c[static_cast<std::size_t>(j)]));
+                    {edge_key(c[static_cast<std::size_t>(i)], c[static_cast<std::size_t>(j)]), r});
         }
     }
     std::sort(edges.begin(), edges.end());
     edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    std::vector<std::size_t> region_edges(region_pos.size(), 0),
+        region_in_band(region_pos.size(), 0);
     double longest = 0.0;
     std::vector<double> raw;
     raw.reserve(edges.size());
-    for (std::uint64_t k : edges) {
+    for (std::size_t i = 0; i < edges.size(); ++i) {
+        const std::uint64_t k = edges[i].key;
         const auto a = static_cast<std::size_t>(k >> 32),
                    b = static_cast<std::size_t>(k & 0xffffffffu);
         double l = (vm.points[a] - vm.points[b]).norm();
@@ -554,8 +576,16 @@ VolumeQuality measure_volume(const Model& model, const std::vector<double>& targ
             const double h = 0.5 * (target[a] + target[b]);
             l = h > 0.0 ? l / h : l;
         }
+        ++region_edges[edges[i].region];
+        if (q.normalised && l >= std::numbers::sqrt2 / 2.0 && l <= std::numbers::sqrt2)
+            ++region_in_band[edges[i].region];
+        if (i > 0 && edges[i - 1].key == k) continue;  // the mesh's edge, counted once
         longest = std::max(longest, l);
         raw.push_back(l);
+    }
+    for (auto& [rid, rv] : by_region) {
+        rv.edges = region_edges[region_pos[rid]];
+        rv.edges_in_band = region_in_band[region_pos[rid]];
     }
     if (!q.normalised) {
         lengths = DistributionBuilder(0.0, kInf, 0.0, longest > 0.0 ? longest : 1.0, 20);
@@ -609,7 +639,17 @@ VolumeQuality measure_volume(const Model& model, const std::vector<double>& targ
 nlohmann::json to_json(const VolumeQuality& q) {
     nlohmann::json regions = nlohmann::json::array();
     for (const RegionVolume& r : q.regions) {
-        nlohmann::json j = {{"id", r.id}, {"name", r.name}, {"tets", r.tets}, {"volume", r.volume}};
+        nlohmann::json j = {{"id", r.id},
+                            {"name", r.name},
+                            {"tets", r.tets},
+                            {"volume", r.volume},
+                            {"min_dihedral_deg", r.min_dihedral_deg},
+                            {"below_30_deg", r.below_30},
+                            {"edges", r.edges}};
+        if (q.normalised) {
+            j["edges_in_band"] = r.edges_in_band;
+            j["share_edges_in_band"] = r.edges ? double(r.edges_in_band) / double(r.edges) : 0.0;
+        }
         if (r.surface_volume >= 0.0) j["surface_volume"] = r.surface_volume;
         regions.push_back(j);
     }
