@@ -91,6 +91,37 @@ Model layered_box(bool with_regions = true, int n = 4, int drop = 0) {
     return assemble(std::move(raw));
 }
 
+/// The unit cube around the cube [0.3, 0.7]^3 (both with outward normals, patches 0 and 1):
+/// region "shell" between them, "core" inside the small one (a lens: the shell's boundary holds
+/// the core's).
+Model nested_boxes(int n = 4) {
+    RawModel raw;
+    raw.source = "nested boxes";
+    raw.indexed_nodes = false;
+    raw.patches = {RawPatch{0, "outer"}, RawPatch{1, "inner"}};
+    auto cube = [&](const std::string& name, int patch, const Vec3& o, double a) {
+        RawSurface s;
+        s.name = name;
+        s.kind = SurfaceKind::boundary;
+        const Vec3 x(a, 0, 0), y(0, a, 0), z(0, 0, a);
+        auto p = [patch](const Vec3&) { return patch; };
+        add_square(raw, s, o, y, x, n, p);
+        add_square(raw, s, o + z, x, y, n, p);
+        add_square(raw, s, o, x, z, n, p);
+        add_square(raw, s, o + y, z, x, n, p);
+        add_square(raw, s, o, z, y, n, p);
+        add_square(raw, s, o + x, y, z, n, p);
+        return s;
+    };
+    raw.surfaces = {cube("outer", 0, Vec3(0, 0, 0), 1.0),
+                    cube("inner", 1, Vec3(0.3, 0.3, 0.3), 0.4)};
+    Region shell{0, "shell", {{0, false}, {1, true}}, false, "shell"};
+    Region core{1, "core", {{1, false}}, false, "core"};
+    Region universe{2, "universe", {{0, true}}, true, ""};
+    raw.regions = {shell, core, universe};
+    return assemble(std::move(raw));
+}
+
 double region_volume(const VolumeQuality& q, const std::string& name) {
     for (const RegionVolume& r : q.regions) {
         if (r.name == name) return r.volume;
@@ -174,6 +205,35 @@ TEST(Tetrahedralize, hxt_engine_keeps_the_surface_and_labels_the_regions) {
     // HXT meshes region by region: a model without regions is refused with a reason.
     Model plain = layered_box(false);
     EXPECT_THROW(tetrahedralize(plain, params), InvalidInput);
+}
+
+// TetGen meshes each region in a process of its own: the regions meet face to face, a region
+// around another (the shell around the core) keeps only its own side, and the mesh is the same
+// for any number of processes at a time and close to the one of the whole model at once.
+TEST(Tetrahedralize, region_by_region_fills_each_region_once) {
+    TetParams one;
+    one.engine_processes = 1;
+    TetParams two = one;
+    two.engine_processes = 2;
+    TetParams whole = one;
+    whole.engine_regions = false;
+    Model a = nested_boxes(), b = nested_boxes(), c = nested_boxes();
+    const TetReport ra = tetrahedralize(a, one);
+    const TetReport rb = tetrahedralize(b, two);
+    const TetReport rc = tetrahedralize(c, whole);
+    EXPECT_EQ(a.volume.tets, b.volume.tets);
+    EXPECT_EQ(a.volume.points, b.volume.points);
+    for (const TetReport* r : {&ra, &rc}) {
+        EXPECT_EQ(r->surface_triangles_missing, 0U);
+        EXPECT_EQ(r->quality.inverted, 0U);
+        EXPECT_EQ(r->dropped_tets, 0U);
+        ASSERT_EQ(r->quality.regions.size(), 2U);
+        EXPECT_NEAR(region_volume(r->quality, "shell"), 1.0 - 0.064, 1e-12);
+        EXPECT_NEAR(region_volume(r->quality, "core"), 0.064, 1e-12);
+        EXPECT_NEAR(r->quality.volume, 1.0, 1e-12);
+        EXPECT_TRUE(r->quality.validation.ok);
+    }
+    EXPECT_NE(a.volume.tets, c.volume.tets);  // the two ways differ (else this proves nothing)
 }
 
 TEST(Tetrahedralize, is_deterministic) {

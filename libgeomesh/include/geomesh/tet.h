@@ -31,10 +31,14 @@ namespace geomesh {
 struct TetParams {
     std::string engine = "tetgen";    ///< "tetgen" or "hxt" (Gmsh's parallel Delaunay)
     int threads = 1;                  ///< threads of the hxt engine
+    bool engine_regions = true;       ///< tetgen: each region in a process of its own, where the
+                                      ///< regions cover the model (the same mesh for any number
+                                      ///< of processes at a time)
+    int engine_processes = 0;         ///< tetgen: regions meshed at a time; 0: one per core
     double radius_edge = 1.4;         ///< -q radius-edge ratio bound (> 1.0); 0 = no
                                       ///< refinement for quality
     double min_dihedral_deg = 15.0;   ///< TetGen -q dihedral bound [deg], 0..70
-    int optimise_level = 7;           ///< TetGen -O level 0..10 (flips and smoothing)
+    int optimise_level = 3;           ///< TetGen -O level 0..10 (flips and smoothing)
     bool sizing = true;               ///< refine to the spacing: the surface nodes' local edge
                                       ///< length, interpolated, with sources/background/spacing
     double gradation = 0.15;          ///< interior spacing growth per unit length from the surface
@@ -151,8 +155,12 @@ struct PlcInput {
     struct Volume {
         int region = 0;
         std::vector<int> boundary, inside;
+        std::vector<char> boundary_front;  ///< per boundary patch: the region on its front
     };
     std::vector<Volume> volumes;
+    /// Whether every side of every patch belongs to one of `volumes` or to the universe, so
+    /// that meshing the volumes one by one misses no closed volume and no surface.
+    bool volumes_cover = false;
 };
 struct EngineResult {
     std::vector<Vec3> points;  ///< the input points first, in order, then Steiner points

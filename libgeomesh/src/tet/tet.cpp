@@ -93,6 +93,12 @@ const std::vector<ParamField<TetParams>>& tet_fields() {
          "deterministic on one thread)"},
         {"threads", &TetParams::threads,
          "threads of the hxt engine, 1..64 (more than one: the mesh changes from run to run)"},
+        {"engine_regions", &TetParams::engine_regions,
+         "tetgen: mesh each region in a process of its own where the regions cover the model "
+         "(every side of every surface patch a region's or the outside's), several at a time; "
+         "the same mesh for any number at a time"},
+        {"engine_processes", &TetParams::engine_processes,
+         "tetgen: regions meshed at a time, 0..64 (0: one per core)"},
         {"radius_edge", &TetParams::radius_edge,
          "quality bound: circumradius / shortest edge of each tet (> 1; 0 = no quality "
          "refinement)"},
@@ -134,6 +140,10 @@ nlohmann::ordered_json to_json(const TetParams& p) { return params_to_json(p, te
 void validate(const TetParams& p) {
     if (p.engine != "tetgen" && p.engine != "hxt") {
         throw InvalidInput("engine must be 'tetgen' or 'hxt', not '" + p.engine + "'");
+    }
+    if (p.engine_processes < 0 || p.engine_processes > 64) {
+        throw InvalidInput("engine_processes must be in 0..64, not " +
+                           std::to_string(p.engine_processes));
     }
     if (p.threads < 1 || p.threads > 64) {
         throw InvalidInput("threads must be in 1..64, not " + std::to_string(p.threads));
@@ -811,15 +821,24 @@ TetReport tetrahedralize(Model& model,
     }
     plc.triangle_patch.reserve(tris.size());
     for (const FlatTriangle& t : tris) plc.triangle_patch.push_back(t.patch);
+    std::map<int, int> claimed;  // patch -> bit 1 front, 2 back: the sides some region holds
     for (const Region& r : model.regions) {
+        for (const RegionSide& side : r.sides) claimed[side.patch] |= side.front ? 1 : 2;
         if (r.is_universe) continue;
         std::map<int, int> sides;  // patch -> bit 1 front, 2 back
         for (const RegionSide& side : r.sides) sides[side.patch] |= side.front ? 1 : 2;
         PlcInput::Volume v;
         v.region = r.id;
-        for (const auto& [patch, bits] : sides)
+        for (const auto& [patch, bits] : sides) {
             (bits == 3 ? v.inside : v.boundary).push_back(patch);
+            if (bits != 3) v.boundary_front.push_back(bits == 1 ? 1 : 0);
+        }
         plc.volumes.push_back(std::move(v));
+    }
+    plc.volumes_cover = !plc.volumes.empty();
+    for (const int patch : plc.triangle_patch) {
+        const auto it = claimed.find(patch);
+        if (it == claimed.end() || it->second != 3) plc.volumes_cover = false;
     }
     rep.input_points = plc.points.size();
     rep.input_triangles = plc.triangles.size();

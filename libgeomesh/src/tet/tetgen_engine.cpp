@@ -9,20 +9,32 @@
 // graded by a Dijkstra sweep; the second pass refines to it, TetGen interpolating it at the
 // points it inserts. Where sources or a background make the volume's spacing vary inside the
 // volume, TetGen also asks it of each tet it checks (tetunsuitable).
+//
+// Where the model's regions cover it (every side of every patch a region's or the outside's),
+// each region is meshed in a run of its own, several at a time (run_by_region): the regions
+// meet face to face since no run adds a point to the surface; the whole model at once
+// otherwise, or when a region's run fails.
 
 #define TETLIBRARY
 #include <tetgen.h>
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <functional>
 #include <limits>
+#include <map>
+#include <optional>
 #include <sstream>
+#include <thread>
+#include <unordered_map>
 
 #include "engine_common.h"
 #include "geomesh/core/error.h"
+#include "geomesh/core/predicates.h"
 #include "geomesh/tet.h"
 
 namespace geomesh {
@@ -107,6 +119,20 @@ public:
     }
 
     EngineResult run(const PlcInput& in, const TetParams& params) const override {
+        if (params.engine_regions && in.volumes_cover && in.volumes.size() > 1) {
+            std::string why;
+            if (std::optional<EngineResult> r = run_by_region(in, params, why)) return *r;
+            EngineResult whole = run_whole(in, params);
+            whole.log = "meshing the regions one by one failed (" + why +
+                        "); the whole model at once\n" + whole.log;
+            return whole;
+        }
+        return run_whole(in, params);
+    }
+
+private:
+    // One TetGen run on the whole PLC.
+    static EngineResult run_whole(const PlcInput& in, const TetParams& params) {
         const bool sized = params.sizing && (!in.point_spacing.empty() || in.volume_spacing);
         const std::string final_switches = switches(params, true, sized);
         // TetGen's metric refinement leaves edges of about 1.2 times the metric on average
@@ -196,6 +222,239 @@ public:
         EngineResult r = detail::read_engine_result(run.data);
         r.log = run.log;
         return r;
+    }
+
+    // Each region's PLC (the triangles of the patches bounding it and inside it, over its own
+    // points) meshed in a process of its own, up to one per core at a time, the results put
+    // together in the regions' order: the same mesh for any number of cores. With -Y no run
+    // adds a point to the surface, so the regions' meshes meet face to face. A region whose
+    // boundary encloses another (a lens) gets that one's inside meshed too: of the pieces of tets
+    // that the PLC's triangles part, the run keeps those on the region's side of a bounding
+    // patch. Empty (with `why`) when a run fails or keeps nothing; the caller then meshes the
+    // whole model at once.
+    static std::optional<EngineResult> run_by_region(const PlcInput& in,
+                                                     const TetParams& params,
+                                                     std::string& why) {
+        struct Part {
+            PlcInput plc;
+            std::vector<int> global;  // local point -> the model's point
+            std::vector<int> side;    // per triangle: 1 region on the front, 0 back, -1 inside
+            EngineResult result;
+            std::string error;
+        };
+        std::vector<Part> parts(in.volumes.size());
+        std::vector<int> local(in.points.size(), -1);
+        for (std::size_t r = 0; r < in.volumes.size(); ++r) {
+            const PlcInput::Volume& v = in.volumes[r];
+            std::map<int, int> side_of;  // patch -> side
+            for (std::size_t k = 0; k < v.boundary.size(); ++k)
+                side_of[v.boundary[k]] = k < v.boundary_front.size() ? v.boundary_front[k] : 0;
+            for (const int patch : v.inside) side_of[patch] = -1;
+            Part& part = parts[r];
+            PlcInput& sub = part.plc;
+            sub.volume_spacing = in.volume_spacing;
+            sub.volume_spacing_varies = in.volume_spacing_varies;
+            std::fill(local.begin(), local.end(), -1);
+            for (std::size_t t = 0; t < in.triangles.size(); ++t) {
+                const auto it = side_of.find(in.triangle_patch[t]);
+                if (it == side_of.end()) continue;
+                std::array<int, 3> tri{};
+                for (int k = 0; k < 3; ++k) {
+                    const auto g =
+                        static_cast<std::size_t>(in.triangles[t][static_cast<std::size_t>(k)]);
+                    if (local[g] < 0) {
+                        local[g] = static_cast<int>(part.global.size());
+                        part.global.push_back(static_cast<int>(g));
+                        sub.points.push_back(in.points[g]);
+                        if (!in.point_spacing.empty())
+                            sub.point_spacing.push_back(in.point_spacing[g]);
+                    }
+                    tri[static_cast<std::size_t>(k)] = local[g];
+                }
+                sub.triangles.push_back(tri);
+                sub.triangle_marker.push_back(in.triangle_marker[t]);
+                sub.triangle_patch.push_back(in.triangle_patch[t]);
+                part.side.push_back(it->second);
+            }
+            if (sub.triangles.empty()) {
+                why = "region " + std::to_string(v.region) + " has no triangle";
+                return std::nullopt;
+            }
+        }
+        // The largest first, on up to one worker per core.
+        std::vector<std::size_t> order(parts.size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+            return parts[a].plc.triangles.size() > parts[b].plc.triangles.size();
+        });
+        std::atomic<std::size_t> next{0};
+        auto worker = [&] {
+            for (std::size_t i; (i = next.fetch_add(1)) < order.size();) {
+                Part& part = parts[order[i]];
+                try {
+                    part.result = run_whole(part.plc, params);
+                    keep_region_side(part.plc, part.side, part.result);
+                } catch (const std::exception& e) {
+                    part.error = e.what();
+                }
+            }
+        };
+        const unsigned wanted = params.engine_processes > 0
+                                    ? static_cast<unsigned>(params.engine_processes)
+                                    : std::thread::hardware_concurrency();
+        const std::size_t workers =
+            std::min<std::size_t>(parts.size(), std::clamp<unsigned>(wanted, 1, 64));
+        std::vector<std::thread> pool;
+        for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(worker);
+        worker();
+        for (std::thread& t : pool) t.join();
+        // Put together: the model's points, then each region's new points in turn.
+        EngineResult out;
+        out.points = in.points;
+        const bool spacing = std::all_of(parts.begin(), parts.end(), [](const Part& p) {
+            return p.result.point_spacing.size() == p.result.points.size();
+        });
+        if (spacing) out.point_spacing.assign(in.points.size(), 0.0);
+        std::vector<char> seen(in.points.size(), 0);
+        for (std::size_t r = 0; r < parts.size(); ++r) {
+            Part& part = parts[r];
+            if (!part.error.empty()) {
+                why = "region " + std::to_string(in.volumes[r].region) + ": " + part.error;
+                return std::nullopt;
+            }
+            if (part.result.tets.empty()) {
+                why = "region " + std::to_string(in.volumes[r].region) + " kept no tet";
+                return std::nullopt;
+            }
+            const std::size_t n_in = part.global.size();
+            const EngineResult& res = part.result;
+            if (res.points.size() < n_in) {
+                why = "region " + std::to_string(in.volumes[r].region) + " lost input points";
+                return std::nullopt;
+            }
+            std::vector<int> to_global(res.points.size());
+            for (std::size_t i = 0; i < res.points.size(); ++i) {
+                if (i < n_in) {
+                    const auto g = static_cast<std::size_t>(part.global[i]);
+                    to_global[i] = static_cast<int>(g);
+                    if (spacing && !seen[g]) out.point_spacing[g] = res.point_spacing[i];
+                    if (spacing && seen[g]) {
+                        out.point_spacing[g] = std::min(out.point_spacing[g], res.point_spacing[i]);
+                    }
+                    seen[g] = 1;
+                } else {
+                    to_global[i] = static_cast<int>(out.points.size());
+                    out.points.push_back(res.points[i]);
+                    if (spacing) out.point_spacing.push_back(res.point_spacing[i]);
+                }
+            }
+            // Neighbours within the region; none across its boundary (a triangle, where the
+            // labelling stops anyway).
+            const int offset = static_cast<int>(out.tets.size());
+            for (std::size_t t = 0; t < res.tets.size(); ++t) {
+                const auto& c = res.tets[t];
+                out.tets.push_back({to_global[static_cast<std::size_t>(c[0])],
+                                    to_global[static_cast<std::size_t>(c[1])],
+                                    to_global[static_cast<std::size_t>(c[2])],
+                                    to_global[static_cast<std::size_t>(c[3])]});
+                std::array<int, 4> nb = res.neighbours[t];
+                for (int& n : nb) n = n >= 0 ? n + offset : -1;
+                out.neighbours.push_back(nb);
+            }
+            out.log += "region " + std::to_string(in.volumes[r].region) + ":\n" + res.log;
+        }
+        return out;
+    }
+
+    // Keeps the tets of `res` (a run on one region's PLC) on the region's side: the pieces that
+    // the PLC's triangles part (neighbours across faces that are no triangle), each kept when a
+    // tet of it has a face on a bounding triangle with its fourth corner on the region's side
+    // (exact orientation). The neighbours follow the kept tets (none across a dropped one: only a
+    // triangle parts them).
+    static void keep_region_side(const PlcInput& plc,
+                                 const std::vector<int>& side,
+                                 EngineResult& res) {
+        const std::size_t nt = res.tets.size();
+        if (res.neighbours.size() != nt) {
+            throw AlgorithmFailure("TetGen gave no neighbours");
+        }
+        std::unordered_map<std::uint64_t, std::vector<std::pair<std::array<int, 3>, int>>> faces;
+        auto key_of = [](std::array<int, 3> f) {
+            std::sort(f.begin(), f.end());
+            return (static_cast<std::uint64_t>(f[0]) * 0x9E3779B97F4A7C15ull) ^
+                   (static_cast<std::uint64_t>(f[1]) << 21) ^ static_cast<std::uint64_t>(f[2]);
+        };
+        for (std::size_t t = 0; t < plc.triangles.size(); ++t) {
+            faces[key_of(plc.triangles[t])].emplace_back(plc.triangles[t], static_cast<int>(t));
+        }
+        auto triangle_at = [&](const std::array<int, 3>& f) -> int {
+            const auto it = faces.find(key_of(f));
+            if (it == faces.end()) return -1;
+            std::array<int, 3> a = f;
+            std::sort(a.begin(), a.end());
+            for (const auto& [tri, index] : it->second) {
+                std::array<int, 3> b = tri;
+                std::sort(b.begin(), b.end());
+                if (a == b) return index;
+            }
+            return -1;
+        };
+        std::vector<int> piece(nt, -1);
+        std::vector<char> keep_piece;
+        std::vector<std::size_t> stack;
+        for (std::size_t seed = 0; seed < nt; ++seed) {
+            if (piece[seed] >= 0) continue;
+            const int id = static_cast<int>(keep_piece.size());
+            keep_piece.push_back(-1);  // undecided
+            piece[seed] = id;
+            stack.assign(1, seed);
+            while (!stack.empty()) {
+                const std::size_t t = stack.back();
+                stack.pop_back();
+                const auto& c = res.tets[t];
+                for (int k = 0; k < 4; ++k) {
+                    std::array<int, 3> f{};
+                    for (int j = 0, m = 0; j < 4; ++j) {
+                        if (j != k)
+                            f[static_cast<std::size_t>(m++)] = c[static_cast<std::size_t>(j)];
+                    }
+                    const int tri = triangle_at(f);
+                    if (tri >= 0) {
+                        const int s = side[static_cast<std::size_t>(tri)];
+                        if (s >= 0 && keep_piece[static_cast<std::size_t>(id)] < 0) {
+                            const auto& q = plc.triangles[static_cast<std::size_t>(tri)];
+                            const int o = orientation(res.points[static_cast<std::size_t>(q[0])],
+                                                      res.points[static_cast<std::size_t>(q[1])],
+                                                      res.points[static_cast<std::size_t>(q[2])],
+                                                      res.points[static_cast<std::size_t>(
+                                                          c[static_cast<std::size_t>(k)])]);
+                            keep_piece[static_cast<std::size_t>(id)] = (o > 0) == (s == 1) ? 1 : 0;
+                        }
+                        continue;  // a triangle parts the pieces
+                    }
+                    const int nb = res.neighbours[t][static_cast<std::size_t>(k)];
+                    if (nb >= 0 && piece[static_cast<std::size_t>(nb)] < 0) {
+                        piece[static_cast<std::size_t>(nb)] = id;
+                        stack.push_back(static_cast<std::size_t>(nb));
+                    }
+                }
+            }
+        }
+        std::vector<int> index(nt, -1);  // the kept tets, numbered again
+        int kept = 0;
+        for (std::size_t t = 0; t < nt; ++t) {
+            if (keep_piece[static_cast<std::size_t>(piece[t])] == 1) index[t] = kept++;
+        }
+        for (std::size_t t = 0; t < nt; ++t) {
+            const int i = index[t];
+            if (i < 0) continue;
+            res.tets[static_cast<std::size_t>(i)] = res.tets[t];
+            std::array<int, 4> nb = res.neighbours[t];
+            for (int& n : nb) n = n >= 0 ? index[static_cast<std::size_t>(n)] : -1;
+            res.neighbours[static_cast<std::size_t>(i)] = nb;
+        }
+        res.tets.resize(static_cast<std::size_t>(kept));
+        res.neighbours.resize(static_cast<std::size_t>(kept));
     }
 };
 
