@@ -233,6 +233,9 @@ TEST(Tetrahedralize, region_by_region_fills_each_region_once) {
         EXPECT_NEAR(r->quality.volume, 1.0, 1e-12);
         EXPECT_TRUE(r->quality.validation.ok);
     }
+    EXPECT_EQ(ra.engine_runs, 2U);
+    EXPECT_EQ(rc.engine_runs, 1U);
+    EXPECT_TRUE(ra.warnings.empty());
     EXPECT_NE(a.volume.tets, c.volume.tets);  // the two ways differ (else this proves nothing)
 }
 

@@ -168,6 +168,8 @@ struct EngineResult {
     std::vector<std::array<int, 4>> neighbours;  ///< across the face opposite corner k; -1 none
     std::vector<double> point_spacing;           ///< target at each point, when known
     std::string log;                             ///< what the engine printed
+    std::size_t runs = 1;                        ///< engine runs (one per region, or 1)
+    std::vector<std::string> warnings;           ///< for the report (e.g. a fallback)
 };
 
 class TetEngine {
@@ -188,6 +190,7 @@ struct TetReport {
     std::size_t input_points = 0, input_triangles = 0;
     std::size_t points = 0, tets = 0;
     std::size_t steiner_points = 0;
+    std::size_t engine_runs = 0;  ///< one per region when meshed region by region, else 1
     std::size_t surface_triangles_missing = 0;  ///< input triangles that are not a tet face
     std::size_t dropped_tets = 0;               ///< outside the domain (universe)
     std::size_t components = 0;                 ///< tet components between surface triangles

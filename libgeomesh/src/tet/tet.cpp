@@ -699,6 +699,7 @@ nlohmann::json to_json(const TetReport& r) {
         {"points", r.points},
         {"tets", r.tets},
         {"steiner_points", r.steiner_points},
+        {"engine_runs", r.engine_runs},
         {"surface_triangles_missing", r.surface_triangles_missing},
         {"dropped_tets", r.dropped_tets},
         {"components", r.components},
@@ -862,6 +863,8 @@ TetReport tetrahedralize(Model& model,
         throw AlgorithmFailure(msg);
     }
     rep.seconds_engine = seconds_since(t1);
+    rep.engine_runs = res.runs;
+    for (const std::string& w : res.warnings) rep.warnings.push_back(w);
     const auto t2 = Clock::now();
 
     const std::size_t nt = res.tets.size();

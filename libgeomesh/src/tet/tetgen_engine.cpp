@@ -123,8 +123,8 @@ public:
             std::string why;
             if (std::optional<EngineResult> r = run_by_region(in, params, why)) return *r;
             EngineResult whole = run_whole(in, params);
-            whole.log = "meshing the regions one by one failed (" + why +
-                        "); the whole model at once\n" + whole.log;
+            whole.warnings.push_back("TetGen could not mesh the regions one by one (" + why +
+                                     "); it meshed the whole model at once");
             return whole;
         }
         return run_whole(in, params);
@@ -310,6 +310,7 @@ private:
         for (std::thread& t : pool) t.join();
         // Put together: the model's points, then each region's new points in turn.
         EngineResult out;
+        out.runs = parts.size();
         out.points = in.points;
         const bool spacing = std::all_of(parts.begin(), parts.end(), [](const Part& p) {
             return p.result.point_spacing.size() == p.result.points.size();
@@ -362,6 +363,40 @@ private:
                 out.neighbours.push_back(nb);
             }
             out.log += "region " + std::to_string(in.volumes[r].region) + ":\n" + res.log;
+        }
+        // The regions' meshes must meet face to face: no face of three tets (two runs filling
+        // the same place, as when a region's triangles do not close it off).
+        std::unordered_map<std::uint64_t, std::vector<std::pair<std::array<int, 3>, int>>>
+            seen_faces;
+        seen_faces.reserve(out.tets.size() * 2);
+        std::size_t region_of_tet = 0,
+                    first_tet_of_next = parts.empty() ? 0 : parts[0].result.tets.size();
+        for (std::size_t t = 0; t < out.tets.size(); ++t) {
+            while (t >= first_tet_of_next && region_of_tet + 1 < parts.size()) {
+                ++region_of_tet;
+                first_tet_of_next += parts[region_of_tet].result.tets.size();
+            }
+            for (int k = 0; k < 4; ++k) {
+                std::array<int, 3> f{};
+                for (int j = 0, m = 0; j < 4; ++j) {
+                    if (j != k)
+                        f[static_cast<std::size_t>(m++)] = out.tets[t][static_cast<std::size_t>(j)];
+                }
+                std::sort(f.begin(), f.end());
+                const std::uint64_t key =
+                    (static_cast<std::uint64_t>(f[0]) * 0x9E3779B97F4A7C15ull) ^
+                    (static_cast<std::uint64_t>(f[1]) << 21) ^ static_cast<std::uint64_t>(f[2]);
+                auto& list = seen_faces[key];
+                int count = 1;
+                for (const auto& [g, reg] : list) count += g == f ? 1 : 0;
+                if (count > 2) {
+                    why = "the meshes of regions overlap at the face (" + std::to_string(f[0]) +
+                          ", " + std::to_string(f[1]) + ", " + std::to_string(f[2]) + ") (region " +
+                          std::to_string(in.volumes[region_of_tet].region) + ")";
+                    return std::nullopt;
+                }
+                list.emplace_back(f, static_cast<int>(region_of_tet));
+            }
         }
         return out;
     }
