@@ -34,6 +34,7 @@
 
 #include "engine_common.h"
 #include "geomesh/core/error.h"
+#include "geomesh/core/geometry.h"
 #include "geomesh/core/predicates.h"
 #include "geomesh/tet.h"
 
@@ -364,38 +365,52 @@ private:
             }
             out.log += "region " + std::to_string(in.volumes[r].region) + ":\n" + res.log;
         }
-        // The regions' meshes must meet face to face: no face of three tets (two runs filling
-        // the same place, as when a region's triangles do not close it off).
-        std::unordered_map<std::uint64_t, std::vector<std::pair<std::array<int, 3>, int>>>
-            seen_faces;
-        seen_faces.reserve(out.tets.size() * 2);
-        std::size_t region_of_tet = 0,
-                    first_tet_of_next = parts.empty() ? 0 : parts[0].result.tets.size();
+        // The regions' meshes must meet face to face: no face of three tets, and the two tets of
+        // a face from two runs on its two sides (else two runs filled the same place, as where
+        // regions' sides overlap). A face with a run's new point is that run's alone, so only the
+        // faces of the model's points are looked at, sorted.
+        struct Face {
+            std::array<int, 3> v;
+            int tet, apex;  // the tet, its fourth corner
+            bool operator<(const Face& o) const { return v != o.v ? v < o.v : tet < o.tet; }
+        };
+        std::vector<Face> faces;
+        const int n_model = static_cast<int>(in.points.size());
         for (std::size_t t = 0; t < out.tets.size(); ++t) {
-            while (t >= first_tet_of_next && region_of_tet + 1 < parts.size()) {
-                ++region_of_tet;
-                first_tet_of_next += parts[region_of_tet].result.tets.size();
-            }
+            const auto& c = out.tets[t];
             for (int k = 0; k < 4; ++k) {
                 std::array<int, 3> f{};
+                bool model_points = true;
                 for (int j = 0, m = 0; j < 4; ++j) {
-                    if (j != k)
-                        f[static_cast<std::size_t>(m++)] = out.tets[t][static_cast<std::size_t>(j)];
+                    if (j == k) continue;
+                    f[static_cast<std::size_t>(m++)] = c[static_cast<std::size_t>(j)];
+                    model_points = model_points && c[static_cast<std::size_t>(j)] < n_model;
                 }
+                if (!model_points) continue;
                 std::sort(f.begin(), f.end());
-                const std::uint64_t key =
-                    (static_cast<std::uint64_t>(f[0]) * 0x9E3779B97F4A7C15ull) ^
-                    (static_cast<std::uint64_t>(f[1]) << 21) ^ static_cast<std::uint64_t>(f[2]);
-                auto& list = seen_faces[key];
-                int count = 1;
-                for (const auto& [g, reg] : list) count += g == f ? 1 : 0;
-                if (count > 2) {
-                    why = "the meshes of regions overlap at the face (" + std::to_string(f[0]) +
-                          ", " + std::to_string(f[1]) + ", " + std::to_string(f[2]) + ") (region " +
-                          std::to_string(in.volumes[region_of_tet].region) + ")";
-                    return std::nullopt;
-                }
-                list.emplace_back(f, static_cast<int>(region_of_tet));
+                faces.push_back({f, static_cast<int>(t), c[static_cast<std::size_t>(k)]});
+            }
+        }
+        std::sort(faces.begin(), faces.end());
+        auto side = [&](const Face& f) {
+            return orientation(out.points[static_cast<std::size_t>(f.v[0])],
+                               out.points[static_cast<std::size_t>(f.v[1])],
+                               out.points[static_cast<std::size_t>(f.v[2])],
+                               out.points[static_cast<std::size_t>(f.apex)]);
+        };
+        for (std::size_t i = 0; i + 1 < faces.size(); ++i) {
+            if (faces[i].v != faces[i + 1].v) continue;
+            const bool three = i + 2 < faces.size() && faces[i + 2].v == faces[i].v;
+            if (three || side(faces[i]) == side(faces[i + 1])) {
+                const std::array<int, 3>& f = faces[i].v;
+                why = "the meshes of the regions overlap at the face of points (" +
+                      std::to_string(f[0]) + ", " + std::to_string(f[1]) + ", " +
+                      std::to_string(f[2]) + ") at " +
+                      format_point((out.points[static_cast<std::size_t>(f[0])] +
+                                    out.points[static_cast<std::size_t>(f[1])] +
+                                    out.points[static_cast<std::size_t>(f[2])]) /
+                                   3.0);
+                return std::nullopt;
             }
         }
         return out;
