@@ -1,7 +1,9 @@
 #pragma once
 // What the volume engines share (internal): the result's wire format from the engine process
-// to gm-tet, and the graded target spacing over a tet mesh.
+// to gm-tet, the graded target spacing over a tet mesh, and the key of an unordered triangle.
 
+#include <algorithm>
+#include <array>
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -10,6 +12,28 @@
 #include "geomesh/tet.h"
 
 namespace geomesh::detail {
+
+/// Key of an unordered triangle (sorted node indices).
+struct TriKey {
+    std::array<int, 3> v;
+    explicit TriKey(int a, int b, int c) : v{a, b, c} { std::sort(v.begin(), v.end()); }
+    bool operator==(const TriKey&) const = default;
+    bool operator<(const TriKey& o) const { return v < o.v; }
+};
+struct TriKeyHash {
+    std::size_t operator()(const TriKey& k) const {
+        std::uint64_t h = static_cast<std::uint32_t>(k.v[0]);
+        h = h * 0x9E3779B97F4A7C15ULL ^ static_cast<std::uint32_t>(k.v[1]);
+        h = h * 0x9E3779B97F4A7C15ULL ^ static_cast<std::uint32_t>(k.v[2]);
+        return static_cast<std::size_t>(h ^ (h >> 29));
+    }
+};
+/// The face of tet `c` opposite its corner k.
+inline TriKey face_opposite(const std::array<int, 4>& c, int k) {
+    return TriKey(c[static_cast<std::size_t>((k + 1) % 4)],
+                  c[static_cast<std::size_t>((k + 2) % 4)],
+                  c[static_cast<std::size_t>((k + 3) % 4)]);
+}
 
 /// Writes an engine result (flat arrays; `neighbours` and `spacing` may be null) to the
 /// engine process's data file. \throws std::runtime_error when the file cannot be written.

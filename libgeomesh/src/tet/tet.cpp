@@ -27,20 +27,9 @@ double seconds_since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-/// Key of an unordered triangle (sorted node indices).
-struct TriKey {
-    std::array<int, 3> v;
-    explicit TriKey(int a, int b, int c) : v{a, b, c} { std::sort(v.begin(), v.end()); }
-    bool operator==(const TriKey&) const = default;
-};
-struct TriKeyHash {
-    std::size_t operator()(const TriKey& k) const {
-        std::uint64_t h = static_cast<std::uint32_t>(k.v[0]);
-        h = h * 0x9E3779B97F4A7C15ULL ^ static_cast<std::uint32_t>(k.v[1]);
-        h = h * 0x9E3779B97F4A7C15ULL ^ static_cast<std::uint32_t>(k.v[2]);
-        return static_cast<std::size_t>(h ^ (h >> 29));
-    }
-};
+using detail::face_opposite;
+using detail::TriKey;
+using detail::TriKeyHash;
 
 std::uint64_t edge_key(int a, int b) {
     if (a > b) std::swap(a, b);
@@ -880,11 +869,6 @@ TetReport tetrahedralize(Model& model,
     for (std::size_t i = 0; i < tris.size(); ++i) {
         surface_face.emplace(TriKey(tris[i].v[0], tris[i].v[1], tris[i].v[2]), static_cast<int>(i));
     }
-    auto face_of = [&](const std::array<int, 4>& c, int k) {
-        return TriKey(c[static_cast<std::size_t>((k + 1) % 4)],
-                      c[static_cast<std::size_t>((k + 2) % 4)],
-                      c[static_cast<std::size_t>((k + 3) % 4)]);
-    };
     std::vector<std::array<int, 4>> nb;
     bool engine_neighbours = res.neighbours.size() == nt;
     if (engine_neighbours) {
@@ -915,7 +899,7 @@ TetReport tetrahedralize(Model& model,
         open.reserve(nt * 2);
         for (std::size_t t = 0; t < nt; ++t) {
             for (int k = 0; k < 4; ++k) {
-                const TriKey key = face_of(res.tets[t], k);
+                const TriKey key = face_opposite(res.tets[t], k);
                 auto [it, inserted] =
                     open.emplace(key, static_cast<int>(t * 4 + static_cast<std::size_t>(k)));
                 if (!inserted) {
@@ -968,7 +952,7 @@ TetReport tetrahedralize(Model& model,
             stack.pop_back();
             const auto& c = res.tets[t];
             for (int k = 0; k < 4; ++k) {
-                const TriKey key = face_of(c, k);
+                const TriKey key = face_opposite(c, k);
                 auto it = surface_face.find(key);
                 if (it != surface_face.end()) {
                     const FlatTriangle& tri = tris[static_cast<std::size_t>(it->second)];

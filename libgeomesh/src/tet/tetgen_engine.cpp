@@ -370,7 +370,7 @@ private:
         // regions' sides overlap). A face with a run's new point is that run's alone, so only the
         // faces of the model's points are looked at, sorted.
         struct Face {
-            std::array<int, 3> v;
+            detail::TriKey v;
             int tet, apex;  // the tet, its fourth corner
             bool operator<(const Face& o) const { return v != o.v ? v < o.v : tet < o.tet; }
         };
@@ -379,30 +379,23 @@ private:
         for (std::size_t t = 0; t < out.tets.size(); ++t) {
             const auto& c = out.tets[t];
             for (int k = 0; k < 4; ++k) {
-                std::array<int, 3> f{};
-                bool model_points = true;
-                for (int j = 0, m = 0; j < 4; ++j) {
-                    if (j == k) continue;
-                    f[static_cast<std::size_t>(m++)] = c[static_cast<std::size_t>(j)];
-                    model_points = model_points && c[static_cast<std::size_t>(j)] < n_model;
-                }
-                if (!model_points) continue;
-                std::sort(f.begin(), f.end());
-                faces.push_back({f, static_cast<int>(t), c[static_cast<std::size_t>(k)]});
+                const detail::TriKey f = detail::face_opposite(c, k);
+                if (f.v[2] < n_model)
+                    faces.push_back({f, static_cast<int>(t), c[static_cast<std::size_t>(k)]});
             }
         }
         std::sort(faces.begin(), faces.end());
         auto side = [&](const Face& f) {
-            return orientation(out.points[static_cast<std::size_t>(f.v[0])],
-                               out.points[static_cast<std::size_t>(f.v[1])],
-                               out.points[static_cast<std::size_t>(f.v[2])],
+            return orientation(out.points[static_cast<std::size_t>(f.v.v[0])],
+                               out.points[static_cast<std::size_t>(f.v.v[1])],
+                               out.points[static_cast<std::size_t>(f.v.v[2])],
                                out.points[static_cast<std::size_t>(f.apex)]);
         };
         for (std::size_t i = 0; i + 1 < faces.size(); ++i) {
             if (faces[i].v != faces[i + 1].v) continue;
             const bool three = i + 2 < faces.size() && faces[i + 2].v == faces[i].v;
             if (three || side(faces[i]) == side(faces[i + 1])) {
-                const std::array<int, 3>& f = faces[i].v;
+                const std::array<int, 3>& f = faces[i].v.v;
                 why = "the meshes of the regions overlap at the face of points (" +
                       std::to_string(f[0]) + ", " + std::to_string(f[1]) + ", " +
                       std::to_string(f[2]) + ") at " +
@@ -428,27 +421,11 @@ private:
         if (res.neighbours.size() != nt) {
             throw AlgorithmFailure("TetGen gave no neighbours");
         }
-        std::unordered_map<std::uint64_t, std::vector<std::pair<std::array<int, 3>, int>>> faces;
-        auto key_of = [](std::array<int, 3> f) {
-            std::sort(f.begin(), f.end());
-            return (static_cast<std::uint64_t>(f[0]) * 0x9E3779B97F4A7C15ull) ^
-                   (static_cast<std::uint64_t>(f[1]) << 21) ^ static_cast<std::uint64_t>(f[2]);
-        };
+        std::unordered_map<detail::TriKey, int, detail::TriKeyHash> triangle_of;
         for (std::size_t t = 0; t < plc.triangles.size(); ++t) {
-            faces[key_of(plc.triangles[t])].emplace_back(plc.triangles[t], static_cast<int>(t));
+            const auto& q = plc.triangles[t];
+            triangle_of.emplace(detail::TriKey(q[0], q[1], q[2]), static_cast<int>(t));
         }
-        auto triangle_at = [&](const std::array<int, 3>& f) -> int {
-            const auto it = faces.find(key_of(f));
-            if (it == faces.end()) return -1;
-            std::array<int, 3> a = f;
-            std::sort(a.begin(), a.end());
-            for (const auto& [tri, index] : it->second) {
-                std::array<int, 3> b = tri;
-                std::sort(b.begin(), b.end());
-                if (a == b) return index;
-            }
-            return -1;
-        };
         std::vector<int> piece(nt, -1);
         std::vector<char> keep_piece;
         std::vector<std::size_t> stack;
@@ -463,12 +440,8 @@ private:
                 stack.pop_back();
                 const auto& c = res.tets[t];
                 for (int k = 0; k < 4; ++k) {
-                    std::array<int, 3> f{};
-                    for (int j = 0, m = 0; j < 4; ++j) {
-                        if (j != k)
-                            f[static_cast<std::size_t>(m++)] = c[static_cast<std::size_t>(j)];
-                    }
-                    const int tri = triangle_at(f);
+                    const auto found = triangle_of.find(detail::face_opposite(c, k));
+                    const int tri = found == triangle_of.end() ? -1 : found->second;
                     if (tri >= 0) {
                         const int s = side[static_cast<std::size_t>(tri)];
                         if (s >= 0 && keep_piece[static_cast<std::size_t>(id)] < 0) {
