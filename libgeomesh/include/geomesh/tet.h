@@ -225,5 +225,10 @@ struct IsolatedRun {
     std::string describe() const;  ///< "killed by SIGABRT (an internal assertion)", ...
 };
 IsolatedRun run_isolated(const std::function<int(std::FILE*)>& job, double timeout_s);
+/// The jobs, each in a child process of its own as run_isolated(), up to `at_once` at a time,
+/// all forked from the calling thread; the runs in the jobs' order.
+std::vector<IsolatedRun> run_isolated_all(const std::vector<std::function<int(std::FILE*)>>& jobs,
+                                          double timeout_s,
+                                          std::size_t at_once);
 
 }  // namespace geomesh

@@ -5,11 +5,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <exception>
 #include <thread>
+#include <vector>
 
 #include "geomesh/core/error.h"
 #include "geomesh/tet.h"
@@ -56,78 +58,119 @@ std::string IsolatedRun::describe() const {
     return "exited with status " + std::to_string(exit_code);
 }
 
-IsolatedRun run_isolated(const std::function<int(std::FILE*)>& job, double timeout_s) {
-    File data(std::tmpfile());
-    File log(std::tmpfile());
-    if (!data || !log) {
-        throw IoError(std::string("cannot create a temporary file: ") + std::strerror(errno));
-    }
-    std::fflush(stdout);
-    std::fflush(stderr);
-    const pid_t pid = fork();
-    if (pid < 0) {
-        throw AlgorithmFailure(std::string("cannot start the engine process: ") +
-                               std::strerror(errno));
-    }
-    if (pid == 0) {
-        // Child: what the job prints goes to the log; the result to the data file.
-        dup2(fileno(log.get()), STDOUT_FILENO);
-        dup2(fileno(log.get()), STDERR_FILENO);
-        int rc = 0;
-        try {
-            rc = job(data.get());
-        } catch (const std::exception& e) {
-            std::fprintf(stderr, "error: %s\n", e.what());
-            rc = 100;
-        } catch (int code) {  // TetGen's terminatetetgen() in library mode
-            std::fprintf(stderr, "engine error code %d\n", code);
-            rc = code > 0 && code < 100 ? code : 100;
-        } catch (...) {
-            std::fprintf(stderr, "unknown exception\n");
-            rc = 100;
+std::vector<IsolatedRun> run_isolated_all(const std::vector<std::function<int(std::FILE*)>>& jobs,
+                                          double timeout_s,
+                                          std::size_t at_once) {
+    struct Child {
+        pid_t pid = -1;
+        File data, log;
+        std::chrono::steady_clock::time_point start;
+    };
+    std::vector<IsolatedRun> runs(jobs.size());
+    std::vector<Child> children(jobs.size());
+    at_once = std::max<std::size_t>(at_once, 1);
+    std::size_t next = 0, running = 0, done = 0;
+    auto start = [&](std::size_t i) {
+        Child& c = children[i];
+        c.data.reset(std::tmpfile());
+        c.log.reset(std::tmpfile());
+        if (!c.data || !c.log) {
+            throw IoError(std::string("cannot create a temporary file: ") + std::strerror(errno));
         }
-        std::fflush(data.get());
         std::fflush(stdout);
         std::fflush(stderr);
-        _exit(rc);
-    }
-    IsolatedRun run;
-    const auto start = std::chrono::steady_clock::now();
-    int status = 0;
+        c.pid = fork();
+        if (c.pid < 0) {
+            throw AlgorithmFailure(std::string("cannot start the engine process: ") +
+                                   std::strerror(errno));
+        }
+        if (c.pid == 0) {
+            // Child: what the job prints goes to the log; the result to the data file.
+            dup2(fileno(c.log.get()), STDOUT_FILENO);
+            dup2(fileno(c.log.get()), STDERR_FILENO);
+            int rc = 0;
+            try {
+                rc = jobs[i](c.data.get());
+            } catch (const std::exception& e) {
+                std::fprintf(stderr, "error: %s\n", e.what());
+                rc = 100;
+            } catch (int code) {  // TetGen's terminatetetgen() in library mode
+                std::fprintf(stderr, "engine error code %d\n", code);
+                rc = code > 0 && code < 100 ? code : 100;
+            } catch (...) {
+                std::fprintf(stderr, "unknown exception\n");
+                rc = 100;
+            }
+            std::fflush(c.data.get());
+            std::fflush(stdout);
+            std::fflush(stderr);
+            _exit(rc);
+        }
+        c.start = std::chrono::steady_clock::now();
+        ++running;
+    };
+    auto finish = [&](std::size_t i, int status, bool timed_out) {
+        Child& c = children[i];
+        IsolatedRun& run = runs[i];
+        run.timed_out = timed_out;
+        run.log = slurp(c.log.get());
+        if (!timed_out) {
+            if (WIFSIGNALED(status)) {
+                run.signal = WTERMSIG(status);
+            } else if (WIFEXITED(status)) {
+                run.exit_code = WEXITSTATUS(status);
+                run.ok = run.exit_code == 0;
+            }
+            if (run.ok) run.data = slurp(c.data.get());
+        }
+        c.pid = -1;
+        c.data.reset();
+        c.log.reset();
+        --running;
+        ++done;
+    };
+    // Every child is forked from this thread, which starts no other: a child never inherits a
+    // lock another thread of this process held (an allocator's, under a sanitizer, say).
     auto pause = std::chrono::microseconds(200);
-    for (;;) {
-        const pid_t w = waitpid(pid, &status, WNOHANG);
-        if (w == pid) {
-            break;
+    while (done < jobs.size()) {
+        while (running < at_once && next < jobs.size()) {
+            start(next++);
+            pause = std::chrono::microseconds(200);
         }
-        if (w < 0 && errno != EINTR) {
-            throw AlgorithmFailure(std::string("lost the engine process: ") + std::strerror(errno));
+        bool ended = false;
+        for (std::size_t i = 0; i < jobs.size(); ++i) {
+            Child& c = children[i];
+            if (c.pid <= 0) continue;
+            int status = 0;
+            const pid_t w = waitpid(c.pid, &status, WNOHANG);
+            if (w == c.pid) {
+                finish(i, status, false);
+                ended = true;
+                continue;
+            }
+            if (w < 0 && errno != EINTR) {
+                throw AlgorithmFailure(std::string("lost the engine process: ") +
+                                       std::strerror(errno));
+            }
+            const double elapsed =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - c.start).count();
+            if (timeout_s > 0.0 && elapsed > timeout_s) {
+                kill(c.pid, SIGKILL);
+                waitpid(c.pid, &status, 0);
+                finish(i, status, true);
+                ended = true;
+            }
         }
-        const double elapsed =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        if (timeout_s > 0.0 && elapsed > timeout_s) {
-            kill(pid, SIGKILL);
-            waitpid(pid, &status, 0);
-            run.timed_out = true;
-            break;
+        if (!ended && done < jobs.size()) {
+            std::this_thread::sleep_for(pause);
+            pause = std::min(pause * 2, std::chrono::microseconds(20000));
         }
-        std::this_thread::sleep_for(pause);
-        pause = std::min(pause * 2, std::chrono::microseconds(20000));
     }
-    run.log = slurp(log.get());
-    if (run.timed_out) {
-        return run;
-    }
-    if (WIFSIGNALED(status)) {
-        run.signal = WTERMSIG(status);
-    } else if (WIFEXITED(status)) {
-        run.exit_code = WEXITSTATUS(status);
-        run.ok = run.exit_code == 0;
-    }
-    if (run.ok) {
-        run.data = slurp(data.get());
-    }
-    return run;
+    return runs;
+}
+
+IsolatedRun run_isolated(const std::function<int(std::FILE*)>& job, double timeout_s) {
+    return std::move(run_isolated_all({job}, timeout_s, 1).front());
 }
 
 }  // namespace geomesh

@@ -20,7 +20,6 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -134,6 +133,17 @@ public:
 private:
     // One TetGen run on the whole PLC.
     static EngineResult run_whole(const PlcInput& in, const TetParams& params) {
+        const Run run = prepare(in, params);
+        return finish(run_isolated(run.job, params.timeout_s), run.switches);
+    }
+
+    // A TetGen run of `in` (which, with `params`, must outlive the job) to hand to
+    // run_isolated(), and the switches its diagnostics name.
+    struct Run {
+        std::function<int(std::FILE*)> job;
+        std::string switches;
+    };
+    static Run prepare(const PlcInput& in, const TetParams& params) {
         const bool sized = params.sizing && (!in.point_spacing.empty() || in.volume_spacing);
         const std::string final_switches = switches(params, true, sized);
         // TetGen's metric refinement leaves edges of about 1.2 times the metric on average
@@ -141,7 +151,7 @@ private:
         // adaptation follows, TetGen is asked for 1/1.2 of the target, so that the adaptation
         // has the spread to correct, not the mean: a third of the splits and collapses.
         const double scale = params.optimise && params.adapt_sizes ? 0.83 : 1.0;
-        auto job = [&](std::FILE* out) -> int {
+        auto job = [&in, &params, sized, scale, final_switches](std::FILE* out) -> int {
             tetgenio plc, pass1, result;
             fill_plc(plc, in);
             if (sized) {
@@ -188,7 +198,11 @@ private:
                                         nm ? result.pointmtrlist : nullptr);
             return 0;
         };
-        IsolatedRun run = run_isolated(job, params.timeout_s);
+        return {job, final_switches};
+    }
+
+    // The engine result of a finished run, or AlgorithmFailure with what went wrong.
+    static EngineResult finish(const IsolatedRun& run, const std::string& final_switches) {
         if (!run.ok) {
             std::string why = run.describe();
             if (!run.timed_out && run.signal == 0) {
@@ -282,33 +296,32 @@ private:
                 return std::nullopt;
             }
         }
-        // The largest first, on up to one worker per core.
+        // The largest first, up to one process per core at a time.
         std::vector<std::size_t> order(parts.size());
         for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
         std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
             return parts[a].plc.triangles.size() > parts[b].plc.triangles.size();
         });
-        std::atomic<std::size_t> next{0};
-        auto worker = [&] {
-            for (std::size_t i; (i = next.fetch_add(1)) < order.size();) {
-                Part& part = parts[order[i]];
-                try {
-                    part.result = run_whole(part.plc, params);
-                    keep_region_side(part.plc, part.side, part.result);
-                } catch (const std::exception& e) {
-                    part.error = e.what();
-                }
-            }
-        };
         const unsigned wanted = params.engine_processes > 0
                                     ? static_cast<unsigned>(params.engine_processes)
                                     : std::thread::hardware_concurrency();
-        const std::size_t workers =
-            std::min<std::size_t>(parts.size(), std::clamp<unsigned>(wanted, 1, 64));
-        std::vector<std::thread> pool;
-        for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(worker);
-        worker();
-        for (std::thread& t : pool) t.join();
+        std::vector<Run> prepared;
+        std::vector<std::function<int(std::FILE*)>> jobs;
+        for (const std::size_t i : order) {
+            prepared.push_back(prepare(parts[i].plc, params));
+            jobs.push_back(prepared.back().job);
+        }
+        const std::vector<IsolatedRun> runs =
+            run_isolated_all(jobs, params.timeout_s, std::clamp<unsigned>(wanted, 1, 64));
+        for (std::size_t k = 0; k < order.size(); ++k) {
+            Part& part = parts[order[k]];
+            try {
+                part.result = finish(runs[k], prepared[k].switches);
+                keep_region_side(part.plc, part.side, part.result);
+            } catch (const std::exception& e) {
+                part.error = e.what();
+            }
+        }
         // Put together: the model's points, then each region's new points in turn.
         EngineResult out;
         out.runs = parts.size();
