@@ -18,6 +18,7 @@
 #include "geomesh/io/io.h"
 #include "geomesh/split.h"
 #include "support/shapes.h"
+#include "tet/engine_common.h"
 
 using namespace geomesh;
 
@@ -162,6 +163,29 @@ TEST(IsolatedRun, survives_an_abort_an_exception_and_a_hang) {
     EXPECT_TRUE(hung.timed_out);
 }
 
+// The time limit is that of all the jobs: those still queued when it passes are not started.
+TEST(IsolatedRun, the_time_limit_covers_all_the_jobs) {
+    auto sleeper = [](std::FILE* f) {
+        std::this_thread::sleep_for(std::chrono::seconds(30));
+        std::fputs("late", f);
+        return 0;
+    };
+    auto quick = [](std::FILE* f) {
+        std::fputs("done", f);
+        return 0;
+    };
+    const std::vector<IsolatedRun> runs =
+        run_isolated_all({quick, sleeper, sleeper, quick}, 0.5, 1);
+    ASSERT_EQ(runs.size(), 4U);
+    EXPECT_TRUE(runs[0].ok);
+    EXPECT_EQ(runs[0].data, "done");
+    for (std::size_t i = 1; i < 4; ++i) {
+        EXPECT_FALSE(runs[i].ok) << i;
+        EXPECT_TRUE(runs[i].timed_out) << i;
+        EXPECT_TRUE(runs[i].data.empty()) << i;
+    }
+}
+
 TEST(Tetrahedralize, layered_box_keeps_the_surface_and_labels_the_regions) {
     Model model = layered_box();
     const std::size_t nodes = number_nodes(model).points.size();
@@ -237,6 +261,48 @@ TEST(Tetrahedralize, region_by_region_fills_each_region_once) {
     EXPECT_EQ(rc.engine_runs, 1U);
     EXPECT_TRUE(ra.warnings.empty());
     EXPECT_NE(a.volume.tets, c.volume.tets);  // the two ways differ (else this proves nothing)
+}
+
+// A region's run that fails (its process aborts) makes TetGen mesh the whole model at once, with
+// a warning saying which region and why; a run that outlasts the time limit ends the engine: the
+// limit is that of all the runs together.
+TEST(Tetrahedralize, a_failed_region_run_falls_back_to_the_whole_model) {
+    struct Reset {
+        ~Reset() { detail::engine_faults_for_tests() = {}; }
+    } reset;
+    TetParams params;
+    params.engine_processes = 2;
+    Model whole = nested_boxes();
+    TetParams at_once = params;
+    at_once.engine_regions = false;
+    tetrahedralize(whole, at_once);
+    for (int run = 0; run < 2; ++run) {
+        detail::engine_faults_for_tests() = {};
+        detail::engine_faults_for_tests().abort_region_run = run;
+        Model m = nested_boxes();
+        const TetReport rep = tetrahedralize(m, params);
+        EXPECT_EQ(rep.engine_runs, 1U) << "run " << run;
+        ASSERT_FALSE(rep.warnings.empty()) << "run " << run;
+        const bool said = std::any_of(rep.warnings.begin(), rep.warnings.end(), [](auto& w) {
+            return w.find("could not mesh the regions one by one") != std::string::npos &&
+                   w.find("SIGABRT") != std::string::npos && w.find("region ") != std::string::npos;
+        });
+        EXPECT_TRUE(said) << "run " << run << ": " << rep.warnings.front();
+        EXPECT_EQ(m.volume.tets, whole.volume.tets) << "run " << run;
+        EXPECT_NEAR(region_volume(rep.quality, "core"), 0.064, 1e-12);
+        EXPECT_TRUE(rep.quality.validation.ok);
+    }
+    detail::engine_faults_for_tests() = {};
+    detail::engine_faults_for_tests().hang_region_run = 1;
+    params.timeout_s = 2.0;
+    Model hung = nested_boxes();
+    try {
+        tetrahedralize(hung, params);
+        ADD_FAILURE() << "a run past the time limit was not reported";
+    } catch (const AlgorithmFailure& e) {
+        EXPECT_NE(std::string(e.what()).find("within the time limit"), std::string::npos)
+            << e.what();
+    }
 }
 
 TEST(Tetrahedralize, is_deterministic) {

@@ -226,7 +226,9 @@ struct IsolatedRun {
 };
 IsolatedRun run_isolated(const std::function<int(std::FILE*)>& job, double timeout_s);
 /// The jobs, each in a child process of its own as run_isolated(), up to `at_once` at a time,
-/// all forked from the calling thread; the runs in the jobs' order.
+/// all forked from the calling thread; the runs in the jobs' order. `timeout_s` is the time limit
+/// of them all, from the call: a child still running then is killed, a job not yet started is
+/// not started (both come back timed out).
 std::vector<IsolatedRun> run_isolated_all(const std::vector<std::function<int(std::FILE*)>>& jobs,
                                           double timeout_s,
                                           std::size_t at_once);

@@ -13,6 +13,11 @@
 
 namespace geomesh::detail {
 
+EngineFaults& engine_faults_for_tests() {
+    static EngineFaults faults;
+    return faults;
+}
+
 namespace {
 
 template <class T>

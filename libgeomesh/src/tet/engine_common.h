@@ -35,6 +35,15 @@ inline TriKey face_opposite(const std::array<int, 4>& c, int k) {
                   c[static_cast<std::size_t>((k + 3) % 4)]);
 }
 
+/// For tests only: faults to make in TetGen's region runs (run_by_region), by the run's place in
+/// the order the runs start (the largest region first); -1: none. The run's process aborts, or
+/// sleeps past any time limit.
+struct EngineFaults {
+    int abort_region_run = -1;
+    int hang_region_run = -1;
+};
+EngineFaults& engine_faults_for_tests();
+
 /// Writes an engine result (flat arrays; `neighbours` and `spacing` may be null) to the
 /// engine process's data file. \throws std::runtime_error when the file cannot be written.
 void write_engine_result(std::FILE* out,

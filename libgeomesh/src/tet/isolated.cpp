@@ -64,7 +64,6 @@ std::vector<IsolatedRun> run_isolated_all(const std::vector<std::function<int(st
     struct Child {
         pid_t pid = -1;
         File data, log;
-        std::chrono::steady_clock::time_point start;
     };
     std::vector<IsolatedRun> runs(jobs.size());
     std::vector<Child> children(jobs.size());
@@ -106,7 +105,6 @@ std::vector<IsolatedRun> run_isolated_all(const std::vector<std::function<int(st
             std::fflush(stderr);
             _exit(rc);
         }
-        c.start = std::chrono::steady_clock::now();
         ++running;
     };
     auto finish = [&](std::size_t i, int status, bool timed_out) {
@@ -131,9 +129,22 @@ std::vector<IsolatedRun> run_isolated_all(const std::vector<std::function<int(st
     };
     // Every child is forked from this thread, which starts no other: a child never inherits a
     // lock another thread of this process held (an allocator's, under a sanitizer, say).
+    const auto begin = std::chrono::steady_clock::now();
+    auto over = [&] {
+        return timeout_s > 0.0 &&
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count() >
+                   timeout_s;
+    };
     auto pause = std::chrono::microseconds(200);
     while (done < jobs.size()) {
         while (running < at_once && next < jobs.size()) {
+            if (over()) {  // no time left for the jobs not started
+                for (; next < jobs.size(); ++next) {
+                    runs[next].timed_out = true;
+                    ++done;
+                }
+                break;
+            }
             start(next++);
             pause = std::chrono::microseconds(200);
         }
@@ -152,9 +163,7 @@ std::vector<IsolatedRun> run_isolated_all(const std::vector<std::function<int(st
                 throw AlgorithmFailure(std::string("lost the engine process: ") +
                                        std::strerror(errno));
             }
-            const double elapsed =
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - c.start).count();
-            if (timeout_s > 0.0 && elapsed > timeout_s) {
+            if (over()) {
                 kill(c.pid, SIGKILL);
                 waitpid(c.pid, &status, 0);
                 finish(i, status, true);

@@ -101,7 +101,8 @@ const std::vector<ParamField<TetParams>>& tet_fields() {
         {"gradation", &TetParams::gradation,
          "interior spacing grows at most this much per unit length away from the surface"},
         {"max_tets", &TetParams::max_tets, "stop refining beyond about this many tetrahedra"},
-        {"timeout_s", &TetParams::timeout_s, "stop the engine after this many seconds [s]"},
+        {"timeout_s", &TetParams::timeout_s,
+         "stop the engine after this many seconds, all its runs together [s]"},
         {"optimise", &TetParams::optimise,
          "after the engine: remove slivers by flips (2-3, edge removal) and smoothing of "
          "interior points, never touching the surface"},

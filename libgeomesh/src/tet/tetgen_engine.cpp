@@ -20,8 +20,10 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <limits>
@@ -120,9 +122,25 @@ public:
 
     EngineResult run(const PlcInput& in, const TetParams& params) const override {
         if (params.engine_regions && in.volumes_cover && in.volumes.size() > 1) {
+            // The time limit is the engine's, all runs together: a region's run stopped by it
+            // ends the engine (the whole model at once would take longer still); after a run
+            // that failed otherwise, the whole model gets the time that is left.
+            const auto begin = std::chrono::steady_clock::now();
             std::string why;
-            if (std::optional<EngineResult> r = run_by_region(in, params, why)) return *r;
-            EngineResult whole = run_whole(in, params);
+            bool timed_out = false;
+            if (std::optional<EngineResult> r = run_by_region(in, params, why, timed_out)) {
+                return *r;
+            }
+            const double left =
+                params.timeout_s -
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+            if (timed_out || left <= 0.0) {
+                throw AlgorithmFailure("TetGen did not mesh the regions within the time limit (" +
+                                       format_number(params.timeout_s) + " s; " + why + ")");
+            }
+            TetParams rest = params;
+            rest.timeout_s = left;
+            EngineResult whole = run_whole(in, rest);
             whole.warnings.push_back("TetGen could not mesh the regions one by one (" + why +
                                      "); it meshed the whole model at once");
             return whole;
@@ -249,7 +267,8 @@ private:
     // whole model at once.
     static std::optional<EngineResult> run_by_region(const PlcInput& in,
                                                      const TetParams& params,
-                                                     std::string& why) {
+                                                     std::string& why,
+                                                     bool& timed_out) {
         struct Part {
             PlcInput plc;
             std::vector<int> global;  // local point -> the model's point
@@ -307,14 +326,25 @@ private:
                                     : std::thread::hardware_concurrency();
         std::vector<Run> prepared;
         std::vector<std::function<int(std::FILE*)>> jobs;
+        const detail::EngineFaults& faults = detail::engine_faults_for_tests();
         for (const std::size_t i : order) {
             prepared.push_back(prepare(parts[i].plc, params));
             jobs.push_back(prepared.back().job);
+            const int k = static_cast<int>(jobs.size()) - 1;
+            if (k == faults.abort_region_run) {
+                jobs.back() = [](std::FILE*) -> int { std::abort(); };
+            } else if (k == faults.hang_region_run) {
+                jobs.back() = [](std::FILE*) -> int {
+                    std::this_thread::sleep_for(std::chrono::hours(1));
+                    return 0;
+                };
+            }
         }
         const std::vector<IsolatedRun> runs =
             run_isolated_all(jobs, params.timeout_s, std::clamp<unsigned>(wanted, 1, 64));
         for (std::size_t k = 0; k < order.size(); ++k) {
             Part& part = parts[order[k]];
+            timed_out = timed_out || runs[k].timed_out;
             try {
                 part.result = finish(runs[k], prepared[k].switches);
                 keep_region_side(part.plc, part.side, part.result);
