@@ -298,6 +298,44 @@ def tetgen_finds_no_crossing(inp):
     return "No faces are intersecting" in out, out[-300:]
 
 
+def horizon_inversions(inp, upper, lower, step=25.0):
+    """Where horizon `lower` lies above `upper` (z positive down: a smaller z): sampled on a
+    vertical grid `step` apart, each horizon's z by its triangles (numpy), independent of
+    geomesh. Returns (samples where both are, inverted samples, largest inversion m)."""
+    import numpy as np
+    nodes, tris = read_inp_surface(inp)
+    ids = sorted(nodes)
+    index = {n: i for i, n in enumerate(ids)}
+    P = np.array([nodes[n] for n in ids])
+    lo, hi = P[:, :2].min(0), P[:, :2].max(0)
+    X, Y = np.meshgrid(np.arange(lo[0] + 0.37, hi[0], step), np.arange(lo[1] + 0.41, hi[1], step))
+    X, Y = X.ravel(), Y.ravel()
+
+    def depth(name):
+        Z = np.full(X.shape, np.nan)
+        T = np.array([[index[a] for a in t] for t in tris[name]])
+        A, B, C = P[T[:, 0]], P[T[:, 1]], P[T[:, 2]]
+        for a, b, c in zip(A, B, C):
+            sel = np.nonzero((X >= min(a[0], b[0], c[0])) & (X <= max(a[0], b[0], c[0])) &
+                             (Y >= min(a[1], b[1], c[1])) & (Y <= max(a[1], b[1], c[1])))[0]
+            if not len(sel):
+                continue
+            d = (b[1] - c[1]) * (a[0] - c[0]) + (c[0] - b[0]) * (a[1] - c[1])
+            if d == 0:
+                continue
+            x, y = X[sel], Y[sel]
+            l1 = ((b[1] - c[1]) * (x - c[0]) + (c[0] - b[0]) * (y - c[1])) / d
+            l2 = ((c[1] - a[1]) * (x - c[0]) + (a[0] - c[0]) * (y - c[1])) / d
+            inside = (l1 >= 0) & (l2 >= 0) & (1 - l1 - l2 >= 0)
+            Z[sel[inside]] = (l1 * a[2] + l2 * b[2] + (1 - l1 - l2) * c[2])[inside]
+        return Z
+
+    zu, zl = depth(upper), depth(lower)
+    both = ~np.isnan(zu) & ~np.isnan(zl)
+    inverted = both & (zl < zu - 1e-6)
+    return int(both.sum()), int(inverted.sum()), float((zu - zl)[inverted].max()) if inverted.any() else 0.0
+
+
 def drogon_remesh(model):
     """Issue: gm-remesh made Drogon's horizons cross where they pinch out and run a few metres
     apart. gm-intersect's conforming model remeshed at 200, 100 and 50 m must have no crossing,
@@ -325,6 +363,16 @@ def drogon_remesh(model):
         check(f"drogon {h} m: no crossing (exact, gm-quality on the file)", pairs == 0, pairs)
         ok, detail = tetgen_finds_no_crossing(out)
         check(f"drogon {h} m: no crossing (TetGen -d)", ok, detail)
+        # Where two horizons touch and part again (the Therys layer pinching out), the thin
+        # lens between them must not turn inside out: with the remeshed faces crossing nowhere,
+        # a lens whose faces turned past each other at its rim puts the lower horizon above the
+        # upper one (gm-remesh did, on 02 and 03 at 100 m, up to 0.96 m; the regions' sides
+        # then disagreed and gm-tet labelled the tets by a guess).
+        horizons = ["01_topvolantis", "02_toptherys", "03_topvolon", "04_basevolantis"]
+        for upper, lower in zip(horizons, horizons[1:]):
+            both, inverted, worst = horizon_inversions(out, upper, lower)
+            check(f"drogon {h} m: {lower} nowhere above {upper} (numpy, {both} verticals)",
+                  both > 1000 and inverted == 0, f"{inverted} verticals, up to {worst:.3f} m")
         rm = r["remesh"]
         check(f"drogon {h} m: the report agrees with itself",
               rm["self_intersecting_pairs"] == 0 and r["quality"]["self_intersecting_pairs"] == 0 and
@@ -350,6 +398,11 @@ def drogon_remesh(model):
                       "between_02_toptherys_and_03_topvolon",
                       "between_03_topvolon_and_04_basevolantis", "below_04_basevolantis"]:
             check(f"drogon tets: layer {layer} filled", regions.get(layer, {}).get("tets", 0) > 0, layer)
+        # The regions' sides agree with the geometry: no volume claimed by two regions, and
+        # TetGen meshed the regions one by one (their meshes did not overlap).
+        mixed = [w for w in t["warnings"] if "bounded by the sides of several regions" in w or
+                 "could not mesh the regions one by one" in w]
+        check("drogon tets: every volume is one region's", not mixed, mixed[:2])
         tets = sum(x["volume"] for x in t["quality"]["regions"])
         enclosed = sum(x.get("surface_volume", 0.0) for x in t["quality"]["regions"])
         check("drogon tets: the tets fill the domain", abs(tets - enclosed) <= 1e-6 * enclosed, (tets, enclosed))

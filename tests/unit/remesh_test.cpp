@@ -17,6 +17,7 @@
 #include "geomesh/core/spatial_index.h"
 #include "geomesh/io/io.h"
 #include "geomesh/quality.h"
+#include "remesh/remesher.h"
 #include "support/data.h"
 #include "support/shapes.h"
 
@@ -775,4 +776,50 @@ TEST(RemeshRealDataTest, curvature_control_on_a_gfm_block_shell) {
               << kh.front().second << " .. " << kh.back().second
               << ", largest neighbour spacing ratio " << r.max_spacing_ratio << "\n";
     EXPECT_LT(r.max_spacing_ratio, 2.0);
+}
+
+// The faces around a shared edge keep their cyclic order: a face of another surface that ends
+// at the edge may swing within its wedge of the sheet, not past the sheet into the other wedge
+// (it would meet no face but at the edge, yet the volumes on its sides would change); two
+// sheets that touch at the edge may not come to alternate around it (cross there), nor two that
+// cross stop alternating.
+TEST(RemeshTest, the_faces_around_a_shared_edge_keep_their_cyclic_order) {
+    using remesh_detail::fan_order_kept;
+    using remesh_detail::FanFace;
+    const Vec3 u(0, 0, 0), v(1, 0, 0);
+    auto sheet = [](int s) {
+        return std::vector<FanFace>{{s, true, Vec3(0.5, 1, 0)}, {s, false, Vec3(0.5, -1, 0)}};
+    };
+    auto with = [](std::vector<FanFace> fan, std::initializer_list<FanFace> more) {
+        fan.insert(fan.end(), more);
+        return fan;
+    };
+    const auto above = with(sheet(0), {{1, true, Vec3(0.5, 0.3, 0.2)}});
+    EXPECT_TRUE(
+        fan_order_kept(above, u, v, with(sheet(0), {{1, true, Vec3(0.5, 0.5, 0.4)}}), u, v));
+    EXPECT_TRUE(fan_order_kept(above, u, v, with(sheet(0), {{1, true, Vec3(0.5, -0.3, 0.2)}}), u,
+                               v));  // still above the sheet
+    EXPECT_FALSE(fan_order_kept(above, u, v, with(sheet(0), {{1, true, Vec3(0.5, 0.3, -0.2)}}), u,
+                                v));  // swung through the sheet
+    // The same with the edge's ends moved (a move of a curve node) and the fan listed in
+    // another order.
+    const Vec3 u2(0.1, 0.05, 0.02), v2(1.2, -0.02, 0.01);
+    const std::vector<FanFace> shuffled{
+        {1, true, Vec3(0.5, 0.5, 0.4)}, {0, false, Vec3(0.5, -1, 0)}, {0, true, Vec3(0.5, 1, 0)}};
+    EXPECT_TRUE(fan_order_kept(above, u, v, shuffled, u2, v2));
+    // Two sheets touching along the edge (the second above the first on both sides) and the
+    // second turned through the first on one side: they cross there.
+    const auto touching =
+        with(sheet(0), {{1, true, Vec3(0.5, 1, 0.1)}, {1, false, Vec3(0.5, -1, 0.1)}});
+    const auto crossing =
+        with(sheet(0), {{1, true, Vec3(0.5, 1, -0.1)}, {1, false, Vec3(0.5, -1, 0.1)}});
+    EXPECT_TRUE(fan_order_kept(touching, u, v, touching, u, v));
+    EXPECT_FALSE(fan_order_kept(touching, u, v, crossing, u, v));
+    EXPECT_FALSE(fan_order_kept(crossing, u, v, touching, u, v));
+    // An order that is not decided after (two faces in one half-plane) is refused; one not
+    // decided before is not kept.
+    EXPECT_FALSE(fan_order_kept(above, u, v, with(sheet(0), {{1, true, Vec3(0.5, 2, 0)}}), u, v));
+    EXPECT_TRUE(fan_order_kept(with(sheet(0), {{1, true, Vec3(0.5, 2, 0)}}), u, v, above, u, v));
+    // Fans of different sizes are not compared.
+    EXPECT_TRUE(fan_order_kept(sheet(0), u, v, above, u, v));
 }

@@ -89,7 +89,8 @@ double Remesher::evaluate_collapse(
     for (const auto& [fs, f] : faces) replaced.push_back(face_key(fs, f));
     std::sort(replaced.begin(), replaced.end());
     if (!change_allowed("collapse", old_tris, old_nodes, old_surface, new_tris, new_nodes,
-                        new_surface, replaced, deviation_tolerance(h_target))) {
+                        new_surface, replaced, deviation_tolerance(h_target),
+                        std::numeric_limits<double>::infinity(), {{b, a}})) {
         return -1.0;
     }
     return worst;

@@ -8,6 +8,7 @@
 #include "geomesh/core/analysis.h"
 #include "geomesh/core/checks.h"
 #include "geomesh/core/geometry.h"
+#include "geomesh/core/predicates.h"
 #include "geomesh/core/topology_ops.h"
 #include "geomesh/quality.h"
 #include "remesh/remesher.h"
@@ -214,6 +215,161 @@ bool Remesher::intersects(const std::vector<std::array<Vec3, 3>>& tris,
         }
     }
     return false;
+}
+
+namespace {
+
+// Sorts the fan counter-clockwise about the axis a -> b, exactly (as identify_regions does);
+// false when two faces lie in one half-plane (the order is not decided).
+bool sort_fan(std::vector<FanFace>& fan, const Vec3& a, const Vec3& b) {
+    const Vec3 c0 = fan[0].c;
+    std::vector<int> half(fan.size());
+    for (std::size_t i = 0; i < fan.size(); ++i) {
+        const int o = orientation(a, b, c0, fan[i].c);
+        half[i] = o > 0 ? 1 : o < 0 ? 3 : coplanar_same_side(a, b, c0, fan[i].c) ? 0 : 2;
+        if (i > 0 && half[i] == 0) return false;
+    }
+    std::vector<std::size_t> idx(fan.size());
+    for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+    bool tie = false;
+    std::sort(idx.begin(), idx.end(), [&](std::size_t i, std::size_t j) {
+        if (half[i] != half[j]) return half[i] < half[j];
+        if (i == j) return false;
+        const int o = half[i] == 1 || half[i] == 3 ? orientation(a, b, fan[i].c, fan[j].c) : 0;
+        if (o == 0) tie = true;
+        return o != 0 ? o > 0 : i < j;
+    });
+    if (tie) return false;
+    std::vector<FanFace> sorted;
+    sorted.reserve(fan.size());
+    for (const std::size_t i : idx) sorted.push_back(fan[i]);
+    fan.swap(sorted);
+    return true;
+}
+
+bool same_tag(const FanFace& x, const FanFace& y) {
+    return x.surface == y.surface && x.forward == y.forward;
+}
+
+// Whether two sorted fans hold their faces' tags in the same cyclic order.
+bool same_cycle(const std::vector<FanFace>& x, const std::vector<FanFace>& y) {
+    const std::size_t n = x.size();
+    for (std::size_t r = 0; r < n; ++r) {
+        bool same = true;
+        for (std::size_t i = 0; i < n && same; ++i) same = same_tag(x[i], y[(i + r) % n]);
+        if (same) return true;
+    }
+    return false;
+}
+
+}  // namespace
+
+bool fan_order_kept(std::vector<FanFace> before,
+                    const Vec3& qu,
+                    const Vec3& qv,
+                    std::vector<FanFace> after,
+                    const Vec3& pu,
+                    const Vec3& pv) {
+    if (before.size() != after.size() || before.empty()) return true;
+    // An order undecided before (faces in one half-plane in the input) is not kept.
+    if (!sort_fan(before, qu, qv)) return true;
+    return sort_fan(after, pu, pv) && same_cycle(before, after);
+}
+
+bool Remesher::keeps_fans(const std::vector<std::array<Vec3, 3>>& old_tris,
+                          const std::vector<std::array<int, 3>>& old_nodes,
+                          const std::vector<int>& old_surface,
+                          const std::vector<std::array<Vec3, 3>>& new_tris,
+                          const std::vector<std::array<int, 3>>& new_nodes,
+                          const std::vector<int>& new_surface,
+                          const std::vector<std::uint64_t>& replaced,
+                          const std::vector<std::pair<int, int>>& stand_in) {
+    // A node on several surfaces (or one that stands for such nodes); only their edges can be
+    // held by more than two faces.
+    auto linked = [&](int n) {
+        if (n >= 0 && m_.links.is_linked(n)) return true;
+        for (const auto& [x, old] : stand_in) {
+            if (x == n && m_.links.is_linked(old)) return true;
+        }
+        return false;
+    };
+    // The faces around (u, v), with u's and v's places: those of `tris` and the unchanged
+    // faces of the mesh.
+    auto fan_of = [&](int u, int v, const std::vector<std::array<Vec3, 3>>& tris,
+                      const std::vector<std::array<int, 3>>& nodes, const std::vector<int>& surface,
+                      std::vector<FanFace>& fan, Vec3& pu, Vec3& pv) {
+        fan.clear();
+        auto add = [&](int s, const std::array<Vec3, 3>& t, const std::array<int, 3>& tn) {
+            for (std::size_t k = 0; k < 3; ++k) {
+                const std::size_t k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+                if (tn[k] == u && tn[k1] == v) {
+                    fan.push_back({s, true, t[k2]});
+                    pu = t[k], pv = t[k1];
+                } else if (tn[k] == v && tn[k1] == u) {
+                    fan.push_back({s, false, t[k2]});
+                    pu = t[k1], pv = t[k];
+                }
+            }
+        };
+        for (std::size_t i = 0; i < tris.size(); ++i) add(surface[i], tris[i], nodes[i]);
+        if (u < 0 || v < 0) return;
+        for (const NodeRef& r : m_.links.occurrences(u)) {
+            const TriMesh& mesh = S(r.surface).mesh;
+            for (auto f : mesh.vf_range(r.vertex)) {
+                if (std::binary_search(replaced.begin(), replaced.end(), face_key(r.surface, f))) {
+                    continue;
+                }
+                std::array<int, 3> tn;
+                const std::array<Vec3, 3> t = corners(r.surface, f, &tn);
+                add(r.surface, t, tn);
+            }
+        }
+    };
+    std::vector<std::pair<int, int>> edges;
+    for (const auto& tn : new_nodes) {
+        for (std::size_t k = 0; k < 3; ++k) {
+            const int u = tn[k], v = tn[(k + 1) % 3];
+            const std::pair<int, int> e(std::min(u, v), std::max(u, v));
+            if (std::find(edges.begin(), edges.end(), e) == edges.end()) edges.push_back(e);
+        }
+    }
+    std::vector<FanFace> after, before, tags_after, tags_before;
+    auto by_tag = [](const FanFace& x, const FanFace& y) {
+        return x.surface != y.surface ? x.surface < y.surface : x.forward < y.forward;
+    };
+    for (const auto& [u, v] : edges) {
+        if (!linked(u) || !linked(v)) continue;
+        Vec3 pu, pv;
+        fan_of(u, v, new_tris, new_nodes, new_surface, after, pu, pv);
+        if (after.size() < 3) continue;  // two faces have one cyclic order
+        tags_after = after;
+        std::sort(tags_after.begin(), tags_after.end(), by_tag);
+        // The edge before: the same nodes, or one of them in place of a node that stands for
+        // it (a split's new node for the split edge's ends, a collapse's node for the one it
+        // absorbs); the first of these with the same faces' tags.
+        std::vector<std::pair<int, int>> was;
+        if (u >= 0 && v >= 0) was.emplace_back(u, v);
+        for (const auto& [x, old] : stand_in) {
+            if (x == u) was.emplace_back(old, v);
+            if (x == v) was.emplace_back(u, old);
+        }
+        for (const auto& [bu, bv] : was) {
+            if (bu == bv) continue;
+            Vec3 qu, qv;
+            fan_of(bu, bv, old_tris, old_nodes, old_surface, before, qu, qv);
+            if (before.size() != after.size()) continue;
+            tags_before = before;
+            std::sort(tags_before.begin(), tags_before.end(), by_tag);
+            bool same_tags = true;
+            for (std::size_t i = 0; i < before.size() && same_tags; ++i) {
+                same_tags = same_tag(tags_before[i], tags_after[i]);
+            }
+            if (!same_tags) continue;
+            if (!fan_order_kept(before, qu, qv, after, pu, pv)) return false;
+            break;
+        }
+    }
+    return true;
 }
 
 bool Remesher::off_plane(const PlaneSide& a, const std::array<Vec3, 3>& b, unsigned shared_mask) {

@@ -204,7 +204,8 @@ bool Remesher::change_allowed(const char* op,
                               const std::vector<int>& new_surface,
                               const std::vector<std::uint64_t>& replaced,
                               double tol,
-                              double delta) {
+                              double delta,
+                              const std::vector<std::pair<int, int>>& stand_in) {
     if (!keeps_close(old_tris, old_surface, new_tris, new_surface, replaced, tol, delta)) {
         return false;
     }
@@ -212,6 +213,13 @@ bool Remesher::change_allowed(const char* op,
         intersects(new_tris, new_nodes, new_surface, old_tris, old_nodes, replaced)) {
         refused_by_intersection(op);
         staged_.clear();  // the bounds staged by keeps_close are not for an executed change
+        return false;
+    }
+    if (p_.check_intersections && !keeps_fans(old_tris, old_nodes, old_surface, new_tris, new_nodes,
+                                              new_surface, replaced, stand_in)) {
+        refusal_kind_ = "faces turned past each other around a shared edge";
+        refused_by_intersection(op);
+        staged_.clear();
         return false;
     }
     return true;

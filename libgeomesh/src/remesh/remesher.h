@@ -193,6 +193,25 @@ private:
 // `e:curve` on every surface; corners get kVertexCorner in every surface holding them.
 std::map<std::uint64_t, int> assign_curves(Model& m, std::size_t* n_curves);
 
+// A face around an edge (u, v): its surface, whether it runs u -> v, and its third corner.
+struct FanFace {
+    int surface;
+    bool forward;
+    Vec3 c;
+};
+
+// Whether the faces of `after` around the edge (pu, pv) stand, by their surfaces and
+// orientations, in the cyclic order in which those of `before` stand around (qu, qv) (the same
+// edge, or the one it came from): sorted about the edge with exact orientation predicates. True
+// when the fans differ in size or the order before is not decided (two faces in one
+// half-plane); false when the order after is not decided.
+bool fan_order_kept(std::vector<FanFace> before,
+                    const Vec3& qu,
+                    const Vec3& qv,
+                    std::vector<FanFace> after,
+                    const Vec3& pu,
+                    const Vec3& pv);
+
 // Remeshes a model in place (run(): Algorithm 3's refinement loop, then its optimisation loop),
 // every change checked by the guard and the crossing checks before it is made.
 class Remesher {
@@ -237,7 +256,8 @@ private:
                         const std::vector<int>& new_surface,
                         const std::vector<std::uint64_t>& replaced,
                         double tol,
-                        double delta = std::numeric_limits<double>::infinity());
+                        double delta = std::numeric_limits<double>::infinity(),
+                        const std::vector<std::pair<int, int>>& stand_in = {});
 
     // Corners and node ids of face f of surface s.
     std::array<Vec3, 3> corners(int s, FaceHandle f, std::array<int, 3>* nodes = nullptr);
@@ -332,6 +352,23 @@ private:
                     const std::vector<std::array<Vec3, 3>>& old_tris,
                     const std::vector<std::array<int, 3>>& old_nodes,
                     const std::vector<std::uint64_t>& replaced);
+
+    // Whether the change keeps the cyclic order of the faces (by surface and orientation)
+    // around every edge of its new faces that more than two faces hold (a curve where surfaces
+    // meet). Two surfaces meeting at such an edge cross there when their faces alternate around
+    // it; a face turned past another face of the edge meets it in no point but the edge, so
+    // intersects() cannot see it, yet the volumes between them change sides (a thin lens between
+    // two horizons that touch at its rim turns inside out, and its regions with it). The edge
+    // before is the same node pair or, through `stand_in` (new node id, old node id), the one a
+    // split halves or a collapse merges. Exact orientation predicates.
+    bool keeps_fans(const std::vector<std::array<Vec3, 3>>& old_tris,
+                    const std::vector<std::array<int, 3>>& old_nodes,
+                    const std::vector<int>& old_surface,
+                    const std::vector<std::array<Vec3, 3>>& new_tris,
+                    const std::vector<std::array<int, 3>>& new_nodes,
+                    const std::vector<int>& new_surface,
+                    const std::vector<std::uint64_t>& replaced,
+                    const std::vector<std::pair<int, int>>& stand_in);
 
     // Whether the corners of `b` not in `shared_mask` (bit k: corner k is a node of `a`) all
     // lie strictly on one side of the plane of `a` (exact): then `b` meets that plane, and so

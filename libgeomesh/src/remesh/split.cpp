@@ -131,7 +131,8 @@ bool Remesher::split_allowed(
         return false;
     }
     return change_allowed(tol_floor > 0.0 ? "certify" : "split", old_tris, old_nodes, old_surface,
-                          new_tris, new_nodes, new_surface, replaced, tol, (p - mid).norm());
+                          new_tris, new_nodes, new_surface, replaced, tol, (p - mid).norm(),
+                          {{kNewNode, na}, {kNewNode, nb}});
 }
 
 }  // namespace geomesh::remesh_detail
