@@ -403,6 +403,12 @@ def drogon_remesh(model):
         mixed = [w for w in t["warnings"] if "bounded by the sides of several regions" in w or
                  "could not mesh the regions one by one" in w]
         check("drogon tets: every volume is one region's", not mixed, mixed[:2])
+        # The walls keep triangles below 1 deg where the thin layers meet them: only the regions
+        # beside those go unrefined; the layer below the last horizon has none and is refined.
+        below = regions.get("below_04_basevolantis", {})
+        check("drogon tets: the region with no triangle below 1 deg is refined (< 1% below 30 deg)",
+              below.get("tets", 0) > 0 and below.get("below_30_deg", 1) < 0.01 * below.get("tets", 0),
+              (below.get("tets"), below.get("below_30_deg")))
         tets = sum(x["volume"] for x in t["quality"]["regions"])
         enclosed = sum(x.get("surface_volume", 0.0) for x in t["quality"]["regions"])
         check("drogon tets: the tets fill the domain", abs(tets - enclosed) <= 1e-6 * enclosed, (tets, enclosed))

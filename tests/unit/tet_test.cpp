@@ -59,8 +59,9 @@ void add_square(RawModel& raw,
 
 /// The unit cube (outward normals) cut by the plane z = 0.5: patches 0 (outer, lower half),
 /// 1 (outer, upper half), 2 (the middle plane, normal +z); regions "lower" and "upper" (and the
-/// universe) when `with_regions`. `drop` triangles of the outer surface are left out.
-Model layered_box(bool with_regions = true, int n = 4, int drop = 0) {
+/// universe) when `with_regions`. `drop` triangles of the outer surface are left out; with
+/// `needle`, the bottom has triangles with angles below 1 deg.
+Model layered_box(bool with_regions = true, int n = 4, int drop = 0, bool needle = false) {
     RawModel raw;
     raw.source = "layered box";
     raw.indexed_nodes = false;
@@ -70,7 +71,10 @@ Model layered_box(bool with_regions = true, int n = 4, int drop = 0) {
     outer.kind = SurfaceKind::boundary;
     auto half = [](const Vec3& c) { return c[2] < 0.5 ? 0 : 1; };
     const Vec3 x(1, 0, 0), y(0, 1, 0), z(0, 0, 1), o(0, 0, 0);
-    add_square(raw, outer, o, y, x, n, half);              // z = 0, normal -z
+    add_square(raw, outer, o, y, x, n, half);  // z = 0, normal -z
+    if (needle) {  // a node of the bottom moved next to its neighbour: needles below 1 deg
+        raw.points[static_cast<std::size_t>(n + 2)] = Vec3(1.0 / n, (2.0 - 0.004) / n, 0.0);
+    }
     add_square(raw, outer, z, x, y, n, half);              // z = 1, +z
     add_square(raw, outer, o, x, z, n, half);              // y = 0, -y
     add_square(raw, outer, Vec3(0, 1, 0), z, x, n, half);  // y = 1, +y
@@ -302,6 +306,45 @@ TEST(Tetrahedralize, a_failed_region_run_falls_back_to_the_whole_model) {
     } catch (const AlgorithmFailure& e) {
         EXPECT_NE(std::string(e.what()).find("within the time limit"), std::string::npos)
             << e.what();
+    }
+}
+
+// Surface triangles below 1 deg keep TetGen from refining the regions on their sides only: the
+// other regions are refined as if they were not there (TetGen region by region); meshing the
+// whole model at once, no region is.
+TEST(Tetrahedralize, a_needle_on_the_surface_leaves_only_its_regions_unrefined) {
+    auto region = [](const TetReport& r, const std::string& name) {
+        for (const RegionVolume& x : r.quality.regions) {
+            if (x.name == name) return x;
+        }
+        ADD_FAILURE() << "no region " << name;
+        return RegionVolume{};
+    };
+    auto said = [](const TetReport& r, const std::string& text) {
+        return std::any_of(r.warnings.begin(), r.warnings.end(),
+                           [&](const std::string& w) { return w.find(text) != std::string::npos; });
+    };
+    Model plain = layered_box(true, 4), needled = layered_box(true, 4, 0, true),
+          whole = layered_box(true, 4, 0, true);
+    const TetReport rp = tetrahedralize(plain, TetParams{});
+    const TetReport rn = tetrahedralize(needled, TetParams{});
+    TetParams at_once;
+    at_once.engine_regions = false;
+    const TetReport rw = tetrahedralize(whole, at_once);
+    ASSERT_GT(rn.check.below_warn_angle, 0U);
+    EXPECT_TRUE(said(rn, "off in the 1 regions (lower)")) << rn.warnings.back();
+    EXPECT_EQ(rn.engine_runs, 2U);
+    // The upper region is the same as without the needle; the lower one is not refined.
+    EXPECT_EQ(region(rn, "upper").tets, region(rp, "upper").tets);
+    EXPECT_EQ(region(rn, "upper").min_dihedral_deg, region(rp, "upper").min_dihedral_deg);
+    EXPECT_LT(region(rn, "lower").tets, region(rp, "lower").tets);
+    // At once: nothing refined, the upper region included.
+    EXPECT_TRUE(said(rw, "quality refinement and sizing are off because"));
+    EXPECT_LT(region(rw, "upper").tets, region(rp, "upper").tets);
+    for (const TetReport* r : {&rn, &rw}) {
+        EXPECT_NEAR(region(*r, "lower").volume, 0.5, 1e-12);
+        EXPECT_NEAR(region(*r, "upper").volume, 0.5, 1e-12);
+        EXPECT_EQ(r->surface_triangles_missing, 0U);
     }
 }
 

@@ -156,6 +156,9 @@ struct PlcInput {
         int region = 0;
         std::vector<int> boundary, inside;
         std::vector<char> boundary_front;  ///< per boundary patch: the region on its front
+        /// Quality refinement and sizing, when TetGen meshes region by region (off next to
+        /// near-degenerate surface triangles).
+        bool refine = true;
     };
     std::vector<Volume> volumes;
     /// Whether every side of every patch belongs to one of `volumes` or to the universe, so
@@ -170,6 +173,9 @@ struct EngineResult {
     std::string log;                             ///< what the engine printed
     std::size_t runs = 1;                        ///< engine runs (one per region, or 1)
     std::vector<std::string> warnings;           ///< for the report (e.g. a fallback)
+    /// No region was refined: a fallback to the whole model at once, which a region that must
+    /// not be refined (PlcInput::Volume::refine) keeps from refining.
+    bool unrefined = false;
 };
 
 class TetEngine {

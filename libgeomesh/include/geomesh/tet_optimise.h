@@ -106,6 +106,9 @@ struct TetOptimiseReport {
 /// above every surface point, fixed point and point of a fixed face can be removed: they leave
 /// `vm.points` and the later points move down, so every point a caller names keeps its index.
 /// `target_spacing` follows `vm.points` (a new point gets the mean of its edge's ends).
+/// The regions in `plain_regions` get flips and smoothing only (no insertion, no cavities, no
+/// size adaptation): those next to near-degenerate surface triangles, say, where new points do
+/// not end well.
 /// \pre `vm.tets` is a conforming, positively oriented tet mesh (each face shared by at most two
 ///      tets), `vm.tet_region.size() == vm.tets.size()`, every fixed face is a face of a tet.
 /// Quality is the minimum dihedral angle (as tet_min_dihedral_deg() in quality.h). Run time is
@@ -117,6 +120,7 @@ TetOptimiseReport optimise_tets(VolumeMesh& vm,
                                 const std::vector<std::array<int, 3>>& fixed_faces,
                                 const TetOptimiseParams& params = {},
                                 const std::vector<int>& fixed_points = {},
-                                std::vector<double>* target_spacing = nullptr);
+                                std::vector<double>* target_spacing = nullptr,
+                                const std::vector<int>& plain_regions = {});
 
 }  // namespace geomesh

@@ -2672,7 +2672,8 @@ TetOptimiseReport optimise_tets(VolumeMesh& vm,
                                 const std::vector<std::array<int, 3>>& fixed_faces,
                                 const TetOptimiseParams& params,
                                 const std::vector<int>& fixed_points,
-                                std::vector<double>* target_spacing) {
+                                std::vector<double>* target_spacing,
+                                const std::vector<int>& plain_regions) {
     validate(params);
     // Every precondition checked on the whole mesh, in the caller's numbering.
     int pinned = -1;
@@ -2699,8 +2700,14 @@ TetOptimiseReport optimise_tets(VolumeMesh& vm,
     std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
         return parts[x].vm.tets.size() > parts[y].vm.tets.size();  // largest first
     });
-    for_each_on_threads(order.size(), thread_count(params),
-                        [&](std::size_t k) { optimise_part(parts[order[k]], params); });
+    TetOptimiseParams plain = params;
+    plain.insertion = plain.cavities = plain.sizing = false;
+    for_each_on_threads(order.size(), thread_count(params), [&](std::size_t k) {
+        RegionPart& part = parts[order[k]];
+        const bool is_plain = std::find(plain_regions.begin(), plain_regions.end(), part.region) !=
+                              plain_regions.end();
+        optimise_part(part, is_plain ? plain : params);
+    });
     for (const RegionPart& part : parts) {
         if (part.error) {
             std::rethrow_exception(part.error);

@@ -748,19 +748,12 @@ TetReport tetrahedralize(Model& model,
     }
     rep.seconds_check = seconds_since(t0);
     // Refining for quality next to near-degenerate surface triangles makes the engine insert
-    // points without end (or trip its assertions): such a surface gets the constrained
-    // tetrahedralisation alone, and the advice to remesh it.
+    // points without end (or trip its assertions): the regions they bound get the constrained
+    // tetrahedralisation alone (TetGen region by region), or the whole model does (below), with
+    // the advice to remesh the surface.
     TetParams run_params = params;
-    if (rep.check.below_warn_angle > 0 && params.radius_edge > 0.0 && !params.refine_bad_surface) {
-        run_params.radius_edge = 0.0;
-        run_params.sizing = false;
-        rep.warnings.push_back(
-            "quality refinement and sizing are off because the surface has triangles with "
-            "angles below " +
-            std::to_string(params.warn_angle_deg) +
-            " deg, which a quality mesh cannot keep: remesh the surface (gm-remesh) first, or "
-            "pass --refine-bad-surface to refine anyway");
-    }
+    const bool bad_surface =
+        rep.check.below_warn_angle > 0 && params.radius_edge > 0.0 && !params.refine_bad_surface;
 
     // The PLC over the model's numbered nodes.
     const NodeNumbering nodes = number_nodes(model);
@@ -830,6 +823,63 @@ TetReport tetrahedralize(Model& model,
     for (const int patch : plc.triangle_patch) {
         const auto it = claimed.find(patch);
         if (it == claimed.end() || it->second != 3) plc.volumes_cover = false;
+    }
+    // Near-degenerate surface triangles: the regions on their sides are not refined; where
+    // the engine cannot mesh region by region, or every region has such a triangle, no region
+    // is.
+    std::vector<int> plain_regions;
+    if (bad_surface) {
+        std::set<int> bad_patches;
+        for (std::size_t t = 0; t < plc.triangles.size(); ++t) {
+            const auto& q = plc.triangles[t];
+            const auto ang = triangle_angles_deg(plc.points[static_cast<std::size_t>(q[0])],
+                                                 plc.points[static_cast<std::size_t>(q[1])],
+                                                 plc.points[static_cast<std::size_t>(q[2])]);
+            if (std::min({ang[0], ang[1], ang[2]}) < params.warn_angle_deg) {
+                bad_patches.insert(plc.triangle_patch[t]);
+            }
+        }
+        std::vector<std::string> names;
+        for (PlcInput::Volume& v : plc.volumes) {
+            for (const std::vector<int>* list : {&v.boundary, &v.inside}) {
+                for (const int patch : *list) v.refine = v.refine && !bad_patches.count(patch);
+            }
+            if (!v.refine) {
+                plain_regions.push_back(v.region);
+                for (const Region& r : model.regions) {
+                    if (r.id == v.region) names.push_back(r.name);
+                }
+            }
+        }
+        const bool by_region = params.engine == "tetgen" && params.engine_regions &&
+                               plc.volumes_cover && plc.volumes.size() > 1 &&
+                               plain_regions.size() < plc.volumes.size();
+        const std::string why = "the surface has triangles with angles below " +
+                                std::to_string(params.warn_angle_deg) +
+                                " deg, which a quality mesh cannot keep";
+        if (by_region) {
+            std::string list;
+            for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+            rep.warnings.push_back("quality refinement and sizing are off in the " +
+                                   std::to_string(names.size()) + " regions (" + list +
+                                   ") next to surface triangles with angles below " +
+                                   std::to_string(params.warn_angle_deg) +
+                                   " deg, which a quality mesh cannot keep; the other " +
+                                   std::to_string(plc.volumes.size() - names.size()) +
+                                   " are refined: remesh the surface (gm-remesh) first, or pass "
+                                   "--refine-bad-surface to refine them too");
+        } else {
+            run_params.radius_edge = 0.0;
+            run_params.sizing = false;
+            plc.point_spacing.clear();
+            plc.volume_spacing = {};
+            plc.volume_spacing_varies = false;
+            for (PlcInput::Volume& v : plc.volumes) v.refine = true;
+            plain_regions.clear();
+            rep.warnings.push_back("quality refinement and sizing are off because " + why +
+                                   ": remesh the surface (gm-remesh) first, or pass "
+                                   "--refine-bad-surface to refine anyway");
+        }
     }
     rep.input_points = plc.points.size();
     rep.input_triangles = plc.triangles.size();
@@ -1069,11 +1119,22 @@ TetReport tetrahedralize(Model& model,
     }
     // The target spacing at every point, when the engine does not say: the surface nodes'
     // spacing graded over the mesh edges, capped by the volume spacing.
-    if (target.size() != vm.points.size() && !plc.point_spacing.empty()) {
+    const bool partly =
+        target.size() == vm.points.size() &&
+        std::any_of(target.begin(), target.end(), [](double h) { return std::isnan(h); });
+    if ((target.size() != vm.points.size() || partly) && !plc.point_spacing.empty()) {
         static_assert(sizeof(Vec3) == 3 * sizeof(double));
-        target = detail::graded_spacing(vm.points.data()->data(), vm.points.size(),
-                                        vm.tets.data()->data(), vm.tets.size(), plc,
-                                        run_params.gradation);
+        // All of it, or where the engine's runs left it unknown (unrefined regions).
+        std::vector<double> graded = detail::graded_spacing(
+            vm.points.data()->data(), vm.points.size(), vm.tets.data()->data(), vm.tets.size(), plc,
+            run_params.gradation);
+        if (partly) {
+            for (std::size_t i = 0; i < target.size(); ++i) {
+                if (std::isnan(target[i])) target[i] = graded[i];
+            }
+        } else {
+            target = std::move(graded);
+        }
     } else if (plc.volume_spacing_varies && target.size() == vm.points.size()) {
         // The engine's target interpolates the surface nodes' and misses what sources or a
         // background ask inside the volume: the optimiser's adaptation and the report's share
@@ -1091,9 +1152,10 @@ TetReport tetrahedralize(Model& model,
         op.threads = params.optimise_threads;
         // Next to near-degenerate surface triangles, inserting points does not end well either
         // (as the engine's refinement): flips and smoothing only.
-        op.insertion = run_params.radius_edge > 0.0 || params.radius_edge == 0.0;
+        op.insertion =
+            (run_params.radius_edge > 0.0 || params.radius_edge == 0.0) && !res.unrefined;
         op.cavities = op.insertion;
-        op.sizing = params.adapt_sizes && run_params.sizing;
+        op.sizing = params.adapt_sizes && run_params.sizing && !res.unrefined;
         // New points get the mean target of their edge's ends; removed ones take theirs along.
         const bool have_target = target.size() == vm.points.size();
         if (have_target) {
@@ -1107,7 +1169,8 @@ TetReport tetrahedralize(Model& model,
                 if (!(h > 0.0 && std::isfinite(h))) h = largest > 0.0 ? largest : 1.0;
             }
         }
-        rep.optimise = optimise_tets(vm, plc.triangles, op, {}, have_target ? &target : nullptr);
+        rep.optimise = optimise_tets(vm, plc.triangles, op, {}, have_target ? &target : nullptr,
+                                     plain_regions);
         rep.optimised = true;
         rep.seconds_optimise = seconds_since(t3);
     }

@@ -140,15 +140,28 @@ public:
             }
             TetParams rest = params;
             rest.timeout_s = left;
+            const bool plain = std::any_of(in.volumes.begin(), in.volumes.end(),
+                                           [](const PlcInput::Volume& v) { return !v.refine; });
+            if (plain) rest = unrefined(rest);
             EngineResult whole = run_whole(in, rest);
-            whole.warnings.push_back("TetGen could not mesh the regions one by one (" + why +
-                                     "); it meshed the whole model at once");
+            whole.unrefined = plain;
+            whole.warnings.push_back(
+                "TetGen could not mesh the regions one by one (" + why +
+                "); it meshed the whole model at once" +
+                (plain ? std::string(", without quality refinement and sizing") : std::string()));
             return whole;
         }
         return run_whole(in, params);
     }
 
 private:
+    // The parameters without quality refinement and sizing.
+    static TetParams unrefined(TetParams p) {
+        p.radius_edge = 0.0;
+        p.sizing = false;
+        return p;
+    }
+
     // One TetGen run on the whole PLC.
     static EngineResult run_whole(const PlcInput& in, const TetParams& params) {
         const Run run = prepare(in, params);
@@ -327,8 +340,12 @@ private:
         std::vector<Run> prepared;
         std::vector<std::function<int(std::FILE*)>> jobs;
         const detail::EngineFaults& faults = detail::engine_faults_for_tests();
+        // Each run's parameters, which its job refers to: sized once, not to move.
+        std::vector<TetParams> part_params;
+        part_params.reserve(order.size());
         for (const std::size_t i : order) {
-            prepared.push_back(prepare(parts[i].plc, params));
+            part_params.push_back(in.volumes[i].refine ? params : unrefined(params));
+            prepared.push_back(prepare(parts[i].plc, part_params.back()));
             jobs.push_back(prepared.back().job);
             const int k = static_cast<int>(jobs.size()) - 1;
             if (k == faults.abort_region_run) {
@@ -356,11 +373,14 @@ private:
         EngineResult out;
         out.runs = parts.size();
         out.points = in.points;
-        const bool spacing = std::all_of(parts.begin(), parts.end(), [](const Part& p) {
-            return p.result.point_spacing.size() == p.result.points.size();
+        // The target spacing from the runs that were sized; NaN at the points of the others
+        // alone (an unrefined region's), for the caller to fill.
+        const bool spacing = std::any_of(parts.begin(), parts.end(), [](const Part& p) {
+            return !p.result.points.empty() &&
+                   p.result.point_spacing.size() == p.result.points.size();
         });
-        if (spacing) out.point_spacing.assign(in.points.size(), 0.0);
-        std::vector<char> seen(in.points.size(), 0);
+        constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
+        if (spacing) out.point_spacing.assign(in.points.size(), kUnknown);
         for (std::size_t r = 0; r < parts.size(); ++r) {
             Part& part = parts[r];
             if (!part.error.empty()) {
@@ -377,20 +397,22 @@ private:
                 why = "region " + std::to_string(in.volumes[r].region) + " lost input points";
                 return std::nullopt;
             }
+            const bool sized = spacing && res.point_spacing.size() == res.points.size();
             std::vector<int> to_global(res.points.size());
             for (std::size_t i = 0; i < res.points.size(); ++i) {
                 if (i < n_in) {
                     const auto g = static_cast<std::size_t>(part.global[i]);
                     to_global[i] = static_cast<int>(g);
-                    if (spacing && !seen[g]) out.point_spacing[g] = res.point_spacing[i];
-                    if (spacing && seen[g]) {
-                        out.point_spacing[g] = std::min(out.point_spacing[g], res.point_spacing[i]);
+                    if (sized) {
+                        double& h = out.point_spacing[g];
+                        h = std::isnan(h) ? res.point_spacing[i]
+                                          : std::min(h, res.point_spacing[i]);
                     }
-                    seen[g] = 1;
                 } else {
                     to_global[i] = static_cast<int>(out.points.size());
                     out.points.push_back(res.points[i]);
-                    if (spacing) out.point_spacing.push_back(res.point_spacing[i]);
+                    if (spacing)
+                        out.point_spacing.push_back(sized ? res.point_spacing[i] : kUnknown);
                 }
             }
             // Neighbours within the region; none across its boundary (a triangle, where the
