@@ -332,7 +332,9 @@ TEST(Tetrahedralize, a_needle_on_the_surface_leaves_only_its_regions_unrefined) 
     at_once.engine_regions = false;
     const TetReport rw = tetrahedralize(whole, at_once);
     ASSERT_GT(rn.check.below_warn_angle, 0U);
-    EXPECT_TRUE(said(rn, "off in the 1 regions (lower)")) << rn.warnings.back();
+    EXPECT_TRUE(said(rn, "off in the regions beside surface triangles")) << rn.warnings.back();
+    EXPECT_TRUE(said(rn, "deg (lower), which") && said(rn, "1 of 2 regions are refined"))
+        << rn.warnings.back();
     EXPECT_EQ(rn.engine_runs, 2U);
     // The upper region is the same as without the needle; the lower one is not refined.
     EXPECT_EQ(region(rn, "upper").tets, region(rp, "upper").tets);

@@ -860,14 +860,15 @@ TetReport tetrahedralize(Model& model,
         if (by_region) {
             std::string list;
             for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
-            rep.warnings.push_back("quality refinement and sizing are off in the " +
-                                   std::to_string(names.size()) + " regions (" + list +
-                                   ") next to surface triangles with angles below " +
-                                   std::to_string(params.warn_angle_deg) +
-                                   " deg, which a quality mesh cannot keep; the other " +
-                                   std::to_string(plc.volumes.size() - names.size()) +
-                                   " are refined: remesh the surface (gm-remesh) first, or pass "
-                                   "--refine-bad-surface to refine them too");
+            rep.warnings.push_back(
+                "quality refinement and sizing are off in the regions beside surface triangles "
+                "with angles below " +
+                std::to_string(params.warn_angle_deg) + " deg (" + list +
+                "), which a quality mesh cannot keep; " +
+                std::to_string(plc.volumes.size() - names.size()) + " of " +
+                std::to_string(plc.volumes.size()) +
+                " regions are refined: remesh the surface (gm-remesh) first, or pass "
+                "--refine-bad-surface to refine them all");
         } else {
             run_params.radius_edge = 0.0;
             run_params.sizing = false;
