@@ -37,6 +37,8 @@ constexpr double kCavityBelowDeg = 15.0;   // bad tets this poor also try a cavi
 constexpr double kPoorDeg = 10.0;          // and may not leave more tets below this than before
 constexpr int kMaxCavity = 32;             // tets a cavity insertion removes at most
 constexpr double kCavityRelaxDeg = 3.0;    // how much the relaxed round may lower a worst tet
+constexpr std::size_t kCavityMost = 1024;  // tets a cavity pass tries at most, worst first,
+constexpr std::size_t kCavityShare = 256;  // or this share of the tets when more
 // A collapse may make edges up to this long (relative to the target): a little beyond the band,
 // which the next round's splits bring back, as the short edge it removes outweighs them.
 constexpr double kCollapseMaxLength = 1.6;
@@ -1614,7 +1616,8 @@ bool Optimiser::insert_best_cavity(int t) {
     return true;
 }
 
-// For each tet below kCavityBelowDeg, worst first: insert_best_cavity().
+// For each tet below kCavityBelowDeg, worst first (at most kCavityMost of them, or a share of
+// the tets): insert_best_cavity().
 std::size_t Optimiser::cavity_pass() {
     std::vector<std::pair<double, int>> items;
     for (std::size_t t = 0; t < tets_.size(); ++t) {
@@ -1623,6 +1626,13 @@ std::size_t Optimiser::cavity_pass() {
         }
     }
     std::sort(items.begin(), items.end());
+    // The worst kCavityMost at most (or a share of the tets): where tens of thousands of tets
+    // are flat because the layer is far thinner than the spacing, trying them all took minutes
+    // for nothing (Drogon at 100 m, every region refined: 261 s, and 16 s with this bound, for
+    // fewer tets below 30 deg). Elsewhere no pass had more than 137 (a Claudius layer; 0-59 on
+    // the issue-18 surfaces and RING at 200-400 m), so nothing else changes.
+    const std::size_t most = std::max(kCavityMost, tets_.size() / kCavityShare);
+    if (items.size() > most) items.resize(most);
     std::size_t done = 0;
     for (const auto& [q, t] : items) {
         // A tet an earlier insertion of this pass replaced has a new quality in its slot.
