@@ -374,6 +374,8 @@ def drogon_remesh(model):
             check(f"drogon {h} m: {lower} nowhere above {upper} (numpy, {both} verticals)",
                   both > 1000 and inverted == 0, f"{inverted} verticals, up to {worst:.3f} m")
         rm = r["remesh"]
+        check(f"drogon {h} m: every wedge around a shared curve faces one region (report)",
+              rm.get("new_side_conflicts", -1) == 0, rm.get("new_side_conflict_examples"))
         check(f"drogon {h} m: the report agrees with itself",
               rm["self_intersecting_pairs"] == 0 and r["quality"]["self_intersecting_pairs"] == 0 and
               r["quality"]["overall"]["self_intersecting_pairs"] == 0, rm["self_intersecting_pairs"])

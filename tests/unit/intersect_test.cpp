@@ -19,6 +19,7 @@
 #include "geomesh/io/io.h"
 #include "geomesh/quality.h"
 #include "intersect/corefine.h"
+#include "remesh/remesher.h"
 #include "support/shapes.h"
 
 using namespace geomesh;
@@ -425,4 +426,35 @@ TEST(IntersectTest, polygon_triangulation_keeps_the_boundary) {
     EXPECT_DOUBLE_EQ(area, 1.0);
     EXPECT_EQ(detail::polygon_crossing(ring)[0], -1);
     EXPECT_EQ(detail::polygon_orientation(ring), 1);
+}
+
+// The regions agree with the geometry of gm-intersect's model: around every shared edge, the
+// two faces beside each wedge name one region on the sides facing it. With one patch's sides
+// swapped in the regions (what a lens turned inside out does to the geometry), the wedges along
+// that patch's borders name two.
+TEST(IntersectTest, every_wedge_around_a_shared_edge_faces_one_region) {
+    RawModel raw;
+    add_sheet(raw, "h1", SurfaceKind::horizon, 12, horizontal(-0.2, 1.2, -0.2, 1.2, 0.62));
+    add_sheet(raw, "h2", SurfaceKind::horizon, 9, horizontal(-0.2, 1.2, -0.2, 1.2, 0.31));
+    add_sheet(raw, "f", SurfaceKind::fault, 7, [](double u, double v) {
+        return Vec3(0.45 + 0.2 * (v - 0.5), -0.2 + 1.4 * u, -0.2 + 1.4 * v);
+    });
+    Model m = build(std::move(raw));
+    intersect(m, unit_box());
+    EXPECT_TRUE(remesh_detail::side_conflicts(m).empty());
+    // Swap the two sides of h1's first patch in the regions.
+    const int h1 = m.find_surface("h1");
+    ASSERT_GE(h1, 0);
+    const Surface& s = m.surfaces[static_cast<std::size_t>(h1)];
+    const int patch = s.mesh.property(s.prop.patch, *s.mesh.faces().begin());
+    for (Region& r : m.regions) {
+        for (RegionSide& side : r.sides) {
+            if (side.patch == patch) side.front = !side.front;
+        }
+    }
+    const auto conflicts = remesh_detail::side_conflicts(m);
+    ASSERT_FALSE(conflicts.empty());
+    for (const auto& c : conflicts) {
+        EXPECT_TRUE(c.sides[0].first == patch || c.sides[1].first == patch);
+    }
 }

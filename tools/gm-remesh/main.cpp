@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
                                    std::to_string(r.seconds_optimise) + " s");
             // A result with crossings its input did not have would break every later stage: it is
             // refused (the report says where), never written.
-            const bool crossed = r.new_crossing_pairs > 0;
+            const bool crossed = r.new_crossing_pairs > 0 || r.new_side_conflicts > 0;
             if (!crossed) write_output(model, output, out_fmt);
             if (!crossed) {
                 std::string deviation;
@@ -110,8 +110,11 @@ int main(int argc, char** argv) {
             }
             if (crossed) {
                 throw AlgorithmFailure(
-                    "the remeshed surfaces would intersect where the input's did not (" +
-                    r.new_crossing_examples.front() +
+                    (r.new_crossing_pairs > 0
+                         ? "the remeshed surfaces would intersect where the input's did not (" +
+                               r.new_crossing_examples.front()
+                         : "the remeshed surfaces would no longer bound their regions (" +
+                               r.new_side_conflict_examples.front()) +
                     "); nothing written. Please report it with the input: gm-remesh checks every "
                     "operation so that this cannot happen");
             }

@@ -132,6 +132,13 @@ struct RemeshReport {
     /// this stays 0; the tool refuses a result where it is not.
     std::size_t new_crossing_pairs = 0;
     std::vector<std::string> new_crossing_examples;  ///< the first few, with surfaces and place
+    /// Wedges around the result's shared edges whose two faces name two regions on the sides
+    /// facing them, between patch sides that no such wedge of the input joined: the regions
+    /// no longer agree with the geometry (a lens turned inside out, say). The operators keep
+    /// the faces' order around shared edges so that this stays 0; the tool refuses a result
+    /// where it is not.
+    std::size_t new_side_conflicts = 0;
+    std::vector<std::string> new_side_conflict_examples;  ///< the first few, with patches and place
     /// With check_every_operation: operations after which a changed face met another face,
     /// by operator and kind ("flip", "move: other surface, 1 shared node", ...).
     std::map<std::string, std::size_t> crossings_after_operation;

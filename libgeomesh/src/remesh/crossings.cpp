@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <queue>
 
 #include "geomesh/core/analysis.h"
@@ -274,6 +275,61 @@ bool fan_order_kept(std::vector<FanFace> before,
     // An order undecided before (faces in one half-plane in the input) is not kept.
     if (!sort_fan(before, qu, qv)) return true;
     return sort_fan(after, pu, pv) && same_cycle(before, after);
+}
+
+std::vector<SideConflict> side_conflicts(const Model& m) {
+    std::vector<SideConflict> out;
+    if (m.regions.empty()) return out;
+    std::map<int, std::array<int, 2>> region_of;  // patch -> region on its front, back
+    for (const Region& r : m.regions) {
+        for (const RegionSide& side : r.sides) {
+            auto [it, fresh] = region_of.try_emplace(side.patch, std::array<int, 2>{-1, -1});
+            (void)fresh;
+            it->second[side.front ? 0 : 1] = r.id;
+        }
+    }
+    auto region = [&](int patch, bool front) {
+        const auto it = region_of.find(patch);
+        return it == region_of.end() ? -1 : it->second[front ? 0 : 1];
+    };
+    std::vector<FanFace> fan;
+    for (const auto& [key, refs] : m.links.shared_edges()) {
+        const int a = static_cast<int>(key >> 32);
+        fan.clear();
+        Vec3 pa(0, 0, 0), pb(0, 0, 0);
+        for (const EdgeRef& r : refs) {
+            const Surface& s = m.surfaces[static_cast<std::size_t>(r.surface)];
+            for (int k = 0; k < 2; ++k) {
+                const HalfedgeHandle h = s.mesh.halfedge_handle(r.edge, k);
+                if (s.mesh.is_boundary(h)) continue;
+                const VertexHandle from = s.mesh.from_vertex_handle(h),
+                                   to = s.mesh.to_vertex_handle(h);
+                const bool ab = s.mesh.property(s.prop.node, from) == a;
+                pa = s.mesh.point(ab ? from : to);
+                pb = s.mesh.point(ab ? to : from);
+                const FaceHandle f = s.mesh.face_handle(h);
+                fan.push_back(
+                    {r.surface, ab,
+                     s.mesh.point(s.mesh.to_vertex_handle(s.mesh.next_halfedge_handle(h))),
+                     s.mesh.property(s.prop.patch, f)});
+            }
+        }
+        if (fan.size() < 2 || !sort_fan(fan, pa, pb)) continue;
+        for (std::size_t i = 0; i < fan.size(); ++i) {
+            const FanFace& f = fan[i];
+            const FanFace& g = fan[(i + 1) % fan.size()];
+            // The wedge after f (counter-clockwise) faces f's front when f runs a -> b, and g's
+            // back when g does.
+            const std::pair<int, bool> x(f.patch, f.forward), y(g.patch, !g.forward);
+            const int rx = region(x.first, x.second), ry = region(y.first, y.second);
+            if (rx < 0 || ry < 0 || rx == ry) continue;
+            const bool swap = y < x;
+            out.push_back({{swap ? y : x, swap ? x : y},
+                           {swap ? g.surface : f.surface, swap ? f.surface : g.surface},
+                           0.5 * (pa + pb)});
+        }
+    }
+    return out;
 }
 
 bool Remesher::keeps_fans(const std::vector<std::array<Vec3, 3>>& old_tris,

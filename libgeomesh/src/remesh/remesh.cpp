@@ -174,6 +174,8 @@ const std::vector<ReportField>& report_fields() {
         {"self_intersecting_pairs", &R::self_intersecting_pairs},
         {"new_crossing_pairs", &R::new_crossing_pairs},
         {"new_crossing_examples", &R::new_crossing_examples},
+        {"new_side_conflicts", &R::new_side_conflicts},
+        {"new_side_conflict_examples", &R::new_side_conflict_examples},
         {"crossings_after_operation", &R::crossings_after_operation},
         {"first_crossings", &R::first_crossings},
         {"warnings", &R::warnings},
@@ -347,6 +349,35 @@ RemeshReport remesh(Model& model, const RemeshParams& params, const ProgressFn& 
                                                 std::to_string(q[1]) + " intersects surface '" +
                                                 model.surfaces[q[2]].name + "' triangle " +
                                                 std::to_string(q[3]) + " near " + where);
+        }
+    }
+    // The regions against the geometry: every wedge around a shared edge faces one region,
+    // unless the input already joined those two patch sides there.
+    {
+        std::set<std::array<std::pair<int, bool>, 2>> before;
+        for (const auto& c : remesh_detail::side_conflicts(input)) before.insert(c.sides);
+        for (const auto& c : remesh_detail::side_conflicts(model)) {
+            if (before.count(c.sides)) continue;
+            ++rep.new_side_conflicts;
+            if (rep.new_side_conflict_examples.size() < 5) {
+                char where[96];
+                std::snprintf(where, sizeof where, "(%.3f, %.3f, %.3f)", c.at[0], c.at[1], c.at[2]);
+                auto side = [&](int k) {
+                    const std::pair<int, bool>& x = c.sides[static_cast<std::size_t>(k)];
+                    return "the " + std::string(x.second ? "front" : "back") + " of patch " +
+                           std::to_string(x.first) + " of surface '" +
+                           model.surfaces[static_cast<std::size_t>(c.surfaces[k])].name + "'";
+                };
+                rep.new_side_conflict_examples.push_back("around an edge at " + std::string(where) +
+                                                         ", " + side(0) + " and " + side(1) +
+                                                         " face one wedge but name two regions");
+            }
+        }
+        if (rep.new_side_conflicts > 0) {
+            rep.warnings.push_back(std::to_string(rep.new_side_conflicts) +
+                                   " wedges between surfaces whose sides name two regions, where "
+                                   "the input's did not, e.g. " +
+                                   rep.new_side_conflict_examples.front());
         }
     }
     if (rep.new_crossing_pairs > 0) {

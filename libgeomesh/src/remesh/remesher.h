@@ -198,6 +198,7 @@ struct FanFace {
     int surface;
     bool forward;
     Vec3 c;
+    int patch = -1;
 };
 
 // Whether the faces of `after` around the edge (pu, pv) stand, by their surfaces and
@@ -211,6 +212,17 @@ bool fan_order_kept(std::vector<FanFace> before,
                     std::vector<FanFace> after,
                     const Vec3& pu,
                     const Vec3& pv);
+
+// A wedge between two faces around an edge of several surfaces (or patches) whose sides facing
+// it name two regions: the model's regions disagree with its geometry there.
+struct SideConflict {
+    std::array<std::pair<int, bool>, 2> sides;  // (patch, front), the smaller first
+    std::array<int, 2> surfaces;                // of the two patches, in that order
+    Vec3 at;                                    // the edge's midpoint
+};
+// Every such wedge of `m` (none when it has no regions), the faces around each shared edge
+// sorted with exact orientation predicates (as identify_regions joins the sides).
+std::vector<SideConflict> side_conflicts(const Model& m);
 
 // Remeshes a model in place (run(): Algorithm 3's refinement loop, then its optimisation loop),
 // every change checked by the guard and the crossing checks before it is made.
