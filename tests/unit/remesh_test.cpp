@@ -157,6 +157,8 @@ TEST(RemeshTest, report_json_has_every_key_with_its_value) {
                                            "self_intersecting_pairs",
                                            "new_crossing_pairs",
                                            "new_crossing_examples",
+                                           "new_side_conflicts",
+                                           "new_side_conflict_examples",
                                            "crossings_after_operation",
                                            "first_crossings",
                                            "warnings",
@@ -165,6 +167,7 @@ TEST(RemeshTest, report_json_has_every_key_with_its_value) {
     EXPECT_EQ(j["splits"], r.splits);
     EXPECT_EQ(j["collapses"], r.collapses);
     EXPECT_EQ(j["output_triangles"], r.output_triangles);
+    EXPECT_EQ(j["new_side_conflicts"], r.new_side_conflicts);
     EXPECT_EQ(j["below_15_deg_interior"], r.below_15_interior);
     EXPECT_DOUBLE_EQ(j["hausdorff"].get<double>(), r.hausdorff);
     EXPECT_DOUBLE_EQ(j["timings"]["total"].get<double>(), r.seconds_total);
