@@ -105,17 +105,21 @@ IntersectParams unit_box(double spacing = 0.125) {
     return p;
 }
 
-}  // namespace
-
-TEST(IntersectTest, layers_and_a_fault_in_a_box) {
+/// Two horizons and a dipping fault crossing both and the whole unit box, not yet intersected.
+Model layers_and_a_fault() {
     RawModel raw;
     add_sheet(raw, "h1", SurfaceKind::horizon, 12, horizontal(-0.2, 1.2, -0.2, 1.2, 0.62));
     add_sheet(raw, "h2", SurfaceKind::horizon, 9, horizontal(-0.2, 1.2, -0.2, 1.2, 0.31));
-    // A dipping fault crossing both horizons and the whole box.
     add_sheet(raw, "f", SurfaceKind::fault, 7, [](double u, double v) {
         return Vec3(0.45 + 0.2 * (v - 0.5), -0.2 + 1.4 * u, -0.2 + 1.4 * v);
     });
-    Model m = build(std::move(raw));
+    return build(std::move(raw));
+}
+
+}  // namespace
+
+TEST(IntersectTest, layers_and_a_fault_in_a_box) {
+    Model m = layers_and_a_fault();
     const IntersectReport r = intersect(m, unit_box());
     expect_conforming(m, r);
     EXPECT_EQ(r.insertion_order.front(), "f");  // faults first
@@ -433,13 +437,7 @@ TEST(IntersectTest, polygon_triangulation_keeps_the_boundary) {
 // swapped in the regions (what a lens turned inside out does to the geometry), the wedges along
 // that patch's borders name two.
 TEST(IntersectTest, every_wedge_around_a_shared_edge_faces_one_region) {
-    RawModel raw;
-    add_sheet(raw, "h1", SurfaceKind::horizon, 12, horizontal(-0.2, 1.2, -0.2, 1.2, 0.62));
-    add_sheet(raw, "h2", SurfaceKind::horizon, 9, horizontal(-0.2, 1.2, -0.2, 1.2, 0.31));
-    add_sheet(raw, "f", SurfaceKind::fault, 7, [](double u, double v) {
-        return Vec3(0.45 + 0.2 * (v - 0.5), -0.2 + 1.4 * u, -0.2 + 1.4 * v);
-    });
-    Model m = build(std::move(raw));
+    Model m = layers_and_a_fault();
     intersect(m, unit_box());
     EXPECT_TRUE(remesh_detail::side_conflicts(m).empty());
     // Swap the two sides of h1's first patch in the regions.

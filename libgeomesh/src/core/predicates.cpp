@@ -41,4 +41,36 @@ bool coplanar_same_side(const Vec3& p, const Vec3& q, const Vec3& r, const Vec3&
     return CGAL::coplanar_orientation(P(p), P(q), P(r), P(s)) == CGAL::POSITIVE;
 }
 
+std::vector<std::size_t> sort_about_axis(
+    const Vec3& a,
+    const Vec3& b,
+    const std::vector<Vec3>& c,
+    const std::function<bool(std::size_t, std::size_t)>& tie_less,
+    bool* ties) {
+    std::vector<std::size_t> idx(c.size());
+    for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+    bool tie = false;
+    if (!c.empty()) {
+        // 0: c[0]'s half-plane, 2: the opposite one, 1 and 3: the open half-spaces between.
+        const Vec3& c0 = c[0];
+        std::vector<int> half(c.size());
+        for (std::size_t i = 0; i < c.size(); ++i) {
+            const int o = orientation(a, b, c0, c[i]);
+            half[i] = o > 0 ? 1 : o < 0 ? 3 : coplanar_same_side(a, b, c0, c[i]) ? 0 : 2;
+        }
+        std::sort(idx.begin(), idx.end(), [&](std::size_t i, std::size_t j) {
+            if (half[i] != half[j]) return half[i] < half[j];
+            if (i == j) return false;
+            if (half[i] == 1 || half[i] == 3) {
+                const int o = orientation(a, b, c[i], c[j]);
+                if (o != 0) return o > 0;
+            }
+            tie = true;
+            return tie_less(i, j);
+        });
+    }
+    if (ties) *ties = tie;
+    return idx;
+}
+
 }  // namespace geomesh

@@ -45,26 +45,13 @@ struct FanFace {
 
 /// Sorts the fan counter-clockwise about the axis a -> b (right hand), exactly.
 void sort_fan(std::vector<FanFace>& fan, const Vec3& a, const Vec3& b) {
-    const Vec3 c0 = fan[0].c;
-    auto half = [&](const Vec3& c) {
-        const int s = orientation(a, b, c0, c);
-        if (s > 0) return 1;
-        if (s < 0) return 3;
-        return coplanar_same_side(a, b, c0, c) ? 0 : 2;
-    };
-    std::vector<int> h(fan.size());
-    for (std::size_t i = 0; i < fan.size(); ++i) h[i] = half(fan[i].c);
-    std::vector<std::size_t> idx(fan.size());
-    std::iota(idx.begin(), idx.end(), 0);
-    std::sort(idx.begin(), idx.end(), [&](std::size_t i, std::size_t j) {
-        if (h[i] != h[j]) return h[i] < h[j];
-        if (h[i] == 1 || h[i] == 3) {
-            const int o = orientation(a, b, fan[i].c, fan[j].c);
-            if (o != 0) return o > 0;
-        }
-        if (fan[i].surface != fan[j].surface) return fan[i].surface < fan[j].surface;
-        return fan[i].face.idx() < fan[j].face.idx();
-    });
+    std::vector<Vec3> c(fan.size());
+    for (std::size_t i = 0; i < fan.size(); ++i) c[i] = fan[i].c;
+    const std::vector<std::size_t> idx =
+        sort_about_axis(a, b, c, [&](std::size_t i, std::size_t j) {
+            if (fan[i].surface != fan[j].surface) return fan[i].surface < fan[j].surface;
+            return fan[i].face.idx() < fan[j].face.idx();
+        });
     std::vector<FanFace> sorted;
     sorted.reserve(fan.size());
     for (std::size_t i : idx) sorted.push_back(fan[i]);

@@ -223,24 +223,12 @@ namespace {
 // Sorts the fan counter-clockwise about the axis a -> b, exactly (as identify_regions does);
 // false when two faces lie in one half-plane (the order is not decided).
 bool sort_fan(std::vector<FanFace>& fan, const Vec3& a, const Vec3& b) {
-    const Vec3 c0 = fan[0].c;
-    std::vector<int> half(fan.size());
-    for (std::size_t i = 0; i < fan.size(); ++i) {
-        const int o = orientation(a, b, c0, fan[i].c);
-        half[i] = o > 0 ? 1 : o < 0 ? 3 : coplanar_same_side(a, b, c0, fan[i].c) ? 0 : 2;
-        if (i > 0 && half[i] == 0) return false;
-    }
-    std::vector<std::size_t> idx(fan.size());
-    for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
-    bool tie = false;
-    std::sort(idx.begin(), idx.end(), [&](std::size_t i, std::size_t j) {
-        if (half[i] != half[j]) return half[i] < half[j];
-        if (i == j) return false;
-        const int o = half[i] == 1 || half[i] == 3 ? orientation(a, b, fan[i].c, fan[j].c) : 0;
-        if (o == 0) tie = true;
-        return o != 0 ? o > 0 : i < j;
-    });
-    if (tie) return false;
+    std::vector<Vec3> c(fan.size());
+    for (std::size_t i = 0; i < fan.size(); ++i) c[i] = fan[i].c;
+    bool ties = false;
+    const std::vector<std::size_t> idx = sort_about_axis(
+        a, b, c, [](std::size_t i, std::size_t j) { return i < j; }, &ties);
+    if (ties) return false;
     std::vector<FanFace> sorted;
     sorted.reserve(fan.size());
     for (const std::size_t i : idx) sorted.push_back(fan[i]);

@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <functional>
+#include <vector>
 
 #include "geomesh/core/mesh.h"
 
@@ -33,6 +36,16 @@ bool segment_intersects_triangle(
 /// In the plane of coplanar triangles sharing edge (p, q): whether r and s lie on the same side
 /// of the line pq (CGAL::coplanar_orientation). \pre p, q, r, s coplanar.
 bool coplanar_same_side(const Vec3& p, const Vec3& q, const Vec3& r, const Vec3& s);
+
+/// The indices of the points `c` sorted counter-clockwise about the axis a -> b (right hand),
+/// exactly, from the half-plane of c[0]. Points in one half-plane (at the same angle about the
+/// axis) are ordered by `tie_less`; `ties`, when given, tells whether there were any.
+std::vector<std::size_t> sort_about_axis(
+    const Vec3& a,
+    const Vec3& b,
+    const std::vector<Vec3>& c,
+    const std::function<bool(std::size_t, std::size_t)>& tie_less,
+    bool* ties = nullptr);
 
 /// The exact orientation of many points against one plane (a, b, c), as orientation(a, b, c, d)
 /// gives it: what depends on the plane alone is computed once, a floating-point filter settles
