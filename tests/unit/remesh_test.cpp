@@ -177,6 +177,9 @@ TEST(RemeshTest, report_json_has_every_key_with_its_value) {
     EXPECT_EQ(j["deviation"]["certified"].get<bool>(), r.deviation_certified);
     EXPECT_EQ(j["deviation"]["repairs"], r.deviation_repairs);
     EXPECT_EQ(j["deviation"]["left"], r.deviation_left);
+    EXPECT_EQ(j["deviation"]["relax_moves"], r.deviation_relax_moves);
+    EXPECT_EQ(j["deviation"]["relax_flips"], r.deviation_relax_flips);
+    EXPECT_EQ(j["deviation"]["relax_collapses"], r.deviation_relax_collapses);
     EXPECT_DOUBLE_EQ(j["deviation"]["bound"].get<double>(), r.deviation_bound);
     const auto& ex = j["below_10_deg_examples"].back();
     EXPECT_EQ(ex["surface"], "s");
@@ -386,6 +389,56 @@ TEST(RemeshTest, last_pass_proves_the_deviation_at_every_point) {
             << d.at << (d.from_first ? " (result)" : " (input)");
         EXPECT_LE(d.upper, tol * 1.01 * 1.01);
         EXPECT_EQ(r.new_crossing_pairs, 0u);
+    }
+}
+
+// After the proof, the nodes the mends made and their neighbours are smoothed, swapped and
+// collapsed where that improves them; each change is proven again, so the bound still holds at
+// every point (hausdorff_sample's own bound, not the report's), and the triangles are better
+// than as mended.
+TEST(RemeshTest, relaxing_the_mends_keeps_the_proof_and_betters_the_triangles) {
+    struct Case {
+        Model input;
+        double h;
+    };
+    std::vector<Case> cases;
+    cases.push_back({egg_box(3.0), 1.0});
+    cases.push_back({bumpy_sheet(), 2.0});
+    for (const Case& c : cases) {
+        const double tol = 0.05 * c.h;
+        RemeshParams p = uniform(c.h);
+        QualityParams qp;
+        qp.spacing = c.h;
+        p.relax_mends = false;
+        Model off = c.input;
+        const RemeshReport r_off = remesh(off, p);
+        const QualityReport q_off = measure_quality(off, qp);
+        p.relax_mends = true;
+        Model on = c.input;
+        const RemeshReport r = remesh(on, p);
+        test::expect_valid(on);
+        const QualityReport q = measure_quality(on, qp);
+        EXPECT_EQ(r.deviation_repairs, r_off.deviation_repairs) << "the same mends, then relaxed";
+        EXPECT_GT(r.deviation_relax_moves + r.deviation_relax_flips + r.deviation_relax_collapses,
+                  0u);
+        EXPECT_TRUE(r.deviation_certified);
+        EXPECT_EQ(r.deviation_left, 0u);
+        EXPECT_LE(r.deviation_bound, tol * 1.01 * (1.0 + 1e-12));
+        const HausdorffSample d = hausdorff_sample(on, c.input, 4, 0.01);
+        EXPECT_LE(d.upper, tol * 1.01 * 1.01) << d.at << (d.from_first ? " (result)" : " (input)");
+        EXPECT_EQ(r.new_crossing_pairs, 0u);
+        const double a_off = q_off.overall.min_angle_deg.share_in_band(),
+                     a_on = q.overall.min_angle_deg.share_in_band();
+        const double e_off = q_off.overall.edge_length.share_in_band(),
+                     e_on = q.overall.edge_length.share_in_band();
+        EXPECT_GE(a_on, a_off);
+        EXPECT_GE(e_on, e_off);
+        EXPECT_GT(a_on + e_on, a_off + e_off);
+        std::printf(
+            "relaxed mends (h %.0f): angles in band %.4f -> %.4f, edges %.4f -> %.4f, "
+            "%zu moves, %zu swaps, %zu collapses\n",
+            c.h, a_off, a_on, e_off, e_on, r.deviation_relax_moves, r.deviation_relax_flips,
+            r.deviation_relax_collapses);
     }
 }
 

@@ -43,6 +43,10 @@ struct RemeshParams {
                                           ///< deviation at every point, both ways, and mends
                                           ///< where it is beyond (RemeshReport::deviation_*);
                                           ///< false: the guard's samples only (faster)
+    bool relax_mends = true;              ///< with `certify`: the nodes the mends made or
+                                          ///< moved, and their neighbours, then smoothed,
+                                          ///< swapped and collapsed where that improves
+                                          ///< them and is proven too; false: as mended
     int threads = 0;                      ///< >= 0: threads of the last pass, which proves
                                           ///< the deviation at every point (0: one per
                                           ///< core); the result does not depend on it
@@ -118,8 +122,11 @@ struct RemeshReport {
     bool deviation_certified = false;
     std::size_t deviation_repairs = 0;  ///< splits, swaps and corner moves made by that pass
     std::size_t deviation_moves = 0;    ///< of those, corners moved onto the input (no new node)
-    std::size_t deviation_left = 0;     ///< places still not proven within the tolerance
-    double deviation_left_max = 0.0;    ///< the largest distance found at those [model units]
+    std::size_t deviation_relax_moves = 0;      ///< then, moves of those nodes and their neighbours
+    std::size_t deviation_relax_flips = 0;      ///< and swaps of their edges, each proven
+    std::size_t deviation_relax_collapses = 0;  ///< and collapses of their short edges
+    std::size_t deviation_left = 0;             ///< places still not proven within the tolerance
+    double deviation_left_max = 0.0;  ///< the largest distance found at those [model units]
     /// [model units] no point of the result is farther from the input, nor of the input from
     /// the result (certified, surface by surface, the places left included)
     double deviation_bound = 0.0;

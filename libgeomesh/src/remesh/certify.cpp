@@ -425,6 +425,12 @@ void Remesher::certify_pass() {
         double& out;
         ~Timer() { out = seconds_since(t0); }
     } timer{t0, rep_.seconds_certify};
+    std::vector<int> mended;
+    certify_rounds(mended);
+    relax_mends(mended);
+}
+
+void Remesher::certify_rounds(std::vector<int>& mended) {
     std::vector<std::vector<Box3>> dirty;
     std::size_t fewest = std::numeric_limits<std::size_t>::max();
     int stalled = 0;         // rounds since the places beyond last became fewer
@@ -463,6 +469,7 @@ void Remesher::certify_pass() {
                     continue;
                 }
                 ++repaired;
+                mended.push_back(nd);
                 // The faces around the node, as one box: it holds the faces the change
                 // replaced too (their corners are the new faces' corners), which no single new
                 // face's box may (the old face's centroid, for a face split off its plane).
@@ -494,6 +501,10 @@ void Remesher::certify_pass() {
                 rep_.deviation_left_max = std::max(rep_.deviation_left_max, b.distance);
                 rep_.deviation_bound = std::max(rep_.deviation_bound, b.bound);
                 const Vec3& x = b.from_input ? b.target : b.at;
+                left_places_.push_back(x);
+                if (b.face.is_valid()) {
+                    for (const Vec3& q : b.corners) left_places_.push_back(q);
+                }
                 if (listed.size() == 5 ||
                     std::find(listed.begin(), listed.end(), x) != listed.end()) {
                     continue;  // the same point from two faces
@@ -511,6 +522,323 @@ void Remesher::certify_pass() {
             return;
         }
     }
+}
+
+namespace {
+
+// Triangle t clipped to box b (Sutherland-Hodgman against its six planes), as a fan of
+// triangles appended to `out`: the part of t inside b, up to rounding at its planes.
+void clip_to_box(const std::array<Vec3, 3>& t,
+                 const Box3& b,
+                 std::vector<std::array<Vec3, 3>>& out) {
+    std::vector<Vec3> poly(t.begin(), t.end()), next;
+    for (int axis = 0; axis < 3 && !poly.empty(); ++axis) {
+        for (int side = 0; side < 2 && !poly.empty(); ++side) {
+            const double lim = side == 0 ? b.lo[axis] : b.hi[axis];
+            auto inside = [&](const Vec3& q) {
+                return side == 0 ? q[axis] >= lim : q[axis] <= lim;
+            };
+            next.clear();
+            for (std::size_t i = 0; i < poly.size(); ++i) {
+                const Vec3& p = poly[i];
+                const Vec3& q = poly[(i + 1) % poly.size()];
+                const bool pin = inside(p), qin = inside(q);
+                if (pin) next.push_back(p);
+                if (pin != qin) {
+                    const double u = (lim - p[axis]) / (q[axis] - p[axis]);
+                    Vec3 x = p + u * (q - p);
+                    x[axis] = lim;
+                    next.push_back(x);
+                }
+            }
+            poly.swap(next);
+        }
+    }
+    for (std::size_t i = 2; i < poly.size(); ++i) {
+        const std::array<Vec3, 3> piece{poly[0], poly[i - 1], poly[i]};
+        if (!degenerate(piece)) out.push_back(piece);
+    }
+}
+
+}  // namespace
+
+bool Remesher::proven_change(int s,
+                             const std::vector<std::array<Vec3, 3>>& old_tris,
+                             const std::vector<std::array<Vec3, 3>>& new_tris,
+                             const std::vector<double>& new_tol,
+                             const std::vector<std::uint64_t>& replaced) {
+    const TriangleGrid& input = *input_grids_[static_cast<std::size_t>(s)];
+    if (input.size() == 0) return false;
+    double upper = 0.0;
+    // The new faces, against the input.
+    if (!points_beyond(new_tris, new_tol, input, kPieceBudget, kSlack, &upper).empty()) {
+        return false;
+    }
+    // The input's points whose distance may have grown: those within the tolerance of the old
+    // faces (a point farther from them had its nearest point of the result elsewhere, which is
+    // still there). Their parts inside that box, against the faces of the result near it.
+    Box3 old_box;
+    for (const auto& t : old_tris) {
+        for (const Vec3& q : t) old_box.extend(q);
+    }
+    double tol_max = 0.0;
+    for (double t : new_tol) tol_max = std::max(tol_max, t);
+    Box3 near = old_box;  // the input's tolerance may differ from the faces' (a graded field)
+    near.inflate(std::max(2.0 * tol_max, tol_max_) * (1.0 + kSlack));
+    std::vector<std::array<Vec3, 3>> pieces;
+    std::vector<double> piece_tol;
+    Box3 reach;  // where the pieces' nearest points of the result may be
+    ref_->for_triangles_in(s, near, [&](const std::array<Vec3, 3>& t) {
+        if (degenerate(t)) return;
+        const double r = deviation_tolerance(field_.at(s, (t[0] + t[1] + t[2]) / 3.0, 0.0));
+        Box3 in = old_box;
+        in.inflate(r * (1.0 + kSlack));
+        const std::size_t first = pieces.size();
+        clip_to_box(t, in, pieces);
+        piece_tol.resize(pieces.size(), r);
+        for (std::size_t i = first; i < pieces.size(); ++i) {
+            for (const Vec3& q : pieces[i]) reach.extend(q);
+        }
+        tol_max = std::max(tol_max, r);
+    });
+    if (!pieces.empty()) {
+        reach.inflate(tol_max * (1.0 + kSlack));
+        std::vector<std::array<Vec3, 3>> local(new_tris.begin(), new_tris.end());
+        const TriMesh& mesh = S(s).mesh;
+        for (std::uint64_t id : index_->query(reach)) {
+            if (static_cast<int>(id >> 32) != s ||
+                std::binary_search(replaced.begin(), replaced.end(), id)) {
+                continue;
+            }
+            const FaceHandle f(static_cast<int>(id & 0xffffffffu));
+            if (mesh.status(f).deleted()) continue;
+            const std::array<Vec3, 3> t = corners(s, f);
+            if (!degenerate(t)) local.push_back(t);
+        }
+        const TriangleGrid result(std::move(local));
+        if (!points_beyond(pieces, piece_tol, result, kPieceBudget, kSlack, &upper).empty()) {
+            return false;
+        }
+    }
+    relax_bound_ = std::max(relax_bound_, upper);
+    return true;
+}
+
+bool Remesher::proven_fan(const std::vector<std::array<Vec3, 3>>& old_tris,
+                          const std::vector<int>& old_surface,
+                          const std::vector<std::array<Vec3, 3>>& new_tris,
+                          const std::vector<std::array<int, 3>>& new_nodes,
+                          const std::vector<int>& new_surface,
+                          const std::vector<std::uint64_t>& replaced) {
+    std::vector<int> surfaces(old_surface.begin(), old_surface.end());
+    std::sort(surfaces.begin(), surfaces.end());
+    surfaces.erase(std::unique(surfaces.begin(), surfaces.end()), surfaces.end());
+    for (int s : surfaces) {
+        std::vector<std::array<Vec3, 3>> olds, news;
+        std::vector<double> tol;
+        for (std::size_t i = 0; i < old_tris.size(); ++i) {
+            if (old_surface[i] == s) olds.push_back(old_tris[i]);
+        }
+        for (std::size_t i = 0; i < new_tris.size(); ++i) {
+            if (new_surface[i] != s) continue;
+            news.push_back(new_tris[i]);
+            double h = 0.0;
+            for (int nd : new_nodes[i]) {
+                for (const NodeRef& r : m_.links.occurrences(nd)) {
+                    if (r.surface == s) h = std::max(h, spacing(s, r.vertex));
+                }
+            }
+            tol.push_back(deviation_tolerance(h));
+        }
+        if (!proven_change(s, olds, news, tol, replaced)) return false;
+    }
+    return true;
+}
+
+bool Remesher::relax_node(int nd) {
+    const auto& refs = m_.links.occurrences(nd);
+    if (refs.size() != 1) return false;  // a node of one surface only
+    const int s = refs[0].surface;
+    const VertexHandle v = refs[0].vertex;
+    TriMesh& mesh = S(s).mesh;
+    if (is_corner(s, v) || is_feature_vertex(s, v) || mesh.is_boundary(v)) return false;
+    const Vec3 p = mesh.point(v);
+    const double h = spacing(s, v);
+    // The area-weighted centroid of the faces around, in the tangent plane (as smooth_pass).
+    Vec3 acc(0.0), n(0.0);
+    double area = 0.0;
+    for (auto f : mesh.vf_range(v)) {
+        auto it = mesh.cfv_iter(f);
+        const Vec3 a = mesh.point(*it), b = mesh.point(*++it), c = mesh.point(*++it);
+        const Vec3 cr = OpenMesh::cross(b - a, c - a);
+        const double w = cr.norm();
+        acc += w * (a + b + c) / 3.0;
+        area += w;
+        n += cr;
+    }
+    if (!(area > 0.0) || n.norm() == 0.0) return false;
+    n.normalize();
+    Vec3 target = acc / area;
+    target -= OpenMesh::dot(target - p, n) * n;
+    if ((target - p).norm() < 0.01 * h) return false;
+    const Vec3 q = ref_->onto_surface(s, target);
+    if (!((q - p).sqrnorm() > 0.0)) return false;
+    std::vector<double>& now = angles_now_;
+    std::vector<double>& cand = angles_cand_;
+    angles_around(nd, p, now);
+    angles_around(nd, q, cand);
+    const bool lengths = edges_out_of_band(s, v, q) < edges_out_of_band(s, v, p);
+    if (!better_angles(cand, now) &&
+        !(lengths && cand.front() >= std::min(now.front(), kGoodAngle) - 1e-9)) {
+        return false;
+    }
+    if (!move_improves(nd, q, Accept::angle_or_lengths)) return false;
+    const MovedStar star = moved_star(nd, q);
+    std::vector<double> tol;  // as find_beyond's: from the largest spacing at a face's corners
+    for (auto f : mesh.vf_range(v)) {  // in moved_star's order
+        double hh = 0.0;
+        for (auto w : mesh.fv_range(f)) hh = std::max(hh, spacing(s, w));
+        tol.push_back(deviation_tolerance(hh));
+    }
+    if (!proven_change(s, star.old_tris, star.new_tris, tol, star.replaced)) {
+        staged_.clear();
+        return false;
+    }
+    move_node(m_, nd, q);
+    commit_bounds();
+    touch_node(nd);
+    audit("certify", {nd});
+    return true;
+}
+
+bool Remesher::relax_flip(int s, EdgeHandle e) {
+    TriMesh& mesh = S(s).mesh;
+    if (is_feature_edge(s, e) || !can_flip(m_, s, e)) return false;
+    auto h = mesh.halfedge_handle(e, 0);
+    const VertexHandle a = mesh.from_vertex_handle(h), b = mesh.to_vertex_handle(h);
+    const VertexHandle c = mesh.to_vertex_handle(mesh.next_halfedge_handle(h));
+    const VertexHandle d =
+        mesh.to_vertex_handle(mesh.next_halfedge_handle(mesh.opposite_halfedge_handle(h)));
+    const Vec3 pa = mesh.point(a), pb = mesh.point(b), pc = mesh.point(c), pd = mesh.point(d);
+    const std::array<Vec3, 3> o0{pa, pb, pc}, o1{pb, pa, pd}, t0{pa, pd, pc}, t1{pb, pc, pd};
+    if (degenerate(t0) || degenerate(t1)) return false;
+    const double q_old = std::min(min_angle_deg(pa, pb, pc), min_angle_deg(pb, pa, pd));
+    const double q_new = std::min(min_angle_deg(pa, pd, pc), min_angle_deg(pb, pc, pd));
+    if (!(q_new > q_old + 0.1)) return false;
+    const Vec3 navg = (unit_normal(pa, pb, pc) + unit_normal(pb, pa, pd)).normalized();
+    if (OpenMesh::dot(unit_normal(pa, pd, pc), navg) < cos_normal_ ||
+        OpenMesh::dot(unit_normal(pb, pc, pd), navg) < cos_normal_) {
+        return false;
+    }
+    std::vector<std::uint64_t> replaced = {
+        face_key(s, mesh.face_handle(h)),
+        face_key(s, mesh.face_handle(mesh.opposite_halfedge_handle(h)))};
+    std::sort(replaced.begin(), replaced.end());
+    const double hh = 0.25 * (spacing(s, a) + spacing(s, b) + spacing(s, c) + spacing(s, d));
+    if (!change_allowed(
+            "certify", {o0, o1},
+            {{{node(s, a), node(s, b), node(s, c)}}, {{node(s, b), node(s, a), node(s, d)}}},
+            {s, s}, {t0, t1},
+            {{{node(s, a), node(s, d), node(s, c)}}, {{node(s, b), node(s, c), node(s, d)}}},
+            {s, s}, replaced, deviation_tolerance(hh))) {
+        return false;
+    }
+    const double tol0 =
+        deviation_tolerance(std::max({spacing(s, a), spacing(s, d), spacing(s, c)}));
+    const double tol1 =
+        deviation_tolerance(std::max({spacing(s, b), spacing(s, c), spacing(s, d)}));
+    if (!proven_change(s, {o0, o1}, {t0, t1}, {tol0, tol1}, replaced)) {
+        staged_.clear();
+        return false;
+    }
+    flip_edge(m_, s, e);
+    commit_bounds();
+    for (int k = 0; k < 2; ++k) {
+        store(s, mesh.face_handle(mesh.halfedge_handle(e, static_cast<unsigned>(k))));
+    }
+    audit("certify", {node(s, c)});
+    return true;
+}
+
+bool Remesher::relax_collapse(int nd) {
+    for (const NodeRef r : std::vector<NodeRef>(m_.links.occurrences(nd))) {
+        TriMesh& mesh = S(r.surface).mesh;
+        std::vector<std::pair<double, int>> edges;  // its short edges, shortest first
+        for (auto hh : mesh.voh_range(r.vertex)) {
+            const double l = nlen(r.surface, mesh.edge_handle(hh));
+            if (l < kLo) edges.emplace_back(l, mesh.edge_handle(hh).idx());
+        }
+        std::sort(edges.begin(), edges.end());
+        for (const auto& [l, e] : edges) {
+            if (try_collapse(r.surface, EdgeHandle(e))) return true;  // the node's edges changed
+        }
+    }
+    return false;
+}
+
+void Remesher::relax_mends(const std::vector<int>& mended) {
+    if (mended.empty() || !p_.relax_mends) return;
+    relax_bound_ = 0.0;
+    // The nodes to relax: the mended ones and their neighbours, in id order.
+    std::vector<int> nodes;
+    for (int nd : mended) {
+        for (const NodeRef& r : m_.links.occurrences(nd)) {
+            nodes.push_back(nd);
+            for (auto w : S(r.surface).mesh.vv_range(r.vertex)) nodes.push_back(node(r.surface, w));
+        }
+    }
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    auto near_left = [&](int nd) {  // a place left beyond: not touched, so its report holds
+        for (const NodeRef& r : m_.links.occurrences(nd)) {
+            const TriMesh& mesh = S(r.surface).mesh;
+            Box3 box;
+            for (auto f : mesh.vf_range(r.vertex)) box.extend(face_box(mesh, f));
+            box.inflate(2.0 * deviation_tolerance(spacing(r.surface, r.vertex)));
+            for (const Vec3& x : left_places_) {
+                if (box.contains(x)) return true;
+            }
+        }
+        return false;
+    };
+    const std::size_t refused = rep_.refused_collapses;  // the operators' figure, not this pass's
+    constexpr int kSweeps = 3;
+    for (int sweep = 0; sweep < kSweeps; ++sweep) {
+        std::size_t changed = 0;
+        // Moves, then swaps of the nodes' edges, then collapses of their short edges.
+        for (int nd : nodes) {
+            if (m_.links.occurrences(nd).empty() || near_left(nd)) continue;
+            if (relax_node(nd)) {
+                ++changed;
+                ++rep_.deviation_relax_moves;
+            }
+        }
+        for (int nd : nodes) {
+            if (m_.links.occurrences(nd).size() != 1 || near_left(nd)) continue;
+            const NodeRef r = m_.links.occurrences(nd)[0];
+            TriMesh& mesh = S(r.surface).mesh;
+            std::vector<EdgeHandle> edges;
+            for (auto hh : mesh.voh_range(r.vertex)) edges.push_back(mesh.edge_handle(hh));
+            for (EdgeHandle e : edges) {
+                if (relax_flip(r.surface, e)) {
+                    ++changed;
+                    ++rep_.deviation_relax_flips;
+                }
+            }
+        }
+        prove_changes_ = true;
+        for (int nd : nodes) {
+            if (m_.links.occurrences(nd).empty() || near_left(nd)) continue;
+            if (relax_collapse(nd)) {
+                ++changed;
+                ++rep_.deviation_relax_collapses;
+            }
+        }
+        prove_changes_ = false;
+        if (changed == 0) break;
+    }
+    rep_.refused_collapses = refused;
+    rep_.deviation_bound = std::max(rep_.deviation_bound, relax_bound_);
 }
 
 }  // namespace geomesh::remesh_detail

@@ -84,6 +84,8 @@ double Remesher::evaluate_collapse(
     // No sliver where there was none: a collapse may leave a poor triangle only where the
     // neighbourhood already had one as poor.
     if (worst < 1e-3 || worst < std::min(worst_old, kPoorAngle)) return -1.0;
+    // After the proof (relax_mends): no face below the band of angles where there was none.
+    if (prove_changes_ && worst < std::min(worst_old, 30.0)) return -1.0;
     if (!with_intersections) return worst;
     std::vector<std::uint64_t> replaced;
     for (const auto& [fs, f] : faces) replaced.push_back(face_key(fs, f));
@@ -91,6 +93,11 @@ double Remesher::evaluate_collapse(
     if (!change_allowed("collapse", old_tris, old_nodes, old_surface, new_tris, new_nodes,
                         new_surface, replaced, deviation_tolerance(h_target),
                         std::numeric_limits<double>::infinity(), {{b, a}})) {
+        return -1.0;
+    }
+    if (prove_changes_ &&
+        !proven_fan(old_tris, old_surface, new_tris, new_nodes, new_surface, replaced)) {
+        staged_.clear();
         return -1.0;
     }
     return worst;

@@ -79,6 +79,10 @@ const std::vector<ParamField<RemeshParams>>& remesh_fields() {
          "with the guard: prove the deviation at every point of the result and of the input, "
          "both ways, and mend where it is beyond (the report's deviation); false: the guard's "
          "samples only (faster)"},
+        {"relax_mends", &RemeshParams::relax_mends,
+         "with certify: the nodes its mends made or moved, and their neighbours, then "
+         "smoothed, swapped and their short edges collapsed where that improves the angles "
+         "or lengths and the deviation is proven there again; false: as mended"},
         {"threads", &RemeshParams::threads,
          "threads of the last pass, which proves the deviation at every point (0: one per "
          "core); the result does not depend on it"},
@@ -166,6 +170,9 @@ const std::vector<ReportField>& report_fields() {
         {"deviation/certified", &R::deviation_certified},
         {"deviation/repairs", &R::deviation_repairs},
         {"deviation/moves", &R::deviation_moves},
+        {"deviation/relax_moves", &R::deviation_relax_moves},
+        {"deviation/relax_flips", &R::deviation_relax_flips},
+        {"deviation/relax_collapses", &R::deviation_relax_collapses},
         {"deviation/left", &R::deviation_left},
         {"deviation/bound", &R::deviation_bound},
         {"deviation/left_max", &R::deviation_left_max},

@@ -130,6 +130,16 @@ public:
         return std::sqrt(best2);
     }
 
+    // Calls f(corners) for the input triangles of surface s whose box may overlap `box`.
+    template <class F>
+    void for_triangles_in(int s, const Box3& box, F f) const {
+        const auto& corners = tri_corners_[static_cast<std::size_t>(s)];
+        tri_tree_[static_cast<std::size_t>(s)].visit_slots(box, [&](std::uint32_t slot) {
+            f(corners[slot]);
+            return false;
+        });
+    }
+
     // Closest point on the reference polyline of curve `curve`; `p` itself when none is near.
     Vec3 onto_curve(int curve, const Vec3& p, double radius) const;
 
@@ -475,6 +485,35 @@ private:
     bool turn_ok(int s, const std::array<Vec3, 3>& t, const std::array<Vec3, 3>& old);
     // Repairs rounds of find_beyond() until nothing is found or a round repairs nothing.
     void certify_pass();
+    // The rounds of certify_pass; the nodes its repairs made or moved go into `mended`.
+    void certify_rounds(std::vector<int>& mended);
+
+    // After the proof: the nodes the repairs made or moved, and their neighbours, smoothed and
+    // their edges swapped where that improves the angles around them, each change kept only
+    // when it is proven to keep every point within the tolerance, both ways (proven_change).
+    void relax_mends(const std::vector<int>& mended);
+    bool relax_node(int nd);
+    bool relax_flip(int s, EdgeHandle e);
+    bool relax_collapse(int nd);  // its shortest edge below the band that can be collapsed
+    // Whether the faces `new_tris` of surface s (tolerances `new_tol`), replacing `old_tris`
+    // (keys `replaced`), are proven within their tolerance of the input, and the input near
+    // the old faces within its tolerance of the result with the change made.
+    bool proven_change(int s,
+                       const std::vector<std::array<Vec3, 3>>& old_tris,
+                       const std::vector<std::array<Vec3, 3>>& new_tris,
+                       const std::vector<double>& new_tol,
+                       const std::vector<std::uint64_t>& replaced);
+    // proven_change for a change of faces on several surfaces, surface by surface (the new
+    // faces' tolerances from their nodes' spacing).
+    bool proven_fan(const std::vector<std::array<Vec3, 3>>& old_tris,
+                    const std::vector<int>& old_surface,
+                    const std::vector<std::array<Vec3, 3>>& new_tris,
+                    const std::vector<std::array<int, 3>>& new_nodes,
+                    const std::vector<int>& new_surface,
+                    const std::vector<std::uint64_t>& replaced);
+    bool prove_changes_ = false;     // collapses must pass proven_fan (relax_mends)
+    std::vector<Vec3> left_places_;  // certify_pass's places left beyond, not to be relaxed over
+    double relax_bound_ = 0.0;       // the largest bound proven by relax_mends' changes
 
     // -- flips -----------------------------------------------------------------------------
     int valence_target(int s, VertexHandle v);
