@@ -132,8 +132,10 @@ std::vector<Remesher::Beyond> Remesher::find_beyond(const std::vector<std::vecto
             w.tol.push_back(deviation_tolerance(h));
         }
         w.result = std::make_unique<TriangleGrid>(w.live);
+        if (input_tol_max_.size() != n) input_tol_max_.assign(n, 0.0);
         for (const auto& t : ref_->triangles(s)) {
             const double r = deviation_tolerance(field_.at(s, (t[0] + t[1] + t[2]) / 3.0, 0.0));
+            input_tol_max_[si] = std::max(input_tol_max_[si], r);
             if (!near_change(t, r * (1.0 + kSlack))) continue;
             w.in.push_back(t);
             w.in_tol.push_back(r);
@@ -583,8 +585,10 @@ bool Remesher::proven_change(int s,
     }
     double tol_max = 0.0;
     for (double t : new_tol) tol_max = std::max(tol_max, t);
-    Box3 near = old_box;  // the input's tolerance may differ from the faces' (a graded field)
-    near.inflate(std::max(2.0 * tol_max, tol_max_) * (1.0 + kSlack));
+    // Every input triangle whose own tolerance box may overlap it (the largest tolerance of
+    // the surface's input, from find_beyond's first round).
+    Box3 near = old_box;
+    near.inflate(input_tol_max_[static_cast<std::size_t>(s)] * (1.0 + kSlack));
     std::vector<std::array<Vec3, 3>> pieces;
     std::vector<double> piece_tol;
     Box3 reach;  // where the pieces' nearest points of the result may be

@@ -514,6 +514,7 @@ private:
     bool prove_changes_ = false;     // collapses must pass proven_fan (relax_mends)
     std::vector<Vec3> left_places_;  // certify_pass's places left beyond, not to be relaxed over
     double relax_bound_ = 0.0;       // the largest bound proven by relax_mends' changes
+    std::vector<double> input_tol_max_;  // per surface: the largest tolerance of its input
 
     // -- flips -----------------------------------------------------------------------------
     int valence_target(int s, VertexHandle v);
