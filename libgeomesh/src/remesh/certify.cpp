@@ -668,23 +668,8 @@ bool Remesher::relax_node(int nd) {
     if (is_corner(s, v) || is_feature_vertex(s, v) || mesh.is_boundary(v)) return false;
     const Vec3 p = mesh.point(v);
     const double h = spacing(s, v);
-    // The area-weighted centroid of the faces around, in the tangent plane (as smooth_pass).
-    Vec3 acc(0.0), n(0.0);
-    double area = 0.0;
-    for (auto f : mesh.vf_range(v)) {
-        auto it = mesh.cfv_iter(f);
-        const Vec3 a = mesh.point(*it), b = mesh.point(*++it), c = mesh.point(*++it);
-        const Vec3 cr = OpenMesh::cross(b - a, c - a);
-        const double w = cr.norm();
-        acc += w * (a + b + c) / 3.0;
-        area += w;
-        n += cr;
-    }
-    if (!(area > 0.0) || n.norm() == 0.0) return false;
-    n.normalize();
-    Vec3 target = acc / area;
-    target -= OpenMesh::dot(target - p, n) * n;
-    if ((target - p).norm() < 0.01 * h) return false;
+    Vec3 target;
+    if (!tangent_centroid(s, v, target) || (target - p).norm() < 0.01 * h) return false;
     const Vec3 q = ref_->onto_surface(s, target);
     if (!((q - p).sqrnorm() > 0.0)) return false;
     std::vector<double>& now = angles_now_;

@@ -524,6 +524,10 @@ private:
     // -- smoothing -------------------------------------------------------------------------
     void smooth_pass();
 
+    // The area-weighted centroid of the faces around node v of surface s, in their mean
+    // tangent plane at v: false when they have no area.
+    bool tangent_centroid(int s, VertexHandle v, Vec3& target);
+
     // The smallest angle of each face around node nd, on every surface it belongs to, with the
     // node at q; ascending, each at most kGoodAngle (angles above it are all good).
     void angles_around(int nd, const Vec3& q, std::vector<double>& out);

@@ -38,24 +38,8 @@ void Remesher::smooth_pass() {
                 }
                 if (nb.size() != 2) continue;
                 target = 0.5 * (nb[0] + nb[1]);
-            } else {
-                // Spring analogy in the tangent plane: the area-weighted centroid of the
-                // neighbouring triangles.
-                Vec3 acc(0.0), n(0.0);
-                double area = 0.0;
-                for (auto f : mesh.vf_range(v)) {
-                    auto it = mesh.cfv_iter(f);
-                    const Vec3 a = mesh.point(*it), b = mesh.point(*++it), cc = mesh.point(*++it);
-                    const Vec3 cr = OpenMesh::cross(b - a, cc - a);
-                    const double w = cr.norm();
-                    acc += w * (a + b + cc) / 3.0;
-                    area += w;
-                    n += cr;
-                }
-                if (area <= 0.0 || n.norm() == 0.0) continue;
-                n.normalize();
-                target = acc / area;
-                target -= OpenMesh::dot(target - p, n) * n;  // stay in the tangent plane
+            } else if (!tangent_centroid(s, v, target)) {
+                continue;
             }
             Vec3 q = p + p_.relaxation * (target - p);
             bool ok = false;
@@ -79,6 +63,27 @@ void Remesher::smooth_pass() {
             audit("move", {nd});
         }
     }
+}
+
+bool Remesher::tangent_centroid(int s, VertexHandle v, Vec3& target) {
+    const TriMesh& mesh = S(s).mesh;
+    const Vec3 p = mesh.point(v);
+    Vec3 acc(0.0), n(0.0);
+    double area = 0.0;
+    for (auto f : mesh.vf_range(v)) {
+        auto it = mesh.cfv_iter(f);
+        const Vec3 a = mesh.point(*it), b = mesh.point(*++it), c = mesh.point(*++it);
+        const Vec3 cr = OpenMesh::cross(b - a, c - a);
+        const double w = cr.norm();
+        acc += w * (a + b + c) / 3.0;
+        area += w;
+        n += cr;
+    }
+    if (area <= 0.0 || n.norm() == 0.0) return false;
+    n.normalize();
+    target = acc / area;
+    target -= OpenMesh::dot(target - p, n) * n;  // stay in the tangent plane
+    return true;
 }
 
 void Remesher::angles_around(int nd, const Vec3& q, std::vector<double>& out) {
