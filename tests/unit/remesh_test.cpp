@@ -351,19 +351,29 @@ Model egg_box(double wave) {
     return assemble(raw);
 }
 
+namespace {
+
+// Surfaces the guard's samples leave farther than the tolerance between them: the egg box at
+// 1, the bumpy sheet at 2.
+struct DeviationCase {
+    Model input;
+    double h;
+};
+std::vector<DeviationCase> deviation_cases() {
+    std::vector<DeviationCase> cases;
+    cases.push_back({egg_box(3.0), 1.0});
+    cases.push_back({bumpy_sheet(), 2.0});
+    return cases;
+}
+
+}  // namespace
+
 // The last pass proves the deviation at every point, both ways (issue 17): where the guard's
 // samples alone let the result pass farther than the tolerance from the input (inside faces
 // over a fold, between the samples of the input), it finds the place and mends it, and the
 // bound it reports holds against gm-quality's own branch and bound (hausdorff_sample).
 TEST(RemeshTest, last_pass_proves_the_deviation_at_every_point) {
-    struct Case {
-        Model input;
-        double h;
-    };
-    std::vector<Case> cases;
-    cases.push_back({egg_box(3.0), 1.0});
-    cases.push_back({bumpy_sheet(), 2.0});
-    for (const Case& c : cases) {
+    for (const DeviationCase& c : deviation_cases()) {
         const double tol = 0.05 * c.h;
         RemeshParams p = uniform(c.h);
         p.certify = false;
@@ -397,14 +407,7 @@ TEST(RemeshTest, last_pass_proves_the_deviation_at_every_point) {
 // every point (hausdorff_sample's own bound, not the report's), and the triangles are better
 // than as mended.
 TEST(RemeshTest, relaxing_the_mends_keeps_the_proof_and_betters_the_triangles) {
-    struct Case {
-        Model input;
-        double h;
-    };
-    std::vector<Case> cases;
-    cases.push_back({egg_box(3.0), 1.0});
-    cases.push_back({bumpy_sheet(), 2.0});
-    for (const Case& c : cases) {
+    for (const DeviationCase& c : deviation_cases()) {
         const double tol = 0.05 * c.h;
         RemeshParams p = uniform(c.h);
         QualityParams qp;

@@ -277,31 +277,13 @@ int Remesher::repair_beyond(const Beyond& b) {
     // across the input and its neighbour: a node put on the input would turn the first over).
     auto swap = [&](EdgeHandle e) -> int {
         if (is_feature_edge(s, e) || !can_flip(m_, s, e)) return -1;
-        auto h = mesh.halfedge_handle(e, 0);
-        const VertexHandle a = mesh.from_vertex_handle(h), bb = mesh.to_vertex_handle(h);
-        const VertexHandle c = mesh.to_vertex_handle(mesh.next_halfedge_handle(h));
-        const VertexHandle d =
-            mesh.to_vertex_handle(mesh.next_halfedge_handle(mesh.opposite_halfedge_handle(h)));
-        const Vec3 pa = mesh.point(a), pb = mesh.point(bb), pc = mesh.point(c), pd = mesh.point(d);
-        const std::array<Vec3, 3> o0{pa, pb, pc}, o1{pb, pa, pd}, t0{pa, pd, pc}, t1{pb, pc, pd};
-        if (!turn_ok(s, t0, o0) || !turn_ok(s, t1, o1)) return -1;
-        std::vector<std::uint64_t> replaced = {
-            face_key(s, mesh.face_handle(h)),
-            face_key(s, mesh.face_handle(mesh.opposite_halfedge_handle(h)))};
-        std::sort(replaced.begin(), replaced.end());
-        const double hh = 0.25 * (spacing(s, a) + spacing(s, bb) + spacing(s, c) + spacing(s, d));
-        if (!change_allowed(
-                "certify", {o0, o1},
-                {{{node(s, a), node(s, bb), node(s, c)}}, {{node(s, bb), node(s, a), node(s, d)}}},
-                {s, s}, {t0, t1},
-                {{{node(s, a), node(s, d), node(s, c)}}, {{node(s, bb), node(s, c), node(s, d)}}},
-                {s, s}, replaced, std::max(deviation_tolerance(hh), b.distance))) {
-            return -1;
-        }
+        const FlipQuad f = flip_quad(s, e);
+        if (!turn_ok(s, f.t0, f.o0) || !turn_ok(s, f.t1, f.o1)) return -1;
+        if (!flip_allowed(s, f, std::max(deviation_tolerance(f.h), b.distance))) return -1;
         flip_edge(m_, s, e);
         commit_bounds();
-        audit("certify", {node(s, c)});
-        return node(s, c);
+        audit("certify", {node(s, f.c)});
+        return node(s, f.c);
     };
     // A corner of the face near the target moved onto it, where a split would leave a short
     // edge: an interior node of its surface (on no curve, linked to no other surface).
@@ -704,43 +686,53 @@ bool Remesher::relax_node(int nd) {
     return true;
 }
 
+Remesher::FlipQuad Remesher::flip_quad(int s, EdgeHandle e) {
+    const TriMesh& mesh = S(s).mesh;
+    FlipQuad f;
+    const HalfedgeHandle h = mesh.halfedge_handle(e, 0), o = mesh.opposite_halfedge_handle(h);
+    f.a = mesh.from_vertex_handle(h);
+    f.b = mesh.to_vertex_handle(h);
+    f.c = mesh.to_vertex_handle(mesh.next_halfedge_handle(h));
+    f.d = mesh.to_vertex_handle(mesh.next_halfedge_handle(o));
+    const Vec3 pa = mesh.point(f.a), pb = mesh.point(f.b), pc = mesh.point(f.c),
+               pd = mesh.point(f.d);
+    f.o0 = {pa, pb, pc};
+    f.o1 = {pb, pa, pd};
+    f.t0 = {pa, pd, pc};
+    f.t1 = {pb, pc, pd};
+    f.replaced = {face_key(s, mesh.face_handle(h)), face_key(s, mesh.face_handle(o))};
+    std::sort(f.replaced.begin(), f.replaced.end());
+    f.h = 0.25 * (spacing(s, f.a) + spacing(s, f.b) + spacing(s, f.c) + spacing(s, f.d));
+    return f;
+}
+
+bool Remesher::flip_allowed(int s, const FlipQuad& f, double tol) {
+    const int a = node(s, f.a), b = node(s, f.b), c = node(s, f.c), d = node(s, f.d);
+    return change_allowed("certify", {f.o0, f.o1}, {{{a, b, c}}, {{b, a, d}}}, {s, s}, {f.t0, f.t1},
+                          {{{a, d, c}}, {{b, c, d}}}, {s, s}, f.replaced, tol);
+}
+
 bool Remesher::relax_flip(int s, EdgeHandle e) {
     TriMesh& mesh = S(s).mesh;
     if (is_feature_edge(s, e) || !can_flip(m_, s, e)) return false;
-    auto h = mesh.halfedge_handle(e, 0);
-    const VertexHandle a = mesh.from_vertex_handle(h), b = mesh.to_vertex_handle(h);
-    const VertexHandle c = mesh.to_vertex_handle(mesh.next_halfedge_handle(h));
-    const VertexHandle d =
-        mesh.to_vertex_handle(mesh.next_halfedge_handle(mesh.opposite_halfedge_handle(h)));
-    const Vec3 pa = mesh.point(a), pb = mesh.point(b), pc = mesh.point(c), pd = mesh.point(d);
-    const std::array<Vec3, 3> o0{pa, pb, pc}, o1{pb, pa, pd}, t0{pa, pd, pc}, t1{pb, pc, pd};
-    if (degenerate(t0) || degenerate(t1)) return false;
-    const double q_old = std::min(min_angle_deg(pa, pb, pc), min_angle_deg(pb, pa, pd));
-    const double q_new = std::min(min_angle_deg(pa, pd, pc), min_angle_deg(pb, pc, pd));
+    const FlipQuad f = flip_quad(s, e);
+    if (degenerate(f.t0) || degenerate(f.t1)) return false;
+    auto min_angle = [](const std::array<Vec3, 3>& t) { return min_angle_deg(t[0], t[1], t[2]); };
+    const double q_old = std::min(min_angle(f.o0), min_angle(f.o1));
+    const double q_new = std::min(min_angle(f.t0), min_angle(f.t1));
     if (!(q_new > q_old + 0.1)) return false;
-    const Vec3 navg = (unit_normal(pa, pb, pc) + unit_normal(pb, pa, pd)).normalized();
-    if (OpenMesh::dot(unit_normal(pa, pd, pc), navg) < cos_normal_ ||
-        OpenMesh::dot(unit_normal(pb, pc, pd), navg) < cos_normal_) {
+    auto normal = [](const std::array<Vec3, 3>& t) { return unit_normal(t[0], t[1], t[2]); };
+    const Vec3 navg = (normal(f.o0) + normal(f.o1)).normalized();
+    if (OpenMesh::dot(normal(f.t0), navg) < cos_normal_ ||
+        OpenMesh::dot(normal(f.t1), navg) < cos_normal_) {
         return false;
     }
-    std::vector<std::uint64_t> replaced = {
-        face_key(s, mesh.face_handle(h)),
-        face_key(s, mesh.face_handle(mesh.opposite_halfedge_handle(h)))};
-    std::sort(replaced.begin(), replaced.end());
-    const double hh = 0.25 * (spacing(s, a) + spacing(s, b) + spacing(s, c) + spacing(s, d));
-    if (!change_allowed(
-            "certify", {o0, o1},
-            {{{node(s, a), node(s, b), node(s, c)}}, {{node(s, b), node(s, a), node(s, d)}}},
-            {s, s}, {t0, t1},
-            {{{node(s, a), node(s, d), node(s, c)}}, {{node(s, b), node(s, c), node(s, d)}}},
-            {s, s}, replaced, deviation_tolerance(hh))) {
-        return false;
-    }
+    if (!flip_allowed(s, f, deviation_tolerance(f.h))) return false;
     const double tol0 =
-        deviation_tolerance(std::max({spacing(s, a), spacing(s, d), spacing(s, c)}));
+        deviation_tolerance(std::max({spacing(s, f.a), spacing(s, f.d), spacing(s, f.c)}));
     const double tol1 =
-        deviation_tolerance(std::max({spacing(s, b), spacing(s, c), spacing(s, d)}));
-    if (!proven_change(s, {o0, o1}, {t0, t1}, {tol0, tol1}, replaced)) {
+        deviation_tolerance(std::max({spacing(s, f.b), spacing(s, f.c), spacing(s, f.d)}));
+    if (!proven_change(s, {f.o0, f.o1}, {f.t0, f.t1}, {tol0, tol1}, f.replaced)) {
         staged_.clear();
         return false;
     }
@@ -749,7 +741,7 @@ bool Remesher::relax_flip(int s, EdgeHandle e) {
     for (int k = 0; k < 2; ++k) {
         store(s, mesh.face_handle(mesh.halfedge_handle(e, static_cast<unsigned>(k))));
     }
-    audit("certify", {node(s, c)});
+    audit("certify", {node(s, f.c)});
     return true;
 }
 

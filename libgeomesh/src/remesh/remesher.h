@@ -494,6 +494,17 @@ private:
     void relax_mends(const std::vector<int>& mended);
     bool relax_node(int nd);
     bool relax_flip(int s, EdgeHandle e);
+    // The swap of edge e of surface s: the corners (a, b on the edge; c, d across), the faces
+    // before (o0, o1) and after (t0, t1), the keys of the faces it replaces, the mean spacing.
+    struct FlipQuad {
+        VertexHandle a, b, c, d;
+        std::array<Vec3, 3> o0, o1, t0, t1;
+        std::vector<std::uint64_t> replaced;
+        double h = 0.0;
+    };
+    FlipQuad flip_quad(int s, EdgeHandle e);
+    // change_allowed for that swap, with deviation tolerance `tol`.
+    bool flip_allowed(int s, const FlipQuad& f, double tol);
     bool relax_collapse(int nd);  // its shortest edge below the band that can be collapsed
     // Whether the faces `new_tris` of surface s (tolerances `new_tol`), replacing `old_tris`
     // (keys `replaced`), are proven within their tolerance of the input, and the input near
